@@ -1,0 +1,64 @@
+#include "app_common.h"
+
+#include <tbb/global_control.h>
+
+#include <iostream>
+
+#include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/io/files.h"
+
+namespace fungraph::app {
+
+void AddCommonFlags(CLI::App& app, CommonFlags& flags) {
+  app.add_option("--config", flags.config_path, "JSON config of option groups (e.g. configs/paper.json)");
+  app.add_option("--set", flags.sets, "Override an option: group.key=value (repeatable)");
+  app.add_option("--log-level", flags.log_level, "debug, info, warn, error or quiet")
+      ->capture_default_str();
+  app.add_option("--threads", flags.threads, "Worker threads (0 = all cores)")->capture_default_str();
+}
+
+Config LoadConfig(const CommonFlags& flags) {
+  SetLogLevel(ParseLogLevel(flags.log_level));
+  Config config = flags.config_path.empty() ? Config() : Config::FromFile(flags.config_path);
+  config.AddOverrides(flags.sets);
+  return config;
+}
+
+std::shared_ptr<void> LimitThreads(int threads) {
+  if (threads < 0)
+    throw Error(ErrorKind::kUsage, {}, "--threads must be >= 0", std::to_string(threads));
+  if (threads == 0) return nullptr;
+  return std::make_shared<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<size_t>(threads));
+}
+
+int Run(CLI::App& app, int argc, char** argv, const std::function<void()>& body) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
+  }
+  try {
+    body();
+    return static_cast<int>(ExitCode::kOk);
+  } catch (const std::exception& e) {
+    return static_cast<int>(ReportException(e, app.get_name()));
+  }
+}
+
+void WriteConfigUsed(const std::filesystem::path& path, const Config& config, int argc, char** argv,
+                     const nlohmann::json& inputs) {
+  nlohmann::json j;
+  j["format"] = "fungraph-config-used";
+  j["version"] = 1;
+  j["config_source"] = config.source();
+  j["options"] = config.Used();
+  j["inputs"] = inputs;
+  std::vector<std::string> args(argv, argv + argc);
+  j["command_line"] = args;
+  io::WriteJsonAtomically(path, j);
+}
+
+}  // namespace fungraph::app

@@ -1,0 +1,25 @@
+#pragma once
+// Image files: 16-bit depth PNG (millimetres by default) and 8-bit colour JPEG/PNG.
+
+#include <filesystem>
+#include <opencv2/core/mat.hpp>
+
+namespace fungraph::io {
+
+struct DepthReadOptions {
+  double metres_per_unit = 0.001;  // 0.001 for uint16 millimetres
+  // Raw values treated as "no measurement" besides 0 (7-Scenes uses 65535).
+  bool invalid_65535 = true;
+};
+
+// Returns CV_32FC1 metres with 0 where invalid. Throws kMissingInput / kBadInput (not 16-bit).
+cv::Mat ReadDepthPng(const std::filesystem::path& path, const DepthReadOptions& options = {});
+// Writes uint16 millimetres (rounded; <= 0, NaN or > 65.534 m written as 0), atomically.
+void WriteDepthPngMm(const std::filesystem::path& path, const cv::Mat& depth_m);
+
+// CV_8UC3 BGR. Throws kMissingInput / kBadInput (undecodable).
+cv::Mat ReadColorImage(const std::filesystem::path& path);
+// JPEG with the given quality, or PNG, by extension; atomically.
+void WriteColorImage(const std::filesystem::path& path, const cv::Mat& bgr, int jpeg_quality = 92);
+
+}  // namespace fungraph::io

@@ -1,0 +1,45 @@
+#pragma once
+// PLY point clouds (laser scans, node clouds) and triangle meshes (ARKit mesh).
+// Reads ascii, binary_little_endian and binary_big_endian; vertex x/y/z as float or double,
+// colours red/green/blue as uchar (or float in [0,1]); any other property or element is skipped.
+// Vertex order is preserved: SceneFun3D annotations index vertices in file order.
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "fungraph/core/scene_types.h"
+
+namespace fungraph::io {
+
+enum class PlyFormat { kAscii, kBinaryLittleEndian };
+
+struct PlyHeaderInfo {
+  std::string format;       // "ascii", "binary_little_endian", "binary_big_endian"
+  size_t vertex_count = 0;
+  size_t face_count = 0;
+  bool has_colors = false;
+  bool xyz_is_double = false;
+};
+
+// `source` names the stream in error messages (usually the file path).
+PointCloud ReadPly(std::istream& in, const std::string& source);
+PointCloud ReadPly(const std::filesystem::path& path);
+// Reads only the header (cheap for multi-GB scans).
+PlyHeaderInfo ReadPlyHeader(const std::filesystem::path& path);
+
+// Writes xyz as double (positions ~90 m from the origin need it) and uchar rgb if present.
+void WritePly(std::ostream& out, const PointCloud& cloud,
+              PlyFormat format = PlyFormat::kBinaryLittleEndian);
+void WritePly(const std::filesystem::path& path, const PointCloud& cloud,
+              PlyFormat format = PlyFormat::kBinaryLittleEndian);
+
+struct TriangleMesh {
+  PointCloud vertices;
+  std::vector<Eigen::Vector3i> triangles;
+};
+void WritePlyMesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+
+}  // namespace fungraph::io

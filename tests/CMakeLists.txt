@@ -1,0 +1,27 @@
+# One gtest executable per module: tests/<module>/*.cpp -> fungraph_<module>_tests.
+# Tests that need the real third-party files in ../shared/data skip with a message when absent.
+set(FUNGRAPH_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder with data/ and models/")
+include(GoogleTest)
+
+add_library(fungraph_test_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+target_include_directories(fungraph_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fungraph_test_support PUBLIC fungraph::core GTest::gtest GTest::gmock)
+target_compile_definitions(fungraph_test_support PRIVATE
+  FUNGRAPH_SHARED_DIR="${FUNGRAPH_SHARED_DIR}" FUNGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FUNGRAPH_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+foreach(module core io synth dataset detect graph query eval apps)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT test_sources)
+    continue()
+  endif()
+  set(target fungraph_${module}_tests)
+  add_executable(${target} ${test_sources})
+  if(module STREQUAL "apps")
+    target_link_libraries(${target} PRIVATE fungraph::eval fungraph::synth)
+  else()
+    target_link_libraries(${target} PRIVATE fungraph::${module})
+  endif()
+  target_link_libraries(${target} PRIVATE fungraph_test_support GTest::gtest_main fungraph_warnings)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+endforeach()
