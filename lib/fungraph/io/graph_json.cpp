@@ -1,0 +1,318 @@
+#include "fungraph/io/graph_json.h"
+
+#include <cmath>
+#include <set>
+
+#include "fungraph/core/error.h"
+#include "fungraph/io/files.h"
+#include "fungraph/io/ply.h"
+
+namespace fungraph::io {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+json Vec3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+double RoundMm(double v) { return std::round(v * 1000.0) / 1000.0; }
+json Vec3Mm(const Eigen::Vector3d& v) {
+  return json::array({RoundMm(v.x()), RoundMm(v.y()), RoundMm(v.z())});
+}
+
+[[noreturn]] void Bad(const std::string& source, const std::string& what, const json& value,
+                      const std::string& hint = {}) {
+  ThrowBadInput(source, what, value.dump(), hint);
+}
+
+Eigen::Vector3d ParseVec3(const json& j, const std::string& source, const std::string& field) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    Bad(source, field + ": expected an array of 3 numbers", j);
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
+
+const json& Field(const json& obj, const char* key, const std::string& source,
+                  const std::string& where) {
+  if (!obj.is_object() || !obj.contains(key))
+    Bad(source, where + ": missing field '" + key + "'", obj.is_object() ? json(key) : obj);
+  return obj.at(key);
+}
+
+std::string StringField(const json& obj, const char* key, const std::string& source,
+                        const std::string& where) {
+  const json& v = Field(obj, key, source, where);
+  if (!v.is_string()) Bad(source, where + "." + key + ": expected a string", v);
+  return v.get<std::string>();
+}
+
+// A distinct, deterministic colour per node for viewing the PLY.
+Rgb8 NodeColor(size_t node_idx) {
+  uint64_t h = (node_idx + 1) * 0x9E3779B97F4A7C15ull;
+  h ^= h >> 29;
+  return {static_cast<uint8_t>(64 + (h & 0xBF)), static_cast<uint8_t>(64 + ((h >> 8) & 0xBF)),
+          static_cast<uint8_t>(64 + ((h >> 16) & 0xBF))};
+}
+
+json BoxJson(const Eigen::AlignedBox3d& box) {
+  if (box.isEmpty()) return nullptr;
+  return {{"min", Vec3(box.min())}, {"max", Vec3(box.max())}};
+}
+
+}  // namespace
+
+std::string NodeKindName(NodeKind kind) { return kind == NodeKind::kObject ? "object" : "element"; }
+
+NodeKind ParseNodeKind(const std::string& name, const std::string& source) {
+  if (name == "object") return NodeKind::kObject;
+  if (name == "element") return NodeKind::kElement;
+  ThrowBadInput(source, "unknown node kind", name, "expected 'object' or 'element'");
+}
+
+json SceneGraphToJson(const SceneGraph& graph, const std::string& points_file) {
+  json nodes = json::array();
+  size_t offset = 0;
+  size_t num_objects = 0;
+  for (const GraphNode& n : graph.nodes()) {
+    json node;
+    node["id"] = n.id;
+    node["kind"] = NodeKindName(n.kind);
+    node["label"] = n.label;
+    node["affordance"] =
+        n.affordance ? json(std::string(AffordanceName(*n.affordance))) : json(nullptr);
+    node["parent"] = n.parent_id.empty() ? json(nullptr) : json(n.parent_id);
+    node["center"] = Vec3(n.center_m);
+    node["bbox"] = BoxJson(n.bbox_m);
+    node["num_detections"] = n.num_detections;
+    node["confidence"] = n.confidence;
+    node["point_offset"] = offset;
+    node["num_points"] = n.points_m.size();
+    json votes = json::object();
+    for (const auto& [label, count] : n.label_votes) votes[label] = count;
+    node["label_votes"] = votes;
+    node["feature"] = n.feature;
+    offset += n.points_m.size();
+    num_objects += n.kind == NodeKind::kObject;
+    nodes.push_back(std::move(node));
+  }
+  json links = json::array();
+  for (const GraphEdge& e : graph.edges()) {
+    json link;
+    link["source"] = e.source_id;
+    link["target"] = e.target_id;
+    link["relation"] = e.relation;
+    link["affordance"] =
+        e.affordance ? json(std::string(AffordanceName(*e.affordance))) : json(nullptr);
+    link["confidence"] = e.confidence;
+    links.push_back(std::move(link));
+  }
+  json j;
+  j["format"] = kGraphFormat;
+  j["version"] = kGraphFormatVersion;
+  j["directed"] = true;
+  j["multigraph"] = false;
+  j["graph"] = {{"scene_id", graph.scene_id},
+                {"points_file", points_file},
+                {"num_points", offset},
+                {"num_objects", num_objects},
+                {"num_elements", graph.nodes().size() - num_objects}};
+  j["nodes"] = std::move(nodes);
+  j["links"] = std::move(links);
+  return j;
+}
+
+SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
+  if (!j.is_object()) Bad(source, "expected a JSON object (fungraph graph)", j.type_name());
+  if (!j.contains("format") || j.at("format") != kGraphFormat)
+    Bad(source, "not a fungraph graph: 'format' must be \"fungraph-graph\"",
+        j.value("format", json(nullptr)));
+  if (!j.contains("version") || !j.at("version").is_number_integer() ||
+      j.at("version").get<int>() != kGraphFormatVersion)
+    Bad(source, "unsupported graph format version", j.value("version", json(nullptr)),
+        "this build reads version " + std::to_string(kGraphFormatVersion));
+  SceneGraph graph;
+  const json& meta = Field(j, "graph", source, "top level");
+  if (meta.contains("scene_id")) {
+    if (!meta.at("scene_id").is_string())
+      Bad(source, "graph.scene_id: expected a string", meta.at("scene_id"));
+    graph.scene_id = meta.at("scene_id").get<std::string>();
+  }
+  const json& nodes = Field(j, "nodes", source, "top level");
+  if (!nodes.is_array()) Bad(source, "'nodes' must be an array", nodes.type_name());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const json& jn = nodes[i];
+    const std::string where = "nodes[" + std::to_string(i) + "]";
+    GraphNode n;
+    n.id = StringField(jn, "id", source, where);
+    if (n.id.empty()) Bad(source, where + ".id: must not be empty", jn.at("id"));
+    if (graph.has(n.id)) Bad(source, where + ".id: duplicate node id", n.id);
+    n.kind = ParseNodeKind(StringField(jn, "kind", source, where), source);
+    n.label = StringField(jn, "label", source, where);
+    if (jn.contains("affordance") && !jn.at("affordance").is_null()) {
+      if (!jn.at("affordance").is_string())
+        Bad(source, where + ".affordance: expected a string or null", jn.at("affordance"));
+      n.affordance = ParseAffordance(jn.at("affordance").get<std::string>(), source);
+    }
+    if (jn.contains("parent") && !jn.at("parent").is_null()) {
+      if (!jn.at("parent").is_string())
+        Bad(source, where + ".parent: expected a string or null", jn.at("parent"));
+      n.parent_id = jn.at("parent").get<std::string>();
+    }
+    n.center_m = ParseVec3(Field(jn, "center", source, where), source, where + ".center");
+    if (jn.contains("bbox") && !jn.at("bbox").is_null()) {
+      const json& b = jn.at("bbox");
+      n.bbox_m = Eigen::AlignedBox3d(
+          ParseVec3(Field(b, "min", source, where + ".bbox"), source, where + ".bbox.min"),
+          ParseVec3(Field(b, "max", source, where + ".bbox"), source, where + ".bbox.max"));
+    }
+    const json& nd = Field(jn, "num_detections", source, where);
+    if (!nd.is_number_integer() || nd.get<int64_t>() < 0)
+      Bad(source, where + ".num_detections: expected an integer >= 0", nd);
+    n.num_detections = nd.get<int>();
+    const json& conf = Field(jn, "confidence", source, where);
+    if (!conf.is_number()) Bad(source, where + ".confidence: expected a number", conf);
+    n.confidence = conf.get<double>();
+    if (jn.contains("label_votes")) {
+      const json& votes = jn.at("label_votes");
+      if (!votes.is_object()) Bad(source, where + ".label_votes: expected an object", votes);
+      for (const auto& [label, count] : votes.items()) {
+        if (!count.is_number_integer())
+          Bad(source, where + ".label_votes." + label + ": expected an integer", count);
+        n.label_votes[label] = count.get<int>();
+      }
+    }
+    if (jn.contains("feature")) {
+      const json& f = jn.at("feature");
+      if (!f.is_array()) Bad(source, where + ".feature: expected an array of numbers", f);
+      for (const json& v : f) {
+        if (!v.is_number()) Bad(source, where + ".feature: expected an array of numbers", v);
+        n.feature.push_back(v.get<float>());
+      }
+    }
+    graph.AddNode(std::move(n));
+  }
+  for (const GraphNode& n : graph.nodes()) {
+    if (n.parent_id.empty()) continue;
+    const GraphNode* parent = graph.find(n.parent_id);
+    if (!parent || parent->kind != NodeKind::kObject)
+      Bad(source, "node " + n.id + ": parent is not an object node of this graph", n.parent_id);
+  }
+  const json& links = Field(j, "links", source, "top level");
+  if (!links.is_array()) Bad(source, "'links' must be an array", links.type_name());
+  for (size_t i = 0; i < links.size(); ++i) {
+    const json& jl = links[i];
+    const std::string where = "links[" + std::to_string(i) + "]";
+    GraphEdge e;
+    e.source_id = StringField(jl, "source", source, where);
+    e.target_id = StringField(jl, "target", source, where);
+    e.relation = StringField(jl, "relation", source, where);
+    if (!graph.has(e.source_id)) Bad(source, where + ".source: unknown node id", e.source_id);
+    if (!graph.has(e.target_id)) Bad(source, where + ".target: unknown node id", e.target_id);
+    if (jl.contains("affordance") && !jl.at("affordance").is_null()) {
+      if (!jl.at("affordance").is_string())
+        Bad(source, where + ".affordance: expected a string or null", jl.at("affordance"));
+      e.affordance = ParseAffordance(jl.at("affordance").get<std::string>(), source);
+    }
+    if (jl.contains("confidence")) {
+      if (!jl.at("confidence").is_number())
+        Bad(source, where + ".confidence: expected a number", jl.at("confidence"));
+      e.confidence = jl.at("confidence").get<double>();
+    }
+    graph.AddEdge(std::move(e));
+  }
+  return graph;
+}
+
+void WriteSceneGraph(const fs::path& dir, const SceneGraph& graph) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw Error(ErrorKind::kOutput, dir.string(), "cannot create the output folder", ec.message());
+  PointCloud cloud;
+  for (size_t i = 0; i < graph.nodes().size(); ++i) {
+    const auto& points = graph.nodes()[i].points_m;
+    cloud.positions.insert(cloud.positions.end(), points.begin(), points.end());
+    cloud.colors_rgb.insert(cloud.colors_rgb.end(), points.size(), NodeColor(i));
+  }
+  WritePly(dir / kGraphPointsName, cloud);
+  WriteJsonAtomically(dir / kGraphLlmJsonName, CompactGraphJson(graph));
+  // graph.json last: its presence marks a complete graph (resumable runs check it).
+  WriteJsonAtomically(dir / kGraphJsonName, SceneGraphToJson(graph, kGraphPointsName));
+}
+
+SceneGraph ReadSceneGraph(const fs::path& graph_json) {
+  const fs::path path = fs::is_directory(graph_json) ? graph_json / kGraphJsonName : graph_json;
+  const json j = ReadJsonFile(path);
+  SceneGraph graph = SceneGraphFromJson(j, path.string());
+  const json& meta = j.at("graph");
+  if (!meta.contains("points_file") || !meta.at("points_file").is_string())
+    Bad(path.string(), "graph.points_file: expected a file name",
+        meta.value("points_file", json(nullptr)));
+  const fs::path points_path = path.parent_path() / meta.at("points_file").get<std::string>();
+  const PointCloud cloud = ReadPly(points_path);
+  const json& nodes = j.at("nodes");
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const json& jn = nodes[i];
+    const std::string where = "nodes[" + std::to_string(i) + "]";
+    const json& off = Field(jn, "point_offset", path.string(), where);
+    const json& num = Field(jn, "num_points", path.string(), where);
+    if (!off.is_number_unsigned() && !(off.is_number_integer() && off.get<int64_t>() >= 0))
+      Bad(path.string(), where + ".point_offset: expected an integer >= 0", off);
+    if (!num.is_number_unsigned() && !(num.is_number_integer() && num.get<int64_t>() >= 0))
+      Bad(path.string(), where + ".num_points: expected an integer >= 0", num);
+    const size_t begin = off.get<size_t>(), count = num.get<size_t>();
+    if (begin > cloud.size() || count > cloud.size() - begin)
+      Bad(path.string(),
+          where + ": point range [" + std::to_string(begin) + ", " + std::to_string(begin + count) +
+              ") lies outside " + points_path.string() + " (" + std::to_string(cloud.size()) +
+              " vertices)",
+          jn.at("id"));
+    auto& points = graph.mutable_nodes()[i].points_m;
+    points.assign(cloud.positions.begin() + static_cast<std::ptrdiff_t>(begin),
+                  cloud.positions.begin() + static_cast<std::ptrdiff_t>(begin + count));
+  }
+  return graph;
+}
+
+json CompactGraphJson(const SceneGraph& graph) {
+  auto extent = [](const GraphNode& n) {
+    return n.bbox_m.isEmpty() ? json::array({0.0, 0.0, 0.0}) : Vec3Mm(n.bbox_m.sizes());
+  };
+  auto element_json = [&](const GraphNode& n) {
+    json e;
+    e["id"] = n.id;
+    e["label"] = n.label;
+    e["affordance"] =
+        n.affordance ? json(std::string(AffordanceName(*n.affordance))) : json(nullptr);
+    e["center"] = Vec3Mm(n.center_m);
+    e["extent"] = extent(n);
+    return e;
+  };
+  json objects = json::array();
+  json orphans = json::array();
+  for (const GraphNode& n : graph.nodes()) {
+    if (n.kind == NodeKind::kElement) {
+      if (n.parent_id.empty() || !graph.has(n.parent_id)) orphans.push_back(element_json(n));
+      continue;
+    }
+    json o;
+    o["id"] = n.id;
+    o["label"] = n.label;
+    o["center"] = Vec3Mm(n.center_m);
+    o["extent"] = extent(n);
+    json relations = json::array();
+    for (const GraphEdge& e : graph.edges())
+      if (e.source_id == n.id && e.relation != "has_part")
+        relations.push_back({{"relation", e.relation}, {"target", e.target_id}});
+    o["relations"] = std::move(relations);
+    json parts = json::array();
+    for (const std::string& child : graph.ChildrenOf(n.id))
+      parts.push_back(element_json(graph.get(child)));
+    o["parts"] = std::move(parts);
+    objects.push_back(std::move(o));
+  }
+  return {{"scene_id", graph.scene_id},
+          {"objects", std::move(objects)},
+          {"orphan_elements", std::move(orphans)}};
+}
+
+}  // namespace fungraph::io
