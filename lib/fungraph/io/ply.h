@@ -17,7 +17,7 @@ namespace fungraph::io {
 enum class PlyFormat { kAscii, kBinaryLittleEndian };
 
 struct PlyHeaderInfo {
-  std::string format;       // "ascii", "binary_little_endian", "binary_big_endian"
+  std::string format;  // "ascii", "binary_little_endian", "binary_big_endian"
   size_t vertex_count = 0;
   size_t face_count = 0;
   bool has_colors = false;
@@ -40,6 +40,12 @@ struct TriangleMesh {
   PointCloud vertices;
   std::vector<Eigen::Vector3i> triangles;
 };
+// Binary little endian: the vertex properties of WritePly plus `element face` (uchar count, int
+// indices).
+void WritePlyMesh(std::ostream& out, const TriangleMesh& mesh);
 void WritePlyMesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+// Vertices as ReadPly plus the first list property of `element face` (polygons fan-triangulated).
+TriangleMesh ReadPlyMesh(std::istream& in, const std::string& source);
+TriangleMesh ReadPlyMesh(const std::filesystem::path& path);
 
 }  // namespace fungraph::io

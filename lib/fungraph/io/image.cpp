@@ -1,0 +1,100 @@
+#include "fungraph/io/image.h"
+
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <vector>
+
+#include "fungraph/core/error.h"
+#include "fungraph/io/files.h"
+
+namespace fungraph::io {
+namespace fs = std::filesystem;
+namespace {
+
+cv::Mat ReadImage(const fs::path& path, int flags) {
+  if (!fs::is_regular_file(path)) ThrowMissingInput(path);
+  // imdecode from our own read, so a permission problem is distinguishable from bad content.
+  const std::string bytes = ReadTextFile(path);
+  if (bytes.empty()) ThrowBadInput(path, "image file is empty");
+  const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
+  cv::Mat image = cv::imdecode(buffer, flags);
+  if (image.empty())
+    ThrowBadInput(path, "cannot decode image", std::to_string(bytes.size()) + " bytes",
+                  "expected a PNG or JPEG file");
+  return image;
+}
+
+std::string Extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+void WriteEncoded(const fs::path& path, const std::string& ext, const cv::Mat& image,
+                  const std::vector<int>& params) {
+  std::vector<uchar> bytes;
+  if (!cv::imencode(ext, image, bytes, params))
+    throw Error(ErrorKind::kOutput, path.string(), "cannot encode image", ext);
+  WriteFileAtomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+}  // namespace
+
+cv::Mat ReadDepthPng(const fs::path& path, const DepthReadOptions& options) {
+  const cv::Mat raw = ReadImage(path, cv::IMREAD_UNCHANGED);
+  if (raw.depth() != CV_16U || raw.channels() != 1)
+    ThrowBadInput(path, "depth image must be single-channel 16-bit",
+                  "depth code " + std::to_string(raw.depth()) + ", " +
+                      std::to_string(raw.channels()) + " channel(s)",
+                  "expected uint16 PNG in millimetres");
+  cv::Mat depth_m(raw.rows, raw.cols, CV_32FC1);
+  const float scale = static_cast<float>(options.metres_per_unit);
+  for (int r = 0; r < raw.rows; ++r) {
+    const uint16_t* src = raw.ptr<uint16_t>(r);
+    float* dst = depth_m.ptr<float>(r);
+    for (int c = 0; c < raw.cols; ++c) {
+      const uint16_t v = src[c];
+      dst[c] = (v == 0 || (options.invalid_65535 && v == 65535)) ? 0.f : v * scale;
+    }
+  }
+  return depth_m;
+}
+
+void WriteDepthPngMm(const fs::path& path, const cv::Mat& depth_m) {
+  if (depth_m.type() != CV_32FC1 && depth_m.type() != CV_64FC1)
+    throw Error(ErrorKind::kOutput, path.string(), "depth to write must be CV_32FC1 or CV_64FC1");
+  cv::Mat mm(depth_m.rows, depth_m.cols, CV_16UC1);
+  for (int r = 0; r < depth_m.rows; ++r) {
+    uint16_t* dst = mm.ptr<uint16_t>(r);
+    for (int c = 0; c < depth_m.cols; ++c) {
+      const double d =
+          depth_m.type() == CV_32FC1 ? depth_m.at<float>(r, c) : depth_m.at<double>(r, c);
+      const double v = std::round(d * 1000.0);
+      dst[c] = (std::isfinite(v) && v > 0 && v <= 65534) ? static_cast<uint16_t>(v) : 0;
+    }
+  }
+  WriteEncoded(path, ".png", mm, {});
+}
+
+cv::Mat ReadColorImage(const fs::path& path) {
+  cv::Mat image = ReadImage(path, cv::IMREAD_COLOR);
+  return image;
+}
+
+void WriteColorImage(const fs::path& path, const cv::Mat& bgr, int jpeg_quality) {
+  const std::string ext = Extension(path);
+  if (ext == ".jpg" || ext == ".jpeg") {
+    WriteEncoded(path, ".jpg", bgr, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+  } else if (ext == ".png") {
+    WriteEncoded(path, ".png", bgr, {});
+  } else {
+    throw Error(ErrorKind::kOutput, path.string(), "unsupported image extension", ext,
+                "use .jpg, .jpeg or .png");
+  }
+}
+
+}  // namespace fungraph::io

@@ -1,0 +1,689 @@
+#include "fungraph/io/ply.h"
+
+#include <tbb/parallel_for.h>
+
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "fungraph/core/error.h"
+#include "fungraph/io/files.h"
+#include "fungraph/io/parse_util.h"
+
+namespace fungraph::io {
+namespace fs = std::filesystem;
+namespace {
+
+enum class Type { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, kFloat64 };
+
+std::optional<Type> ParseType(std::string_view name) {
+  if (name == "char" || name == "int8") return Type::kInt8;
+  if (name == "uchar" || name == "uint8") return Type::kUInt8;
+  if (name == "short" || name == "int16") return Type::kInt16;
+  if (name == "ushort" || name == "uint16") return Type::kUInt16;
+  if (name == "int" || name == "int32") return Type::kInt32;
+  if (name == "uint" || name == "uint32") return Type::kUInt32;
+  if (name == "float" || name == "float32") return Type::kFloat32;
+  if (name == "double" || name == "float64") return Type::kFloat64;
+  return std::nullopt;
+}
+
+size_t TypeSize(Type t) {
+  switch (t) {
+    case Type::kInt8:
+    case Type::kUInt8:
+      return 1;
+    case Type::kInt16:
+    case Type::kUInt16:
+      return 2;
+    case Type::kInt32:
+    case Type::kUInt32:
+    case Type::kFloat32:
+      return 4;
+    case Type::kFloat64:
+      return 8;
+  }
+  return 0;
+}
+
+struct Property {
+  std::string name;
+  Type type = Type::kFloat32;
+  bool is_list = false;
+  Type count_type = Type::kUInt8;
+};
+
+struct Element {
+  std::string name;
+  size_t count = 0;
+  std::vector<Property> properties;
+  bool has_lists() const {
+    for (const auto& p : properties)
+      if (p.is_list) return true;
+    return false;
+  }
+  size_t fixed_stride() const {  // valid only without lists
+    size_t s = 0;
+    for (const auto& p : properties) s += TypeSize(p.type);
+    return s;
+  }
+  int find(std::initializer_list<const char*> names) const {
+    for (const char* n : names)
+      for (size_t i = 0; i < properties.size(); ++i)
+        if (!properties[i].is_list && properties[i].name == n) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+enum class Encoding { kAscii, kBinaryLe, kBinaryBe };
+
+struct Header {
+  Encoding encoding = Encoding::kAscii;
+  std::string format_name;
+  std::vector<Element> elements;
+  int vertex_element = -1;
+  int face_element = -1;
+};
+
+Header ParseHeader(std::istream& in, const std::string& source) {
+  Header h;
+  std::string line;
+  if (!std::getline(in, line) || detail::Trim(line) != "ply")
+    ThrowBadInput(source, "not a PLY file (first line must be 'ply')",
+                  detail::Shorten(detail::Trim(line)));
+  bool have_format = false;
+  size_t line_no = 1;
+  while (true) {
+    if (!std::getline(in, line))
+      ThrowBadInput(source, "PLY header has no 'end_header' line", "",
+                    "file ends after header line " + std::to_string(line_no));
+    ++line_no;
+    const auto tokens = detail::SplitWhitespace(line);
+    if (tokens.empty()) continue;
+    const auto bad = [&](const std::string& what) {
+      ThrowBadInput(source, "bad PLY header line " + std::to_string(line_no) + ": " + what,
+                    detail::Shorten(detail::Trim(line)));
+    };
+    const std::string_view key = tokens[0];
+    if (key == "end_header") break;
+    if (key == "comment" || key == "obj_info") continue;
+    if (key == "format") {
+      if (tokens.size() < 2) bad("missing format name");
+      h.format_name = std::string(tokens[1]);
+      if (tokens[1] == "ascii")
+        h.encoding = Encoding::kAscii;
+      else if (tokens[1] == "binary_little_endian")
+        h.encoding = Encoding::kBinaryLe;
+      else if (tokens[1] == "binary_big_endian")
+        h.encoding = Encoding::kBinaryBe;
+      else
+        bad("unknown format (expected ascii, binary_little_endian or binary_big_endian)");
+      have_format = true;
+    } else if (key == "element") {
+      if (tokens.size() != 3) bad("expected 'element <name> <count>'");
+      const auto count = detail::ParseInt(tokens[2]);
+      if (!count || *count < 0) bad("element count is not a non-negative integer");
+      Element e;
+      e.name = std::string(tokens[1]);
+      e.count = static_cast<size_t>(*count);
+      if (e.name == "vertex" && h.vertex_element < 0)
+        h.vertex_element = static_cast<int>(h.elements.size());
+      if (e.name == "face" && h.face_element < 0)
+        h.face_element = static_cast<int>(h.elements.size());
+      h.elements.push_back(std::move(e));
+    } else if (key == "property") {
+      if (h.elements.empty()) bad("property before any element");
+      Property p;
+      if (tokens.size() >= 2 && tokens[1] == "list") {
+        if (tokens.size() != 5) bad("expected 'property list <count type> <item type> <name>'");
+        const auto ct = ParseType(tokens[2]);
+        const auto it = ParseType(tokens[3]);
+        if (!ct || !it) bad("unknown property type");
+        if (*ct == Type::kFloat32 || *ct == Type::kFloat64) bad("list count type must be integer");
+        p.is_list = true;
+        p.count_type = *ct;
+        p.type = *it;
+        p.name = std::string(tokens[4]);
+      } else {
+        if (tokens.size() != 3) bad("expected 'property <type> <name>'");
+        const auto t = ParseType(tokens[1]);
+        if (!t) bad("unknown property type");
+        p.type = *t;
+        p.name = std::string(tokens[2]);
+      }
+      h.elements.back().properties.push_back(std::move(p));
+    } else {
+      bad("unknown keyword");
+    }
+  }
+  if (!have_format) ThrowBadInput(source, "PLY header has no 'format' line");
+  return h;
+}
+
+template <typename T>
+inline T Load(const char* p, bool swap) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  if (swap) {
+    if constexpr (sizeof(T) == 2) {
+      uint16_t u;
+      std::memcpy(&u, &v, 2);
+      u = __builtin_bswap16(u);
+      std::memcpy(&v, &u, 2);
+    } else if constexpr (sizeof(T) == 4) {
+      uint32_t u;
+      std::memcpy(&u, &v, 4);
+      u = __builtin_bswap32(u);
+      std::memcpy(&v, &u, 4);
+    } else if constexpr (sizeof(T) == 8) {
+      uint64_t u;
+      std::memcpy(&u, &v, 8);
+      u = __builtin_bswap64(u);
+      std::memcpy(&v, &u, 8);
+    }
+  }
+  return v;
+}
+
+inline double LoadAsDouble(const char* p, Type t, bool swap) {
+  switch (t) {
+    case Type::kInt8:
+      return Load<int8_t>(p, false);
+    case Type::kUInt8:
+      return Load<uint8_t>(p, false);
+    case Type::kInt16:
+      return Load<int16_t>(p, swap);
+    case Type::kUInt16:
+      return Load<uint16_t>(p, swap);
+    case Type::kInt32:
+      return Load<int32_t>(p, swap);
+    case Type::kUInt32:
+      return Load<uint32_t>(p, swap);
+    case Type::kFloat32:
+      return Load<float>(p, swap);
+    case Type::kFloat64:
+      return Load<double>(p, swap);
+  }
+  return 0;
+}
+
+// Colour channel value -> 0..255: integers as stored (16-bit scaled down), floats in [0, 1].
+inline uint8_t ToColor(double v, Type t) {
+  if (t == Type::kFloat32 || t == Type::kFloat64) {
+    const double s = std::round(v * 255.0);
+    return static_cast<uint8_t>(s < 0 ? 0 : (s > 255 ? 255 : s));
+  }
+  if (t == Type::kUInt16 || t == Type::kInt16) v /= 257.0;
+  return static_cast<uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : std::lround(v)));
+}
+
+struct VertexLayout {
+  int x = -1, y = -1, z = -1, r = -1, g = -1, b = -1;
+};
+
+VertexLayout FindVertexLayout(const Header& h, const std::string& source) {
+  if (h.vertex_element < 0)
+    ThrowBadInput(source, "PLY file has no 'vertex' element", "",
+                  "expected 'element vertex <count>' in the header");
+  const Element& v = h.elements[h.vertex_element];
+  VertexLayout l;
+  l.x = v.find({"x"});
+  l.y = v.find({"y"});
+  l.z = v.find({"z"});
+  if (l.x < 0 || l.y < 0 || l.z < 0)
+    ThrowBadInput(source, "PLY vertex element lacks x, y or z properties");
+  l.r = v.find({"red", "r", "diffuse_red"});
+  l.g = v.find({"green", "g", "diffuse_green"});
+  l.b = v.find({"blue", "b", "diffuse_blue"});
+  if (l.r < 0 || l.g < 0 || l.b < 0) l.r = l.g = l.b = -1;
+  return l;
+}
+
+void CheckFinite(const PointCloud& cloud, const std::string& source) {
+  for (size_t i = 0; i < cloud.positions.size(); ++i) {
+    const auto& p = cloud.positions[i];
+    if (!p.allFinite()) {
+      std::ostringstream value;
+      value << p.x() << " " << p.y() << " " << p.z();
+      ThrowBadInput(source, "non-finite vertex coordinate at vertex " + std::to_string(i),
+                    value.str());
+    }
+  }
+}
+
+// Reads `bytes` bytes from `in`; throws a "truncated" error naming what was being read.
+std::vector<char> ReadExactly(std::istream& in, size_t bytes, const std::string& source,
+                              const std::string& what) {
+  std::vector<char> data(bytes);
+  if (bytes > 0) {
+    in.read(data.data(), static_cast<std::streamsize>(bytes));
+    if (static_cast<size_t>(in.gcount()) != bytes)
+      ThrowBadInput(source, "PLY file is truncated while reading " + what,
+                    std::to_string(in.gcount()) + " of " + std::to_string(bytes) + " bytes");
+  }
+  return data;
+}
+
+std::vector<char> ReadRest(std::istream& in) {
+  std::vector<char> data;
+  char chunk[1 << 16];
+  while (in) {
+    in.read(chunk, sizeof(chunk));
+    data.insert(data.end(), chunk, chunk + in.gcount());
+  }
+  return data;
+}
+
+// Binary walker over elements with list properties (slow path; fixed-stride data never uses it).
+struct BinaryCursor {
+  const char* p;
+  const char* end;
+  bool swap;
+  const std::string& source;
+  void Need(size_t n, const std::string& what) const {
+    if (static_cast<size_t>(end - p) < n)
+      ThrowBadInput(source, "PLY file is truncated while reading " + what);
+  }
+  // Skips one row of `e`; when `face_out` is given, collects its first list as polygon indices.
+  void Row(const Element& e, std::vector<int64_t>* list_out) {
+    bool list_taken = false;
+    for (const auto& prop : e.properties) {
+      if (!prop.is_list) {
+        Need(TypeSize(prop.type), "element '" + e.name + "'");
+        p += TypeSize(prop.type);
+        continue;
+      }
+      Need(TypeSize(prop.count_type), "element '" + e.name + "'");
+      const double count_d = LoadAsDouble(p, prop.count_type, swap);
+      p += TypeSize(prop.count_type);
+      if (count_d < 0) ThrowBadInput(source, "negative list count in element '" + e.name + "'");
+      const size_t count = static_cast<size_t>(count_d);
+      Need(count * TypeSize(prop.type), "element '" + e.name + "'");
+      if (list_out && !list_taken) {
+        list_out->push_back(static_cast<int64_t>(count));
+        for (size_t k = 0; k < count; ++k)
+          list_out->push_back(
+              static_cast<int64_t>(LoadAsDouble(p + k * TypeSize(prop.type), prop.type, swap)));
+        list_taken = true;
+      }
+      p += count * TypeSize(prop.type);
+    }
+  }
+};
+
+// Fast path: fixed-stride vertex rows in one contiguous block.
+void DecodeVertexBlock(const char* data, const Element& v, const VertexLayout& l, bool swap,
+                       PointCloud& cloud) {
+  std::vector<size_t> offsets(v.properties.size());
+  size_t stride = 0;
+  for (size_t i = 0; i < v.properties.size(); ++i) {
+    offsets[i] = stride;
+    stride += TypeSize(v.properties[i].type);
+  }
+  const size_t n = v.count;
+  cloud.positions.resize(n);
+  const bool colors = l.r >= 0;
+  if (colors) cloud.colors_rgb.resize(n);
+  const Type tx = v.properties[l.x].type, ty = v.properties[l.y].type, tz = v.properties[l.z].type;
+  const size_t ox = offsets[l.x], oy = offsets[l.y], oz = offsets[l.z];
+  const bool all_float = tx == Type::kFloat32 && ty == Type::kFloat32 && tz == Type::kFloat32;
+  const bool all_double = tx == Type::kFloat64 && ty == Type::kFloat64 && tz == Type::kFloat64;
+  Type tc[3] = {Type::kUInt8, Type::kUInt8, Type::kUInt8};
+  size_t oc[3] = {0, 0, 0};
+  if (colors) {
+    const int idx[3] = {l.r, l.g, l.b};
+    for (int c = 0; c < 3; ++c) {
+      tc[c] = v.properties[idx[c]].type;
+      oc[c] = offsets[idx[c]];
+    }
+  }
+  const bool uchar_colors = tc[0] == Type::kUInt8 && tc[1] == Type::kUInt8 && tc[2] == Type::kUInt8;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>&
+                                                                       range) {
+    for (size_t i = range.begin(); i != range.end(); ++i) {
+      const char* row = data + i * stride;
+      Eigen::Vector3d& p = cloud.positions[i];
+      if (all_float) {
+        p = {Load<float>(row + ox, swap), Load<float>(row + oy, swap), Load<float>(row + oz, swap)};
+      } else if (all_double) {
+        p = {Load<double>(row + ox, swap), Load<double>(row + oy, swap),
+             Load<double>(row + oz, swap)};
+      } else {
+        p = {LoadAsDouble(row + ox, tx, swap), LoadAsDouble(row + oy, ty, swap),
+             LoadAsDouble(row + oz, tz, swap)};
+      }
+      if (colors) {
+        Rgb8& c = cloud.colors_rgb[i];
+        if (uchar_colors) {
+          c = {static_cast<uint8_t>(row[oc[0]]), static_cast<uint8_t>(row[oc[1]]),
+               static_cast<uint8_t>(row[oc[2]])};
+        } else {
+          for (int k = 0; k < 3; ++k) c[k] = ToColor(LoadAsDouble(row + oc[k], tc[k], swap), tc[k]);
+        }
+      }
+    }
+  });
+}
+
+void AppendTriangles(const std::vector<int64_t>& polygon, size_t vertex_count,
+                     const std::string& source, std::vector<Eigen::Vector3i>& triangles) {
+  // polygon = [n, i0, ..., i_{n-1}]; fans for n > 3.
+  const size_t n = static_cast<size_t>(polygon[0]);
+  for (size_t k = 1; k <= n; ++k)
+    if (polygon[k] < 0 || static_cast<size_t>(polygon[k]) >= vertex_count)
+      ThrowBadInput(source, "face index outside the vertex count " + std::to_string(vertex_count),
+                    std::to_string(polygon[k]));
+  for (size_t k = 2; k + 1 <= n; ++k)
+    triangles.emplace_back(static_cast<int>(polygon[1]), static_cast<int>(polygon[k]),
+                           static_cast<int>(polygon[k + 1]));
+}
+
+struct PlyData {
+  PointCloud cloud;
+  std::vector<Eigen::Vector3i> triangles;
+};
+
+PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source, bool want_faces) {
+  const bool swap =
+      (h.encoding == Encoding::kBinaryBe) != (std::endian::native == std::endian::big);
+  const VertexLayout layout = FindVertexLayout(h, source);
+  const Element& vertex = h.elements[h.vertex_element];
+  if (want_faces && h.face_element >= 0 && h.face_element < h.vertex_element)
+    ThrowBadInput(source, "PLY 'face' element before 'vertex' is not supported");
+  bool simple_prefix = true;  // no list property before or in the vertex element
+  size_t prefix_bytes = 0;
+  for (int e = 0; e <= h.vertex_element; ++e) {
+    if (h.elements[e].has_lists()) simple_prefix = false;
+    if (e < h.vertex_element) prefix_bytes += h.elements[e].count * h.elements[e].fixed_stride();
+  }
+  PlyData out;
+  const std::string vertex_what = "the vertex data (" + std::to_string(vertex.count) + " vertices)";
+  if (simple_prefix) {
+    if (prefix_bytes > 0) ReadExactly(in, prefix_bytes, source, "elements before 'vertex'");
+    // One read of the whole vertex block, then a fixed-stride decode.
+    const auto block = ReadExactly(in, vertex.count * vertex.fixed_stride(), source, vertex_what);
+    DecodeVertexBlock(block.data(), vertex, layout, swap, out.cloud);
+    if (!want_faces || h.face_element < 0) return out;
+  }
+  const auto rest = ReadRest(in);
+  BinaryCursor cursor{rest.data(), rest.data() + rest.size(), swap, source};
+  for (size_t e = simple_prefix ? h.vertex_element + 1 : 0; e < h.elements.size(); ++e) {
+    const Element& element = h.elements[e];
+    if (static_cast<int>(e) == h.vertex_element) {
+      if (!element.has_lists()) {
+        cursor.Need(element.count * element.fixed_stride(), vertex_what);
+        DecodeVertexBlock(cursor.p, element, layout, swap, out.cloud);
+        cursor.p += element.count * element.fixed_stride();
+      } else {
+        // Vertex rows with list properties: decode row by row.
+        out.cloud.positions.resize(element.count);
+        if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
+        for (size_t i = 0; i < element.count; ++i) {
+          double values[3] = {0, 0, 0};
+          uint8_t rgb[3] = {0, 0, 0};
+          for (size_t k = 0; k < element.properties.size(); ++k) {
+            const Property& prop = element.properties[k];
+            if (prop.is_list) {
+              cursor.Need(TypeSize(prop.count_type), vertex_what);
+              const size_t count =
+                  static_cast<size_t>(LoadAsDouble(cursor.p, prop.count_type, swap));
+              cursor.p += TypeSize(prop.count_type);
+              cursor.Need(count * TypeSize(prop.type), vertex_what);
+              cursor.p += count * TypeSize(prop.type);
+              continue;
+            }
+            cursor.Need(TypeSize(prop.type), vertex_what);
+            const double value = LoadAsDouble(cursor.p, prop.type, swap);
+            const int ki = static_cast<int>(k);
+            if (ki == layout.x) values[0] = value;
+            if (ki == layout.y) values[1] = value;
+            if (ki == layout.z) values[2] = value;
+            if (ki == layout.r) rgb[0] = ToColor(value, prop.type);
+            if (ki == layout.g) rgb[1] = ToColor(value, prop.type);
+            if (ki == layout.b) rgb[2] = ToColor(value, prop.type);
+            cursor.p += TypeSize(prop.type);
+          }
+          out.cloud.positions[i] = {values[0], values[1], values[2]};
+          if (layout.r >= 0) out.cloud.colors_rgb[i] = {rgb[0], rgb[1], rgb[2]};
+        }
+      }
+      if (!want_faces || h.face_element < static_cast<int>(e)) break;
+      continue;
+    }
+    const bool is_face = want_faces && static_cast<int>(e) == h.face_element;
+    std::vector<int64_t> polygon;
+    for (size_t i = 0; i < element.count; ++i) {
+      polygon.clear();
+      cursor.Row(element, is_face ? &polygon : nullptr);
+      if (is_face && !polygon.empty())
+        AppendTriangles(polygon, out.cloud.size(), source, out.triangles);
+    }
+    if (is_face && h.vertex_element < static_cast<int>(e)) break;
+  }
+  return out;
+}
+
+// ASCII: whitespace-separated tokens; rows need not match lines exactly.
+PlyData ReadAscii(std::istream& in, const Header& h, const std::string& source, bool want_faces) {
+  const VertexLayout layout = FindVertexLayout(h, source);
+  if (want_faces && h.face_element >= 0 && h.face_element < h.vertex_element)
+    ThrowBadInput(source, "PLY 'face' element before 'vertex' is not supported");
+  const auto text = ReadRest(in);
+  const char* p = text.data();
+  const char* end = text.data() + text.size();
+  size_t line_no = 0;  // counted from the end of the header
+  const auto next_token = [&](const std::string& what) -> std::string_view {
+    while (p < end && detail::IsSpace(*p)) {
+      if (*p == '\n') ++line_no;
+      ++p;
+    }
+    if (p >= end)
+      ThrowBadInput(source, "PLY file is truncated while reading " + what, "",
+                    "data ends at data line " + std::to_string(line_no + 1));
+    const char* start = p;
+    while (p < end && !detail::IsSpace(*p)) ++p;
+    return std::string_view(start, static_cast<size_t>(p - start));
+  };
+  const auto number = [&](const std::string& what) {
+    const auto token = next_token(what);
+    const auto v = detail::ParseDouble(token);
+    if (!v)
+      ThrowBadInput(source,
+                    "not a number in " + what + " (data line " + std::to_string(line_no + 1) + ")",
+                    detail::Shorten(token));
+    return *v;
+  };
+  PlyData out;
+  for (size_t e = 0; e < h.elements.size(); ++e) {
+    const Element& element = h.elements[e];
+    const bool is_vertex = static_cast<int>(e) == h.vertex_element;
+    const bool is_face = want_faces && static_cast<int>(e) == h.face_element;
+    if (is_vertex) {
+      out.cloud.positions.resize(element.count);
+      if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
+    }
+    const std::string what = "element '" + element.name + "'";
+    std::vector<int64_t> polygon;
+    for (size_t i = 0; i < element.count; ++i) {
+      double values[3] = {0, 0, 0};
+      uint8_t rgb[3] = {0, 0, 0};
+      bool list_taken = false;
+      polygon.clear();
+      for (size_t k = 0; k < element.properties.size(); ++k) {
+        const Property& prop = element.properties[k];
+        if (prop.is_list) {
+          const double count_d = number(what);
+          if (count_d < 0 || count_d != std::floor(count_d))
+            ThrowBadInput(source, "bad list count in " + what, std::to_string(count_d));
+          const size_t count = static_cast<size_t>(count_d);
+          const bool take = is_face && !list_taken;
+          if (take) polygon.push_back(static_cast<int64_t>(count));
+          for (size_t c = 0; c < count; ++c) {
+            const double item = number(what);
+            if (take) polygon.push_back(static_cast<int64_t>(item));
+          }
+          list_taken = list_taken || take;
+          continue;
+        }
+        const double value = number(what);
+        if (!is_vertex) continue;
+        const int ki = static_cast<int>(k);
+        if (ki == layout.x) values[0] = value;
+        if (ki == layout.y) values[1] = value;
+        if (ki == layout.z) values[2] = value;
+        if (ki == layout.r) rgb[0] = ToColor(value, prop.type);
+        if (ki == layout.g) rgb[1] = ToColor(value, prop.type);
+        if (ki == layout.b) rgb[2] = ToColor(value, prop.type);
+      }
+      if (is_vertex) {
+        out.cloud.positions[i] = {values[0], values[1], values[2]};
+        if (layout.r >= 0) out.cloud.colors_rgb[i] = {rgb[0], rgb[1], rgb[2]};
+      }
+      if (is_face && !polygon.empty())
+        AppendTriangles(polygon, out.cloud.size(), source, out.triangles);
+    }
+    // Nothing after the vertex (or face) element is needed.
+    if (is_vertex && (!want_faces || h.face_element < static_cast<int>(e))) break;
+    if (is_face && h.vertex_element < static_cast<int>(e)) break;
+  }
+  return out;
+}
+
+PlyData ReadPlyData(std::istream& in, const std::string& source, bool want_faces) {
+  const Header h = ParseHeader(in, source);
+  PlyData data = h.encoding == Encoding::kAscii ? ReadAscii(in, h, source, want_faces)
+                                                : ReadBinary(in, h, source, want_faces);
+  CheckFinite(data.cloud, source);
+  return data;
+}
+
+std::ifstream OpenBinary(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in || fs::is_directory(path)) ThrowMissingInput(path);
+  return in;
+}
+
+std::string Shortest(double v) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), v);
+  return std::string(buffer, result.ptr);
+}
+
+void WriteHeaderText(std::ostream& out, const char* format, size_t vertices, bool colors,
+                     std::optional<size_t> faces) {
+  out << "ply\nformat " << format << " 1.0\ncomment written by fungraph\n";
+  out << "element vertex " << vertices << "\n";
+  out << "property double x\nproperty double y\nproperty double z\n";
+  if (colors) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (faces) out << "element face " << *faces << "\nproperty list uchar int vertex_indices\n";
+  out << "end_header\n";
+}
+
+void WriteBinaryVertices(std::ostream& out, const PointCloud& cloud) {
+  const bool colors = cloud.has_colors();
+  const size_t stride = 24 + (colors ? 3 : 0);
+  constexpr size_t kChunk = 1 << 16;  // bounded memory for multi-million point scans
+  std::vector<char> buffer(kChunk * stride);
+  for (size_t begin = 0; begin < cloud.size(); begin += kChunk) {
+    const size_t n = std::min(kChunk, cloud.size() - begin);
+    char* p = buffer.data();
+    for (size_t i = begin; i < begin + n; ++i, p += stride) {
+      std::memcpy(p, cloud.positions[i].data(), 24);  // little-endian host
+      if (colors) std::memcpy(p + 24, cloud.colors_rgb[i].data(), 3);
+    }
+    out.write(buffer.data(), static_cast<std::streamsize>(n * stride));
+  }
+}
+
+void CheckColors(const PointCloud& cloud) {
+  if (cloud.has_colors() && cloud.colors_rgb.size() != cloud.positions.size())
+    throw Error(ErrorKind::kOutput, "",
+                "point cloud has " + std::to_string(cloud.colors_rgb.size()) + " colours for " +
+                    std::to_string(cloud.size()) + " points");
+}
+
+}  // namespace
+
+PointCloud ReadPly(std::istream& in, const std::string& source) {
+  return ReadPlyData(in, source, false).cloud;
+}
+
+PointCloud ReadPly(const fs::path& path) {
+  auto in = OpenBinary(path);
+  return ReadPly(in, path.string());
+}
+
+TriangleMesh ReadPlyMesh(std::istream& in, const std::string& source) {
+  PlyData data = ReadPlyData(in, source, true);
+  return {std::move(data.cloud), std::move(data.triangles)};
+}
+
+TriangleMesh ReadPlyMesh(const fs::path& path) {
+  auto in = OpenBinary(path);
+  return ReadPlyMesh(in, path.string());
+}
+
+PlyHeaderInfo ReadPlyHeader(const fs::path& path) {
+  auto in = OpenBinary(path);
+  const Header h = ParseHeader(in, path.string());
+  const VertexLayout layout = FindVertexLayout(h, path.string());
+  const Element& v = h.elements[h.vertex_element];
+  PlyHeaderInfo info;
+  info.format = h.format_name;
+  info.vertex_count = v.count;
+  info.face_count = h.face_element >= 0 ? h.elements[h.face_element].count : 0;
+  info.has_colors = layout.r >= 0;
+  info.xyz_is_double = v.properties[layout.x].type == Type::kFloat64;
+  return info;
+}
+
+void WritePly(std::ostream& out, const PointCloud& cloud, PlyFormat format) {
+  CheckColors(cloud);
+  if (format == PlyFormat::kBinaryLittleEndian) {
+    WriteHeaderText(out, "binary_little_endian", cloud.size(), cloud.has_colors(), std::nullopt);
+    WriteBinaryVertices(out, cloud);
+    return;
+  }
+  WriteHeaderText(out, "ascii", cloud.size(), cloud.has_colors(), std::nullopt);
+  std::string line;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud.positions[i];
+    line = Shortest(p.x()) + ' ' + Shortest(p.y()) + ' ' + Shortest(p.z());
+    if (cloud.has_colors()) {
+      const auto& c = cloud.colors_rgb[i];
+      line += ' ' + std::to_string(c[0]) + ' ' + std::to_string(c[1]) + ' ' + std::to_string(c[2]);
+    }
+    line += '\n';
+    out << line;
+  }
+}
+
+void WritePly(const fs::path& path, const PointCloud& cloud, PlyFormat format) {
+  WriteFileAtomically(path, [&](std::ostream& out) { WritePly(out, cloud, format); });
+}
+
+void WritePlyMesh(std::ostream& out, const TriangleMesh& mesh) {
+  CheckColors(mesh.vertices);
+  WriteHeaderText(out, "binary_little_endian", mesh.vertices.size(), mesh.vertices.has_colors(),
+                  mesh.triangles.size());
+  WriteBinaryVertices(out, mesh.vertices);
+  std::vector<char> buffer;
+  buffer.reserve(mesh.triangles.size() * 13);
+  for (const auto& t : mesh.triangles) {
+    buffer.push_back(3);
+    const int32_t idx[3] = {t.x(), t.y(), t.z()};
+    const char* b = reinterpret_cast<const char*>(idx);
+    buffer.insert(buffer.end(), b, b + 12);
+  }
+  out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+}
+
+void WritePlyMesh(const fs::path& path, const TriangleMesh& mesh) {
+  WriteFileAtomically(path, [&](std::ostream& out) { WritePlyMesh(out, mesh); });
+}
+
+}  // namespace fungraph::io
