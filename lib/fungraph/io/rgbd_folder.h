@@ -15,10 +15,12 @@
 namespace fungraph::io {
 
 struct RgbdFolderOptions {
-  double depth_metres_per_unit = 0.001;  // 7-Scenes and most Kinect data: millimetres
-  bool orthonormalize_rotations = true;  // 7-Scenes rotation blocks are off by ~2e-4
+  double depth_metres_per_unit = 0.001;         // 7-Scenes and most Kinect data: millimetres
+  bool orthonormalize_rotations = true;         // 7-Scenes rotation blocks are off by ~2e-4
   std::optional<PinholeIntrinsics> intrinsics;  // overrides camera-intrinsics.txt
   double tum_max_time_diff_s = 0.02;
+  // 7-Scenes file names carry frame numbers, not times: timestamp_s = number / frame_rate_hz.
+  double frame_rate_hz = 30.0;
 };
 
 // Detects the layout (7-Scenes or TUM) and opens it. Throws kMissingInput / kBadInput.
