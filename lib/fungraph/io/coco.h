@@ -42,6 +42,7 @@ struct CocoDataset {
   std::vector<CocoAnnotation> annotations;
   std::vector<CocoCategory> categories;
   nlohmann::json info = nlohmann::json::object();
+  nlohmann::json extra = nlohmann::json::object();  // other top-level keys (licenses, ...)
 };
 
 struct CocoResult {
@@ -56,7 +57,9 @@ CocoDataset ReadCoco(const std::filesystem::path& path);
 nlohmann::json CocoToJson(const CocoDataset& d);
 void WriteCoco(const std::filesystem::path& path, const CocoDataset& d);
 
+std::vector<CocoResult> ParseCocoResults(const nlohmann::json& j, const std::string& source);
 std::vector<CocoResult> ReadCocoResults(const std::filesystem::path& path);
+nlohmann::json CocoResultsToJson(const std::vector<CocoResult>& results);
 void WriteCocoResults(const std::filesystem::path& path, const std::vector<CocoResult>& results);
 
 // COCO compressed RLE (the "counts" string of pycocotools' mask.encode), column-major.
