@@ -1,0 +1,257 @@
+#include "fungraph/detect/detections_io.h"
+
+#include <cmath>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <set>
+#include <sstream>
+
+#include "fungraph/core/error.h"
+#include "fungraph/io/coco.h"
+#include "fungraph/io/files.h"
+
+namespace fungraph::detect {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void Bad(const std::string& where, const std::string& what, const json& value,
+                      const std::string& hint = {}) {
+  ThrowBadInput(where, what, value.is_string() ? value.get<std::string>() : value.dump(), hint);
+}
+
+const json& Require(const json& j, const char* key, const std::string& where) {
+  if (!j.contains(key)) Bad(where, std::string("missing key '") + key + "'", j, "");
+  return j.at(key);
+}
+
+double FiniteNumber(const json& v, const std::string& where, const std::string& what) {
+  if (!v.is_number()) Bad(where, what + " must be a number", v);
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) Bad(where, what + " must be finite", v);
+  return d;
+}
+
+int PositiveInt(const json& v, const std::string& where, const std::string& what) {
+  if (!v.is_number_integer() || v.get<int64_t>() <= 0 || v.get<int64_t>() > (1 << 20))
+    Bad(where, what + " must be a positive integer", v);
+  return static_cast<int>(v.get<int64_t>());
+}
+
+Detection DetectionFromJson(const json& d, int width, int height, const std::string& where,
+                            bool decode_masks) {
+  if (!d.is_object()) Bad(where, "a detection must be a JSON object", d);
+  Detection out;
+  const json& kind = Require(d, "kind", where);
+  if (kind == "object")
+    out.kind = DetectionKind::kObject;
+  else if (kind == "element")
+    out.kind = DetectionKind::kElement;
+  else
+    Bad(where, "unknown detection kind", kind, "expected \"object\" or \"element\"");
+
+  const json& label = Require(d, "label", where);
+  if (!label.is_string() || label.get<std::string>().empty())
+    Bad(where, "label must be a non-empty string", label);
+  out.label = label.get<std::string>();
+  if (d.contains("affordance") && !d.at("affordance").is_null()) {
+    const json& a = d.at("affordance");
+    if (!a.is_string()) Bad(where, "affordance must be a string", a);
+    out.affordance = ParseAffordance(a.get<std::string>(), where);
+  } else if (out.kind == DetectionKind::kElement) {
+    out.affordance = FindAffordance(out.label);  // "hook_pull" as label means that affordance
+  }
+
+  out.score = FiniteNumber(Require(d, "score", where), where, "score");
+  if (out.score < 0 || out.score > 1) Bad(where, "score must be in [0, 1]", d.at("score"));
+
+  const json& box = Require(d, "box", where);
+  if (!box.is_array() || box.size() != 4)
+    Bad(where, "box must be [x_min, y_min, x_max, y_max]", box);
+  double b[4];
+  for (int i = 0; i < 4; ++i) b[i] = FiniteNumber(box[i], where, "box coordinate");
+  if (!(b[0] < b[2]) || !(b[1] < b[3]))
+    Bad(where, "box must have x_min < x_max and y_min < y_max", box);
+  // A detector's boxes may overshoot by rounding; anything beyond a hundredth of a pixel is wrong.
+  constexpr double kTolerancePx = 0.01;
+  if (b[0] < -kTolerancePx || b[1] < -kTolerancePx || b[2] > width + kTolerancePx ||
+      b[3] > height + kTolerancePx)
+    Bad(where, "box lies outside the image", box,
+        "expected inside [0, " + std::to_string(width) + "] x [0, " + std::to_string(height) + "]");
+  // File boxes use pixel edges (pixel c covers [c, c + 1), as COCO and ultralytics); in memory
+  // pixel centres sit at integers (docs/conventions.md): shift by -0.5.
+  out.box_px = {std::max(0.0, b[0]) - 0.5, std::max(0.0, b[1]) - 0.5,
+                std::min<double>(width, b[2]) - 0.5, std::min<double>(height, b[3]) - 0.5};
+
+  if (d.contains("mask") && !d.at("mask").is_null()) {
+    const json& m = d.at("mask");
+    if (!m.is_object() || !m.contains("size") || !m.contains("counts") ||
+        !m.at("counts").is_string())
+      Bad(where, "mask must be {\"size\": [h, w], \"counts\": \"<COCO RLE>\"}", m);
+    const json& size = m.at("size");
+    if (!size.is_array() || size.size() != 2 || size[0] != height || size[1] != width)
+      Bad(where, "mask size must be the image size [h, w]", size,
+          "expected [" + std::to_string(height) + ", " + std::to_string(width) + "]");
+    const std::vector<uint8_t> pixels =
+        io::DecodeCocoRle(m.at("counts").get<std::string>(), width, height, where);
+    size_t count = 0;
+    for (uint8_t p : pixels) count += p != 0;
+    if (count == 0)
+      Bad(where, "mask is empty (covers no pixel)", m.at("counts"),
+          "omit \"mask\" for a box-only detection");
+    if (decode_masks) {
+      out.mask = cv::Mat(height, width, CV_8UC1);
+      for (size_t i = 0; i < pixels.size(); ++i) out.mask.data[i] = pixels[i] ? 255 : 0;
+    }
+  }
+
+  if (d.contains("feature") && !d.at("feature").is_null()) {
+    const json& f = d.at("feature");
+    if (!f.is_array()) Bad(where, "feature must be an array of numbers", f);
+    out.feature.reserve(f.size());
+    for (const json& v : f)
+      out.feature.push_back(static_cast<float>(FiniteNumber(v, where, "feature value")));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string DetectionKindName(DetectionKind kind) {
+  return kind == DetectionKind::kObject ? "object" : "element";
+}
+
+FrameDetections FrameFromJson(const json& j, const std::string& where, bool decode_masks) {
+  if (!j.is_object()) Bad(where, "a frame line must be a JSON object", j);
+  FrameDetections out;
+  const json& id = Require(j, "frame_id", where);
+  if (!id.is_string() || id.get<std::string>().empty())
+    Bad(where, "frame_id must be a non-empty string", id);
+  out.frame_id = id.get<std::string>();
+  out.image_width = PositiveInt(Require(j, "image_width", where), where, "image_width");
+  out.image_height = PositiveInt(Require(j, "image_height", where), where, "image_height");
+  const json& dets = Require(j, "detections", where);
+  if (!dets.is_array()) Bad(where, "detections must be an array", dets);
+  out.detections.reserve(dets.size());
+  for (size_t i = 0; i < dets.size(); ++i)
+    out.detections.push_back(DetectionFromJson(
+        dets[i], out.image_width, out.image_height,
+        where + " (frame " + out.frame_id + ", detection " + std::to_string(i) + ")",
+        decode_masks));
+  return out;
+}
+
+json FrameToJson(const FrameDetections& frame, const std::string& where) {
+  json dets = json::array();
+  for (const Detection& d : frame.detections) {
+    json o = {
+        {"kind", DetectionKindName(d.kind)},
+        {"label", d.label},
+        {"score", d.score},
+        {"box",
+         {d.box_px.x_min + 0.5, d.box_px.y_min + 0.5, d.box_px.x_max + 0.5, d.box_px.y_max + 0.5}}};
+    if (d.affordance) o["affordance"] = std::string(AffordanceName(*d.affordance));
+    if (!d.mask.empty()) {
+      if (d.mask.type() != CV_8UC1 || d.mask.cols != frame.image_width ||
+          d.mask.rows != frame.image_height)
+        ThrowBadInput(where, "mask must be CV_8UC1 of the image size for frame " + frame.frame_id,
+                      std::to_string(d.mask.cols) + "x" + std::to_string(d.mask.rows));
+      std::vector<uint8_t> pixels(static_cast<size_t>(d.mask.total()));
+      const cv::Mat m = d.mask.isContinuous() ? d.mask : d.mask.clone();
+      for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = m.data[i] ? 1 : 0;
+      o["mask"] = {{"size", {frame.image_height, frame.image_width}},
+                   {"counts", io::EncodeCocoRle(pixels, frame.image_width, frame.image_height)}};
+    }
+    if (!d.feature.empty()) o["feature"] = d.feature;
+    dets.push_back(std::move(o));
+  }
+  return {{"frame_id", frame.frame_id},
+          {"image_width", frame.image_width},
+          {"image_height", frame.image_height},
+          {"detections", std::move(dets)}};
+}
+
+DetectionsHeader HeaderFromJson(const json& j, const std::string& where) {
+  if (!j.is_object()) Bad(where, "the first line must be the header object", j);
+  if (!j.contains("format") || j.at("format") != kDetectionsFormat)
+    Bad(where, "not a fungraph detections file: header \"format\" must be \"fungraph-detections\"",
+        j.contains("format") ? j.at("format") : json("(none)"));
+  const json& version = Require(j, "version", where);
+  if (!version.is_number_integer() || version.get<int64_t>() != kDetectionsVersion)
+    Bad(where, "unsupported detections format version", version,
+        "this fungraph reads version " + std::to_string(kDetectionsVersion));
+  DetectionsHeader h;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "format" || key == "version") continue;
+    if (key == "producer") {
+      if (!value.is_string()) Bad(where, "producer must be a string", value);
+      h.producer = value.get<std::string>();
+    } else {
+      h.extra[key] = value;
+    }
+  }
+  return h;
+}
+
+json HeaderToJson(const DetectionsHeader& header) {
+  json j = header.extra.is_object() ? header.extra : json::object();
+  j["format"] = kDetectionsFormat;
+  j["version"] = kDetectionsVersion;
+  j["producer"] = header.producer;
+  return j;
+}
+
+DetectionsFile ParseDetections(std::istream& in, const std::string& source) {
+  DetectionsFile out;
+  std::string line;
+  size_t line_no = 0;
+  bool have_header = false;
+  std::set<std::string> seen;
+  size_t feature_dim = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
+    const std::string where = source + ":" + std::to_string(line_no);
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::parse_error& e) {
+      ThrowBadInput(where, "not valid JSON", line.substr(0, 80), e.what());
+    }
+    if (!have_header) {
+      out.header = HeaderFromJson(j, where);
+      have_header = true;
+      continue;
+    }
+    FrameDetections frame = FrameFromJson(j, where);
+    if (!seen.insert(frame.frame_id).second)
+      ThrowBadInput(where, "duplicate frame_id", frame.frame_id);
+    for (const Detection& d : frame.detections) {
+      if (d.feature.empty()) continue;
+      if (feature_dim == 0) feature_dim = d.feature.size();
+      if (d.feature.size() != feature_dim)
+        ThrowBadInput(where, "feature length differs from earlier detections",
+                      std::to_string(d.feature.size()), "expected " + std::to_string(feature_dim));
+    }
+    out.frames.push_back(std::move(frame));
+  }
+  if (!have_header)
+    ThrowBadInput(source, "empty detections file: no header line", "",
+                  "expected {\"format\": \"fungraph-detections\", \"version\": 1}");
+  return out;
+}
+
+DetectionsFile ReadDetectionsFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in || std::filesystem::is_directory(path)) ThrowMissingInput(path);
+  return ParseDetections(in, path.string());
+}
+
+void WriteDetectionsFile(const std::filesystem::path& path, const DetectionsFile& file) {
+  // Serialise first so that a bad mask throws before anything is written.
+  std::string text = HeaderToJson(file.header).dump() + "\n";
+  for (const FrameDetections& f : file.frames) text += FrameToJson(f, path.string()).dump() + "\n";
+  io::WriteTextAtomically(path, text);
+}
+
+}  // namespace fungraph::detect

@@ -1,0 +1,72 @@
+// File side of the oracle: reads the ground truth once (kept apart from the algorithms in
+// oracle.cpp).
+#include <filesystem>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+
+#include "fungraph/core/error.h"
+#include "fungraph/detect/oracle.h"
+#include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/io/synthetic_gt.h"
+
+namespace fungraph::detect {
+namespace fs = std::filesystem;
+
+cv::Mat ReadInstanceImage(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return {};
+  cv::Mat img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (img.empty()) ThrowBadInput(path, "cannot decode the instance-id image");
+  if (img.type() != CV_16UC1)
+    ThrowBadInput(path, "instance-id image must be a 16-bit single-channel PNG",
+                  "type " + std::to_string(img.type()));
+  return img;
+}
+
+OracleGroundTruth LoadOracleGroundTruth(const fs::path& visit_dir, const std::string& video_id) {
+  if (visit_dir.empty())
+    ThrowConfig("--detector oracle", "the oracle detector needs a SceneFun3D-layout scene",
+                "(no --scene)", "use --detector file or dnn for plain RGB-D folders");
+  const io::SceneFun3DScene scene(visit_dir);
+  OracleGroundTruth gt;
+  gt.source = visit_dir.string();
+  gt.visit_dir = visit_dir;
+  gt.video_id = video_id;
+  gt.scan_points_world = scene.ReadLaserScan().positions;
+  if (fs::exists(scene.annotations_path()))
+    gt.annotations = scene.ReadAnnotations(gt.scan_points_world.size());
+  gt.element_instance_ids.assign(gt.annotations.annotations.size(), 0);
+
+  if (io::HasSyntheticGroundTruth(visit_dir)) {
+    const io::SyntheticGroundTruth sgt = io::ReadSyntheticGroundTruth(visit_dir);
+    // Instance ids: 1 + position in "objects first, then elements" order (io/synthetic_gt.h).
+    for (size_t i = 0; i < sgt.objects.size(); ++i) {
+      const auto& o = sgt.objects[i];
+      for (uint32_t idx : o.scan_indices)
+        if (idx >= gt.scan_points_world.size())
+          ThrowBadInput(
+              io::SyntheticGroundTruthPath(visit_dir),
+              "object " + o.object_id + " indexes a vertex beyond the scan", std::to_string(idx),
+              "the scan has " + std::to_string(gt.scan_points_world.size()) + " vertices");
+      gt.scan_objects.push_back({o.label, o.scan_indices, static_cast<uint16_t>(1 + i)});
+    }
+    std::map<std::string, size_t> annotation_idx;
+    for (size_t i = 0; i < gt.annotations.annotations.size(); ++i)
+      annotation_idx[gt.annotations.annotations[i].annot_id] = i;
+    for (size_t e = 0; e < sgt.elements.size(); ++e) {
+      const auto it = annotation_idx.find(sgt.elements[e].annot_id);
+      if (it != annotation_idx.end())
+        gt.element_instance_ids[it->second] = static_cast<uint16_t>(1 + sgt.objects.size() + e);
+    }
+    const fs::path instances_dir = visit_dir / "synthetic_gt" / video_id / "instances";
+    std::error_code ec;
+    gt.has_instance_images = !video_id.empty() && fs::is_directory(instances_dir, ec);
+  } else if (!video_id.empty()) {
+    const fs::path boxes = visit_dir / video_id / (video_id + "_3dod_annotation.json");
+    std::error_code ec;
+    if (fs::exists(boxes, ec)) gt.box_objects = scene.ReadObjectBoxes(video_id);
+  }
+  return gt;
+}
+
+}  // namespace fungraph::detect
