@@ -9,6 +9,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# ccache shares objects between build folders and rebuilds; optional.
+find_program(FUNGRAPH_CCACHE ccache)
+if(FUNGRAPH_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${FUNGRAPH_CCACHE})
+endif()
+
 option(FUNGRAPH_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(FUNGRAPH_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(FUNGRAPH_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
