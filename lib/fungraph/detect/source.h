@@ -5,7 +5,9 @@
 //   oracle - ground truth projected into the frame, with a seeded noise model (detect/oracle.h)
 //   dnn    - a Darknet or ONNX YOLO-family model through OpenCV DNN (detect/dnn_detector.h)
 // The builder creates one source per video with MakeDetectionSource(), calls CheckFrames() once
-// with the frame ids it will visit, then Detect() per frame, possibly from several threads.
+// with the sequence's frame ids, then Detect() per frame, possibly from several threads. Masks a
+// source leaves empty can be made with detect::FillMissingMasks (box_segmenter.h); similarity of
+// detections without features is detect::SemanticSimilarity (similarity.h).
 
 #include <cstddef>
 #include <filesystem>
@@ -31,9 +33,10 @@ class DetectionSource {
   // lies inside the image and every mask (if any) is CV_8UC1 of the image size and non-empty.
   // Throws fungraph::Error (kBadInput) naming the file and value for bad input.
   virtual FrameDetections Detect(const Frame& frame, size_t frame_idx) const = 0;
-  // Called once before the loop with every frame id the builder will visit. The file source throws
-  // kBadInput when its file holds frames that are not in this list (detections for unknown
-  // frames, usually a file written for another video or stream). Default: no check.
+  // Called once before the loop with the ids of EVERY frame of the sequence (not only those a
+  // --frame-stride visits). The file source throws kBadInput when its file holds frames that are
+  // not in this list (detections for unknown frames, usually a file written for another video or
+  // stream). Default: no check.
   virtual void CheckFrames(const std::vector<std::string>& frame_ids) const { (void)frame_ids; }
   // False when Detect() reads neither frame.rgb nor frame.depth_m (the file source), so callers
   // may skip decoding images they do not otherwise need.
