@@ -1,0 +1,150 @@
+// fungraph-build after detection on a realistic synthetic sequence: hires frames (1920x1440 by
+// default, FUNGRAPH_BENCH_SIZE=WxH to change), noise-free oracle detections precomputed, so the
+// timed part is exactly what follows detection (filters, association, lifting, merging, final
+// filters, labels, edges). Baseline in the same run: the same lifting with Open3D's DBSCAN and
+// voxel grid instead of fungraph's own grid implementations.
+//
+//   bench_build --benchmark_counters_tabular=true
+// Environment: FUNGRAPH_BENCH_FRAMES (default 40), FUNGRAPH_BENCH_SIZE (default 1920x1440).
+#include <benchmark/benchmark.h>
+#include <open3d/geometry/PointCloud.h>
+#include <tbb/parallel_for.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include "fungraph/detect/oracle.h"
+#include "fungraph/graph/build_io.h"
+#include "fungraph/graph/builder.h"
+#include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/synth/generate.h"
+
+namespace {
+
+using namespace fungraph;
+namespace fs = std::filesystem;
+
+struct Data {
+  fs::path root;
+  std::vector<Frame> frames;
+  std::vector<FrameDetections> detections;
+  graph::BuilderOptions options;
+  graph::BoxSegmenter segmenter = graph::DepthBoxSegmenter({});
+  ~Data() {
+    std::error_code ec;
+    fs::remove_all(root, ec);
+  }
+};
+
+const Data& GetData() {
+  static std::unique_ptr<Data> data = [] {
+    auto d = std::make_unique<Data>();
+    d->root = fs::temp_directory_path() / ("fungraph_bench_build_" + std::to_string(::getpid()));
+    synth::SynthOptions o;
+    o.preset = "tiny";
+    o.frames =
+        std::getenv("FUNGRAPH_BENCH_FRAMES") ? std::atoi(std::getenv("FUNGRAPH_BENCH_FRAMES")) : 40;
+    o.size = std::getenv("FUNGRAPH_BENCH_SIZE") ? std::getenv("FUNGRAPH_BENCH_SIZE") : "1920x1440";
+    o.lowres = false;
+    o.scan_spacing_m = 0.01;
+    const fs::path visit = synth::GenerateScene(o, d->root);
+    const io::SceneFun3DScene scene(visit);
+    const std::string video = scene.video_ids().at(0);
+    const auto sequence = scene.OpenVideo(video);
+    const detect::OracleDetector oracle(detect::LoadOracleGroundTruth(visit, video), {},
+                                        dataset::ProjectionOptions{});
+    d->frames.resize(sequence->size());
+    d->detections.resize(sequence->size());
+    tbb::parallel_for(size_t{0}, sequence->size(), [&](size_t i) {
+      d->frames[i] = sequence->Load(i);
+      d->detections[i] = oracle.Detect(d->frames[i], i);
+    });
+    return d;
+  }();
+  return *data;
+}
+
+// Everything after detection, frames in parallel chunks as BuildSceneGraph does.
+void BM_BuildAfterDetection(benchmark::State& state) {
+  const Data& d = GetData();
+  size_t nodes = 0;
+  for (auto _ : state) {
+    graph::SceneGraphBuilder builder(d.options);
+    const size_t chunk = 8;
+    for (size_t begin = 0; begin < d.frames.size(); begin += chunk) {
+      const size_t end = std::min(d.frames.size(), begin + chunk);
+      std::vector<graph::FrameSegments> segs(end - begin);
+      tbb::parallel_for(begin, end, [&](size_t i) {
+        segs[i - begin] = graph::ProcessFrame(d.frames[i], d.detections[i], d.options, d.segmenter);
+      });
+      for (const auto& s : segs) builder.AddFrame(s);
+    }
+    const SceneGraph g = builder.Finish("bench");
+    nodes = g.nodes().size();
+    benchmark::DoNotOptimize(nodes);
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(d.frames.size()) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["nodes"] = static_cast<double>(nodes);
+}
+
+// Lifting of one frame's detections, fungraph's grid DBSCAN + voxel grid.
+void BM_LiftFrames_Fungraph(benchmark::State& state) {
+  const Data& d = GetData();
+  for (auto _ : state)
+    for (size_t i = 0; i < d.frames.size(); ++i)
+      benchmark::DoNotOptimize(
+          graph::ProcessFrame(d.frames[i], d.detections[i], d.options, d.segmenter));
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(d.frames.size()) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+// Baseline: the same back-projection, then Open3D's VoxelDownSample + ClusterDBSCAN (largest
+// cluster), single frame at a time.
+void BM_LiftFrames_Open3dBaseline(benchmark::State& state) {
+  const Data& d = GetData();
+  const graph::LiftingOptions& lo = d.options.lifting;
+  for (auto _ : state) {
+    for (size_t i = 0; i < d.frames.size(); ++i) {
+      const auto filtered =
+          graph::FilterDetections(d.detections[i].detections, d.frames[i].info.intrinsics.width,
+                                  d.frames[i].info.intrinsics.height, d.options.filter);
+      for (const Detection& det : filtered.kept) {
+        // The same mask (box-limited masks differ little for the oracle) and back-projection.
+        cv::Mat mask = det.mask.empty() ? d.segmenter(det, d.frames[i].depth_m,
+                                                      d.frames[i].info.intrinsics.width,
+                                                      d.frames[i].info.intrinsics.height)
+                                        : det.mask;
+        if (mask.empty()) continue;
+        const bool obj = det.kind == DetectionKind::kObject;
+        auto pts = DepthToWorldPoints(d.frames[i].depth_m, d.frames[i].info.intrinsics,
+                                      d.frames[i].info.world_from_cam, mask,
+                                      obj ? lo.object_pixel_stride : lo.element_pixel_stride);
+        open3d::geometry::PointCloud cloud(pts);
+        std::shared_ptr<open3d::geometry::PointCloud> down;
+        const open3d::geometry::PointCloud* c = &cloud;
+        if (obj && lo.object_voxel_m > 0) {
+          down = cloud.VoxelDownSample(lo.object_voxel_m);
+          c = down.get();
+        }
+        const auto labels = c->ClusterDBSCAN(obj ? lo.object_dbscan_eps_m : lo.element_dbscan_eps_m,
+                                             static_cast<size_t>(lo.dbscan_min_points));
+        benchmark::DoNotOptimize(labels.data());
+      }
+    }
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(d.frames.size()) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+BENCHMARK(BM_BuildAfterDetection)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_LiftFrames_Fungraph)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_LiftFrames_Open3dBaseline)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,585 @@
+#include "fungraph/graph/builder.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+
+#include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/core/progress.h"
+#include "fungraph/detect/similarity.h"
+#include "fungraph/graph/merge.h"
+
+namespace fungraph::graph {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Per frame
+
+FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
+                           const BuilderOptions& options, const BoxSegmenter& segmenter) {
+  FrameSegments out;
+  out.frame_id = frame.info.frame_id;
+  if (detections.frame_id != frame.info.frame_id)
+    ThrowBadInput(detections.frame_id, "detections belong to another frame", detections.frame_id,
+                  "expected frame '" + frame.info.frame_id + "'");
+  const int w = frame.info.intrinsics.width, h = frame.info.intrinsics.height;
+  FilteredDetections filtered = FilterDetections(detections.detections, w, h, options.filter);
+  out.filter = filtered.counts;
+  std::vector<Detection>& kept = filtered.kept;
+  for (Detection& d : kept)
+    if (d.kind == DetectionKind::kElement && !d.affordance) d.affordance = FindAffordance(d.label);
+  const std::vector<int> parent = AssociateElements(kept, options.association);
+  // Lift, remembering where each detection's segment landed.
+  std::vector<int> segment_of(kept.size(), -1);
+  for (size_t i = 0; i < kept.size(); ++i) {
+    LiftResult r = LiftDetection(kept[i], frame.depth_m, frame.info.intrinsics,
+                                 frame.info.world_from_cam, options.lifting, segmenter);
+    if (r.outcome != LiftOutcome::kOk) {
+      ++out.lift_failures[LiftOutcomeName(r.outcome)];
+      continue;
+    }
+    segment_of[i] = static_cast<int>(out.segments.size());
+    out.segments.push_back(std::move(r.segment));
+  }
+  for (size_t i = 0; i < kept.size(); ++i) {
+    if (kept[i].kind != DetectionKind::kElement || segment_of[i] < 0) continue;
+    // An element whose object did not lift becomes an orphan of this frame.
+    const int p = parent[i] >= 0 ? segment_of[static_cast<size_t>(parent[i])] : -1;
+    out.segments[static_cast<size_t>(segment_of[i])].parent_idx = p;
+    (p >= 0 ? out.elements_associated : out.elements_orphan)++;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Nodes
+
+struct SceneGraphBuilder::Node {
+  bool alive = true;
+  bool is_object = true;
+  int parent = -1;  // elements: node index of the parent object, -1 = orphan
+  Points points;
+  Eigen::AlignedBox3d bbox;
+  std::vector<float> feature;
+  std::map<std::string, int> votes;  // objects: class labels; elements: affordance names
+  int num_detections = 0;
+  double score_sum = 0;
+  mutable std::unique_ptr<PointGrid> grid;
+  double grid_cell = 0;
+
+  void Touch() {
+    grid.reset();
+    bbox = Bounds(points);
+  }
+  const PointGrid& Grid(double cell) const {
+    if (!grid || grid_cell != cell) {
+      grid = std::make_unique<PointGrid>(points, cell);
+      const_cast<Node*>(this)->grid_cell = cell;
+    }
+    return *grid;
+  }
+  MergeView View(double cell) const {
+    return {&points, &Grid(cell), bbox, feature, MajorityLabel(votes)};
+  }
+};
+
+SceneGraphBuilder::SceneGraphBuilder(BuilderOptions options) : options_(std::move(options)) {}
+SceneGraphBuilder::~SceneGraphBuilder() = default;
+
+size_t SceneGraphBuilder::num_live_nodes() const {
+  return static_cast<size_t>(
+      std::count_if(nodes_.begin(), nodes_.end(), [](const auto& n) { return n->alive; }));
+}
+
+static std::string VoteKey(const Segment& s) {
+  if (s.kind == DetectionKind::kElement && s.affordance)
+    return std::string(AffordanceName(*s.affordance));
+  return s.label;
+}
+
+SceneGraphBuilder::Node& SceneGraphBuilder::NewNode(const Segment& s, const std::string&) {
+  auto n = std::make_unique<Node>();
+  n->is_object = s.kind == DetectionKind::kObject;
+  n->points = s.points_m;
+  n->feature = s.feature;
+  n->votes[VoteKey(s)] = 1;
+  n->num_detections = 1;
+  n->score_sum = s.score;
+  n->Touch();
+  nodes_.push_back(std::move(n));
+  return *nodes_.back();
+}
+
+void SceneGraphBuilder::MergeSegmentInto(Node& n, const Segment& s) {
+  UpdateRunningMean(n.feature, n.num_detections, s.feature);
+  ++n.votes[VoteKey(s)];
+  ++n.num_detections;
+  n.score_sum += s.score;
+  if (n.is_object) {
+    // Downsampling by construction: only points of new voxel-sized space are added.
+    const double r = options_.lifting.object_voxel_m;
+    if (r > 0 && r <= options_.object_merge.overlap_radius_m)
+      AppendNonRedundant(n.points, n.Grid(options_.object_merge.overlap_radius_m), s.points_m, r);
+    else
+      AppendNonRedundant(n.points, s.points_m, r);
+  } else {
+    const double r = options_.element_merge.redundant_radius_m;
+    if (r > 0 && r <= options_.element_merge.overlap_radius_m)
+      AppendNonRedundant(n.points, n.Grid(options_.element_merge.overlap_radius_m), s.points_m, r);
+    else
+      AppendNonRedundant(n.points, s.points_m, r);
+  }
+  n.Touch();
+}
+
+void SceneGraphBuilder::MergeNodeInto(Node& into, Node& from) {
+  // Feature: mean weighted by the number of merged segments.
+  if (!from.feature.empty()) {
+    if (into.feature.empty()) {
+      into.feature = from.feature;
+    } else if (into.feature.size() == from.feature.size()) {
+      const double a = into.num_detections, b = from.num_detections;
+      for (size_t i = 0; i < into.feature.size(); ++i)
+        into.feature[i] =
+            static_cast<float>((into.feature[i] * a + from.feature[i] * b) / std::max(1.0, a + b));
+    }
+  }
+  for (const auto& [label, count] : from.votes) into.votes[label] += count;
+  into.num_detections += from.num_detections;
+  into.score_sum += from.score_sum;
+  const double r =
+      into.is_object ? options_.lifting.object_voxel_m : options_.element_merge.redundant_radius_m;
+  AppendNonRedundant(into.points, from.points, r);
+  into.Touch();
+  if (into.parent < 0) into.parent = from.parent;
+  from.alive = false;
+  from.points.clear();
+  from.points.shrink_to_fit();
+  from.Touch();
+}
+
+int SceneGraphBuilder::AddObjectSegment(const Segment& s) {
+  ++counts_.segments_objects;
+  const double r = options_.object_merge.overlap_radius_m;
+  const PointGrid grid(s.points_m, r);
+  const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, s.label};
+  std::vector<MergeView> candidates;
+  std::vector<int> index;
+  const Eigen::AlignedBox3d& box = view.bbox_m;
+  for (size_t i = 0; i < nodes_.size(); ++i) {
+    const Node& n = *nodes_[i];
+    if (!n.alive || !n.is_object) continue;
+    // Cheap rejections before the node's grid is (re)built.
+    Eigen::AlignedBox3d grown = n.bbox;
+    grown.min().array() -= r;
+    grown.max().array() += r;
+    if (!grown.intersects(box)) continue;
+    if (detect::SemanticSimilarity(n.feature, MajorityLabel(n.votes), s.feature, s.label) <
+        options_.object_merge.min_semantic_similarity)
+      continue;
+    candidates.push_back(n.View(r));
+    index.push_back(static_cast<int>(i));
+  }
+  const ObjectMergeDecision d = DecideObjectMerge(view, candidates, options_.object_merge);
+  if (d.candidate_idx < 0) {
+    ++counts_.object_new;
+    NewNode(s, "");
+    return static_cast<int>(nodes_.size() - 1);
+  }
+  ++counts_.object_merged;
+  const int target = index[static_cast<size_t>(d.candidate_idx)];
+  MergeSegmentInto(*nodes_[static_cast<size_t>(target)], s);
+  return target;
+}
+
+void SceneGraphBuilder::AddElementSegment(const Segment& s, int parent_node) {
+  ++counts_.segments_elements;
+  const double r = options_.element_merge.overlap_radius_m;
+  const PointGrid grid(s.points_m, r);
+  const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, VoteKey(s)};
+  std::vector<MergeView> candidates;
+  std::vector<int> index;
+  for (size_t i = 0; i < nodes_.size(); ++i) {
+    const Node& n = *nodes_[i];
+    if (!n.alive || n.is_object) continue;
+    // With a parent: only that object's elements (paper). An orphan segment may join any element
+    // node, so an element seen once without its object does not become a duplicate.
+    if (parent_node >= 0 && n.parent != parent_node) continue;
+    Eigen::AlignedBox3d grown = n.bbox;
+    grown.min().array() -= r;
+    grown.max().array() += r;
+    if (!grown.intersects(view.bbox_m)) continue;
+    candidates.push_back(n.View(r));
+    index.push_back(static_cast<int>(i));
+  }
+  const std::vector<int> targets = DecideElementMerge(view, candidates, options_.element_merge);
+  if (targets.empty()) {
+    ++counts_.element_new;
+    Node& n = NewNode(s, "");
+    n.parent = parent_node;
+    return;
+  }
+  ++counts_.element_merged;
+  counts_.element_merge_targets += targets.size();
+  for (int t : targets)
+    MergeSegmentInto(*nodes_[static_cast<size_t>(index[static_cast<size_t>(t)])], s);
+}
+
+void SceneGraphBuilder::AddFrame(const FrameSegments& frame) {
+  std::vector<int> node_of(frame.segments.size(), -1);
+  for (size_t i = 0; i < frame.segments.size(); ++i)
+    if (frame.segments[i].kind == DetectionKind::kObject)
+      node_of[i] = AddObjectSegment(frame.segments[i]);
+  for (size_t i = 0; i < frame.segments.size(); ++i) {
+    const Segment& s = frame.segments[i];
+    if (s.kind != DetectionKind::kElement) continue;
+    AddElementSegment(s, s.parent_idx >= 0 ? node_of[static_cast<size_t>(s.parent_idx)] : -1);
+  }
+  if (options_.object_merge.batch_merge_interval_frames > 0 &&
+      ++frames_since_batch_ >=
+          static_cast<size_t>(options_.object_merge.batch_merge_interval_frames)) {
+    BatchMerge();
+    frames_since_batch_ = 0;
+  }
+}
+
+void SceneGraphBuilder::BatchMerge() {
+  const auto t0 = Clock::now();
+  // Objects first.
+  {
+    const double r = options_.object_merge.overlap_radius_m;
+    std::vector<int> index;
+    std::vector<MergeView> views;
+    for (size_t i = 0; i < nodes_.size(); ++i)
+      if (nodes_[i]->alive && nodes_[i]->is_object) {
+        index.push_back(static_cast<int>(i));
+        views.push_back(nodes_[i]->View(r));
+      }
+    const auto groups = DecideObjectBatchMerge(views, options_.object_merge);
+    for (const auto& g : groups) {
+      Node& into = *nodes_[static_cast<size_t>(index[static_cast<size_t>(g[0])])];
+      for (size_t k = 1; k < g.size(); ++k) {
+        const int from_idx = index[static_cast<size_t>(g[k])];
+        MergeNodeInto(into, *nodes_[static_cast<size_t>(from_idx)]);
+        ++counts_.batch_object_merges;
+        for (auto& n : nodes_)  // the merged object's elements move to the survivor
+          if (n->alive && !n->is_object && n->parent == from_idx)
+            n->parent = index[static_cast<size_t>(g[0])];
+      }
+      // Denoise the merged cloud (paper: after each merge) with the object DBSCAN.
+      Points denoised = LargestCluster(into.points, options_.lifting.object_dbscan_eps_m,
+                                       static_cast<size_t>(options_.lifting.dbscan_min_points));
+      if (!denoised.empty()) into.points = std::move(denoised);
+      into.Touch();
+    }
+  }
+  // Then elements: same parent, or one side an orphan.
+  {
+    const double r = options_.element_merge.overlap_radius_m;
+    std::vector<int> index;
+    std::vector<MergeView> views;
+    for (size_t i = 0; i < nodes_.size(); ++i)
+      if (nodes_[i]->alive && !nodes_[i]->is_object) {
+        index.push_back(static_cast<int>(i));
+        views.push_back(nodes_[i]->View(r));
+      }
+    // Pairs with two different parents never merge: blank their views' points for that pair by
+    // deciding per parent group (orphans join every group).
+    std::map<int, std::vector<size_t>> by_parent;
+    for (size_t k = 0; k < index.size(); ++k)
+      by_parent[nodes_[static_cast<size_t>(index[k])]->parent].push_back(k);
+    const std::vector<size_t> orphans = by_parent.count(-1) ? by_parent[-1] : std::vector<size_t>{};
+    for (auto& [parent, members] : by_parent) {
+      std::vector<size_t> group_members = members;
+      if (parent >= 0) {
+        group_members.insert(group_members.end(), orphans.begin(), orphans.end());
+        std::sort(group_members.begin(), group_members.end());
+      }
+      std::vector<MergeView> group_views;
+      for (size_t k : group_members) {
+        const Node& n = *nodes_[static_cast<size_t>(index[k])];
+        group_views.push_back(n.alive ? n.View(r) : MergeView{});
+      }
+      for (const auto& g : DecideElementBatchMerge(group_views, options_.element_merge)) {
+        // The survivor is the member with a parent when there is one (lowest index otherwise).
+        size_t survivor = group_members[static_cast<size_t>(g[0])];
+        for (int m : g)
+          if (nodes_[static_cast<size_t>(index[group_members[static_cast<size_t>(m)]])]->parent >=
+              0) {
+            survivor = group_members[static_cast<size_t>(m)];
+            break;
+          }
+        Node& into = *nodes_[static_cast<size_t>(index[survivor])];
+        for (int m : g) {
+          const size_t k = group_members[static_cast<size_t>(m)];
+          Node& from = *nodes_[static_cast<size_t>(index[k])];
+          if (k == survivor || !from.alive) continue;
+          MergeNodeInto(into, from);
+          ++counts_.batch_element_merges;
+        }
+      }
+    }
+  }
+  counts_.batch_merge_seconds += Seconds(t0, Clock::now());
+}
+
+SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementNamer* namer,
+                                     const RelationProposer* relations) {
+  BatchMerge();
+  for (const auto& n : nodes_)
+    if (n->alive) (n->is_object ? counts_.objects_before_filter : counts_.elements_before_filter)++;
+  // theta_num: drop rarely seen nodes; elements of a dropped object become orphans.
+  const int min_det = options_.node_filter.min_detections;
+  for (size_t i = 0; i < nodes_.size(); ++i) {
+    Node& n = *nodes_[i];
+    if (!n.alive || !n.is_object || n.num_detections >= min_det) continue;
+    n.alive = false;
+    for (auto& e : nodes_)
+      if (e->parent == static_cast<int>(i)) e->parent = -1;
+  }
+  for (auto& n : nodes_)
+    if (n->alive && !n->is_object && n->num_detections < min_det) n->alive = false;
+  for (const auto& n : nodes_)
+    if (n->alive)
+      (n->is_object ? counts_.objects_after_min_detections
+                    : counts_.elements_after_min_detections)++;
+  // Radius then statistical outlier removal on element nodes.
+  const NodeFilterOptions& nf = options_.node_filter;
+  for (auto& n : nodes_) {
+    if (!n->alive || n->is_object) continue;
+    counts_.element_points_before_outlier_removal += n->points.size();
+    if (nf.radius_outlier_min_neighbors > 0)
+      n->points = RemoveRadiusOutliers(n->points, nf.radius_outlier_radius_m,
+                                       static_cast<size_t>(nf.radius_outlier_min_neighbors));
+    if (nf.statistical_outlier_neighbors > 0)
+      n->points = RemoveStatisticalOutliers(n->points,
+                                            static_cast<size_t>(nf.statistical_outlier_neighbors),
+                                            nf.statistical_outlier_std_ratio);
+    counts_.element_points_after_outlier_removal += n->points.size();
+    if (n->points.empty()) {
+      n->alive = false;
+      ++counts_.elements_emptied_by_outlier_removal;
+    }
+    n->Touch();
+  }
+  // Build the graph: objects O1.. then elements F1.. in creation order.
+  SceneGraph graph;
+  graph.scene_id = scene_id;
+  std::map<int, std::string> id_of;
+  int next_object = 1, next_element = 1;
+  for (int pass = 0; pass < 2; ++pass)
+    for (size_t i = 0; i < nodes_.size(); ++i) {
+      Node& n = *nodes_[i];
+      if (!n.alive || n.is_object != (pass == 0)) continue;
+      GraphNode g;
+      g.id =
+          n.is_object ? "O" + std::to_string(next_object++) : "F" + std::to_string(next_element++);
+      id_of[static_cast<int>(i)] = g.id;
+      g.kind = n.is_object ? NodeKind::kObject : NodeKind::kElement;
+      g.label = MajorityLabel(n.votes);
+      if (!n.is_object) {
+        g.affordance = FindAffordance(g.label);
+        if (n.parent >= 0 && id_of.count(n.parent)) g.parent_id = id_of[n.parent];
+      }
+      g.center_m = Mean(n.points);
+      g.bbox_m = Bounds(n.points);
+      g.num_detections = n.num_detections;
+      g.confidence = n.num_detections > 0 ? n.score_sum / n.num_detections : 0.0;
+      g.points_m = std::move(n.points);
+      g.feature = std::move(n.feature);
+      g.label_votes = n.votes;
+      graph.AddNode(std::move(g));
+    }
+  // Contextual element names.
+  const RuleElementNamer rules(options_.relations.up_axis);
+  const auto names = (namer ? namer : &rules)->Name(graph);
+  for (auto& g : graph.mutable_nodes())
+    if (g.kind == NodeKind::kElement && names.count(g.id)) g.label = names.at(g.id);
+  // Edges.
+  for (auto& e : HasPartEdges(graph)) graph.AddEdge(std::move(e));
+  for (auto& e : GeometricRelations(graph, options_.relations)) graph.AddEdge(std::move(e));
+  if (relations && options_.relations.use_vlm)
+    for (auto& e : relations->Propose(graph)) graph.AddEdge(std::move(e));
+  for (const auto& g : graph.nodes()) {
+    if (g.kind == NodeKind::kObject)
+      ++counts_.objects_final;
+    else {
+      ++counts_.elements_final;
+      if (g.parent_id.empty()) ++counts_.orphan_elements_final;
+    }
+  }
+  for (const auto& e : graph.edges())
+    (e.relation == "has_part" ? counts_.has_part_edges : counts_.spatial_edges)++;
+  nodes_.clear();
+  return graph;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Whole sequence
+
+BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::DetectionSource& source,
+                            const BuilderOptions& options, const BuildSettings& settings) {
+  const auto t_start = Clock::now();
+  if (settings.frame_stride < 1)
+    throw Error(ErrorKind::kUsage, {}, "--frame-stride must be >= 1",
+                std::to_string(settings.frame_stride));
+  BuildResult result;
+  BuildReport& report = result.report;
+  report.scene_id = settings.scene_id;
+  report.sequence = sequence.name();
+  report.source = source.name();
+  report.frames_in_sequence = sequence.size();
+  report.skipped = sequence.skipped();
+  report.threads = static_cast<int>(std::min<size_t>(
+      static_cast<size_t>(tbb::this_task_arena::max_concurrency()),
+      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
+  std::vector<size_t> frame_idx;
+  for (size_t i = 0; i < sequence.size(); i += static_cast<size_t>(settings.frame_stride)) {
+    if (settings.max_frames > 0 && frame_idx.size() >= settings.max_frames) break;
+    frame_idx.push_back(i);
+  }
+  report.frames_selected = frame_idx.size();
+  std::vector<std::string> ids;
+  for (size_t i : frame_idx) ids.push_back(sequence.info(i).frame_id);
+  source.CheckFrames(ids);
+
+  SceneGraphBuilder builder(options);
+  Progress progress("frames", frame_idx.size());
+  const size_t chunk = std::max<size_t>(1, settings.chunk_frames);
+  std::atomic<int64_t> load_ns{0}, detect_ns{0}, lift_ns{0};
+  auto ns = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
+  };
+  for (size_t begin = 0; begin < frame_idx.size(); begin += chunk) {
+    const size_t end = std::min(frame_idx.size(), begin + chunk);
+    std::vector<std::optional<FrameSegments>> results(end - begin);
+    std::vector<std::optional<SkippedFrame>> failed(end - begin);
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(begin, end, 1), [&](const tbb::blocked_range<size_t>& range) {
+          for (size_t k = range.begin(); k != range.end(); ++k) {
+            const size_t idx = frame_idx[k];
+            const auto t0 = Clock::now();
+            Frame frame;
+            try {
+              frame = sequence.Load(idx);
+            } catch (const Error& e) {
+              const FrameInfo& info = sequence.info(idx);
+              failed[k - begin] = SkippedFrame{info.frame_id, info.rgb_path,
+                                               std::string("unreadable: ") + e.what()};
+              progress.Advance();
+              continue;
+            }
+            const auto t1 = Clock::now();
+            const FrameDetections dets = source.Detect(frame, idx);
+            const auto t2 = Clock::now();
+            results[k - begin] = ProcessFrame(frame, dets, options, settings.segmenter);
+            const auto t3 = Clock::now();
+            load_ns += ns(t0, t1);
+            detect_ns += ns(t1, t2);
+            lift_ns += ns(t2, t3);
+            progress.Advance();
+          }
+        });
+    const auto t_merge = Clock::now();
+    for (size_t k = 0; k < results.size(); ++k) {
+      if (failed[k]) {
+        LogWarn("skipping frame " + failed[k]->frame_id + ": " + failed[k]->reason);
+        report.skipped.push_back(*failed[k]);
+        continue;
+      }
+      const FrameSegments& f = *results[k];
+      report.detections += f.filter;
+      report.elements_associated += f.elements_associated;
+      report.elements_orphan += f.elements_orphan;
+      for (const auto& [why, n] : f.lift_failures) report.lift_failures[why] += n;
+      builder.AddFrame(f);
+      ++report.frames_used;
+    }
+    report.seconds.merge += Seconds(t_merge, Clock::now());
+  }
+  const auto t_finish = Clock::now();
+  result.graph = builder.Finish(settings.scene_id, settings.namer, settings.relations);
+  report.seconds.finish = Seconds(t_finish, Clock::now());
+  report.seconds.load = static_cast<double>(load_ns.load()) * 1e-9;
+  report.seconds.detect = static_cast<double>(detect_ns.load()) * 1e-9;
+  report.seconds.filter_lift = static_cast<double>(lift_ns.load()) * 1e-9;
+  report.counts = builder.counts();
+  report.wall_seconds = Seconds(t_start, Clock::now());
+  return result;
+}
+
+nlohmann::json BuildReport::ToJson() const {
+  nlohmann::json skipped_json = nlohmann::json::array();
+  for (const auto& s : skipped)
+    skipped_json.push_back({{"frame_id", s.frame_id}, {"path", s.path}, {"reason", s.reason}});
+  const auto& c = counts;
+  return {
+      {"format", "fungraph-build-report"},
+      {"version", 1},
+      {"scene_id", scene_id},
+      {"sequence", sequence},
+      {"detector", source},
+      {"threads", threads},
+      {"frames",
+       {{"in_sequence", frames_in_sequence},
+        {"selected", frames_selected},
+        {"used", frames_used},
+        {"skipped", skipped.size()},
+        {"skipped_list", skipped_json}}},
+      {"detections",
+       {{"in", detections.in},
+        {"outside_image", detections.outside_image},
+        {"low_confidence", detections.low_confidence},
+        {"too_large", detections.too_large},
+        {"kept", detections.kept},
+        {"elements_associated", elements_associated},
+        {"elements_orphan", elements_orphan},
+        {"lift_failures", lift_failures}}},
+      {"segments", {{"objects", c.segments_objects}, {"elements", c.segments_elements}}},
+      {"merging",
+       {{"object_new_nodes", c.object_new},
+        {"object_merged", c.object_merged},
+        {"element_new_nodes", c.element_new},
+        {"element_merged", c.element_merged},
+        {"element_merge_targets", c.element_merge_targets},
+        {"batch_object_merges", c.batch_object_merges},
+        {"batch_element_merges", c.batch_element_merges}}},
+      {"nodes",
+       {{"objects_before_filter", c.objects_before_filter},
+        {"elements_before_filter", c.elements_before_filter},
+        {"objects_after_min_detections", c.objects_after_min_detections},
+        {"elements_after_min_detections", c.elements_after_min_detections},
+        {"elements_emptied_by_outlier_removal", c.elements_emptied_by_outlier_removal},
+        {"element_points_before_outlier_removal", c.element_points_before_outlier_removal},
+        {"element_points_after_outlier_removal", c.element_points_after_outlier_removal},
+        {"objects", c.objects_final},
+        {"elements", c.elements_final},
+        {"orphan_elements", c.orphan_elements_final}}},
+      {"edges", {{"has_part", c.has_part_edges}, {"spatial", c.spatial_edges}}},
+      {"seconds",
+       {{"load_cpu", seconds.load},
+        {"detect_cpu", seconds.detect},
+        {"filter_lift_cpu", seconds.filter_lift},
+        {"merge", seconds.merge},
+        {"batch_merge", c.batch_merge_seconds},
+        {"finish", seconds.finish},
+        {"wall", wall_seconds}}},
+      {"frames_per_second",
+       wall_seconds > 0 ? static_cast<double>(frames_used) / wall_seconds : 0.0},
+  };
+}
+
+}  // namespace fungraph::graph

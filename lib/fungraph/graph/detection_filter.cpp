@@ -1,0 +1,66 @@
+#include "fungraph/graph/detection_filter.h"
+
+#include <cmath>
+
+namespace fungraph::graph {
+
+FilterCounts& FilterCounts::operator+=(const FilterCounts& o) {
+  in += o.in;
+  outside_image += o.outside_image;
+  low_confidence += o.low_confidence;
+  too_large += o.too_large;
+  kept += o.kept;
+  return *this;
+}
+
+FilteredDetections FilterDetections(const std::vector<Detection>& detections, int image_width,
+                                    int image_height, const DetectionFilterOptions& options) {
+  FilteredDetections out;
+  out.counts.in = detections.size();
+  const Box2d image{0, 0, static_cast<double>(image_width), static_cast<double>(image_height)};
+  const double image_area = image.area();
+  for (const Detection& d : detections) {
+    const bool finite = std::isfinite(d.box_px.x_min) && std::isfinite(d.box_px.x_max) &&
+                        std::isfinite(d.box_px.y_min) && std::isfinite(d.box_px.y_max);
+    const Box2d clipped = finite ? Intersection(d.box_px, image) : Box2d{};
+    if (clipped.empty() || image_area <= 0) {
+      ++out.counts.outside_image;
+    } else if (!std::isfinite(d.score) || d.score < options.min_confidence) {
+      ++out.counts.low_confidence;
+    } else if (clipped.area() / image_area > options.max_box_area_ratio) {
+      ++out.counts.too_large;
+    } else {
+      Detection kept = d;
+      kept.box_px = clipped;
+      out.kept.push_back(std::move(kept));
+    }
+  }
+  out.counts.kept = out.kept.size();
+  return out;
+}
+
+std::vector<int> AssociateElements(const std::vector<Detection>& detections,
+                                   const AssociationOptions& options) {
+  std::vector<int> parent(detections.size(), -1);
+  // A fraction computed in floating point can miss 1.0 by an ulp for a box exactly inside.
+  constexpr double kSlack = 1e-9;
+  for (size_t e = 0; e < detections.size(); ++e) {
+    if (detections[e].kind != DetectionKind::kElement) continue;
+    double best_fraction = -1, best_area = 0;
+    for (size_t o = 0; o < detections.size(); ++o) {
+      if (detections[o].kind != DetectionKind::kObject) continue;
+      const double fraction = FractionInside(detections[e].box_px, detections[o].box_px);
+      if (fraction + kSlack < options.min_fraction_inside || fraction <= 0) continue;
+      const double area = detections[o].box_px.area();
+      if (fraction > best_fraction + kSlack ||
+          (std::abs(fraction - best_fraction) <= kSlack && area < best_area)) {
+        best_fraction = fraction;
+        best_area = area;
+        parent[e] = static_cast<int>(o);
+      }
+    }
+  }
+  return parent;
+}
+
+}  // namespace fungraph::graph

@@ -1,0 +1,41 @@
+#pragma once
+// Per-frame detection stages before lifting (paper Sec. III-C, Detection): the confidence and
+// box-area filters, and the association of functional elements to objects by box containment.
+// Pure functions of one frame's detections.
+
+#include <cstddef>
+#include <vector>
+
+#include "fungraph/core/detection.h"
+#include "fungraph/graph/options.h"
+
+namespace fungraph::graph {
+
+struct FilterCounts {
+  size_t in = 0;              // detections received
+  size_t outside_image = 0;   // box empty after clipping to the image
+  size_t low_confidence = 0;  // score < min_confidence (or not finite)
+  size_t too_large = 0;       // box area / image area > max_box_area_ratio
+  size_t kept = 0;
+  FilterCounts& operator+=(const FilterCounts& o);
+};
+
+struct FilteredDetections {
+  std::vector<Detection> kept;  // input order, boxes clipped to the image
+  FilterCounts counts;
+};
+
+// Clips every box to [0, width] x [0, height], then drops, in this order, boxes left empty,
+// scores below the threshold and boxes covering more than the allowed share of the image.
+// `image_width` / `image_height` > 0 (the rgb image the boxes refer to).
+FilteredDetections FilterDetections(const std::vector<Detection>& detections, int image_width,
+                                    int image_height, const DetectionFilterOptions& options);
+
+// For each detection, the index of the object detection its element is attached to, or -1 (for
+// objects, and for elements no object box contains by at least min_fraction_inside). Among
+// several containing objects the one containing the largest fraction wins, then the smallest box
+// (the most specific object: an oven inside a kitchen unit), then the lower index.
+std::vector<int> AssociateElements(const std::vector<Detection>& detections,
+                                   const AssociationOptions& options);
+
+}  // namespace fungraph::graph

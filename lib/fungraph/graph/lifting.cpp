@@ -1,0 +1,104 @@
+#include "fungraph/graph/lifting.h"
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace fungraph::graph {
+
+const char* LiftOutcomeName(LiftOutcome outcome) {
+  switch (outcome) {
+    case LiftOutcome::kOk:
+      return "ok";
+    case LiftOutcome::kEmptyMask:
+      return "empty mask";
+    case LiftOutcome::kNoValidDepth:
+      return "no valid depth";
+    case LiftOutcome::kTooFewPoints:
+      return "too few points";
+  }
+  return "?";
+}
+
+LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
+                         const PinholeIntrinsics& intrinsics,
+                         const Eigen::Isometry3d& world_from_cam, const LiftingOptions& options,
+                         const BoxSegmenter& segmenter) {
+  LiftResult result;
+  const int w = intrinsics.width, h = intrinsics.height;
+  const Box2d& b = detection.box_px;
+  if (!std::isfinite(b.x_min) || !std::isfinite(b.y_min) || !std::isfinite(b.x_max) ||
+      !std::isfinite(b.y_max)) {
+    result.outcome = LiftOutcome::kEmptyMask;
+    return result;
+  }
+  // Box in whole pixels: pixel (c, r) covers [c - 0.5, c + 0.5); it is in the box when its
+  // centre is, i.e. x_min <= c < x_max.
+  const int c0 = std::max(0, static_cast<int>(std::ceil(detection.box_px.x_min)));
+  const int r0 = std::max(0, static_cast<int>(std::ceil(detection.box_px.y_min)));
+  const int c1 = std::min(w, static_cast<int>(std::ceil(detection.box_px.x_max)));
+  const int r1 = std::min(h, static_cast<int>(std::ceil(detection.box_px.y_max)));
+  if (c1 <= c0 || r1 <= r0 || depth_m.empty()) {
+    result.outcome = depth_m.empty() ? LiftOutcome::kNoValidDepth : LiftOutcome::kEmptyMask;
+    return result;
+  }
+  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  const cv::Rect box_rect(c0, r0, c1 - c0, r1 - r0);
+  cv::Mat source_mask = detection.mask;
+  if (source_mask.empty() && segmenter && options.segment_without_mask)
+    source_mask = segmenter(detection, depth_m, w, h);
+  if (source_mask.empty()) {
+    mask(box_rect).setTo(255);
+  } else if (source_mask.rows == h && source_mask.cols == w && source_mask.type() == CV_8UC1) {
+    source_mask(box_rect).copyTo(mask(box_rect));
+  } else {
+    result.outcome = LiftOutcome::kEmptyMask;  // a mask of another size cannot be placed
+    return result;
+  }
+  if (cv::countNonZero(mask(box_rect)) == 0) {
+    result.outcome = LiftOutcome::kEmptyMask;
+    return result;
+  }
+  // Depth may come at another resolution: bring the mask to it and scale the camera.
+  PinholeIntrinsics depth_intrinsics = intrinsics;
+  if (depth_m.cols != w || depth_m.rows != h) {
+    cv::resize(mask, mask, depth_m.size(), 0, 0, cv::INTER_NEAREST);
+    depth_intrinsics.width = depth_m.cols;
+    depth_intrinsics.height = depth_m.rows;
+    const double sx = static_cast<double>(depth_m.cols) / w,
+                 sy = static_cast<double>(depth_m.rows) / h;
+    depth_intrinsics.fx *= sx;
+    depth_intrinsics.cx = (intrinsics.cx + 0.5) * sx - 0.5;
+    depth_intrinsics.fy *= sy;
+    depth_intrinsics.cy = (intrinsics.cy + 0.5) * sy - 0.5;
+  }
+  // Too-far readings are masked out here; DepthToWorldPoints skips non-finite and <= 0 depth.
+  cv::Mat far = depth_m > options.max_depth_m;
+  mask.setTo(0, far);
+  const bool is_object = detection.kind == DetectionKind::kObject;
+  const int stride = is_object ? options.object_pixel_stride : options.element_pixel_stride;
+  Points points = DepthToWorldPoints(depth_m, depth_intrinsics, world_from_cam, mask, stride);
+  if (points.empty()) {
+    result.outcome = LiftOutcome::kNoValidDepth;
+    return result;
+  }
+  // Voxelise objects before DBSCAN: same result on the surface, far fewer points to cluster.
+  if (is_object && options.object_voxel_m > 0)
+    points = VoxelDownsample(points, options.object_voxel_m);
+  const double eps = is_object ? options.object_dbscan_eps_m : options.element_dbscan_eps_m;
+  points = LargestCluster(points, eps, static_cast<size_t>(options.dbscan_min_points));
+  if (points.size() < static_cast<size_t>(options.min_points)) {
+    result.outcome = LiftOutcome::kTooFewPoints;
+    return result;
+  }
+  Segment& s = result.segment;
+  s.kind = detection.kind;
+  s.label = detection.label;
+  s.affordance = detection.affordance;
+  s.score = detection.score;
+  s.feature = detection.feature;
+  s.box_px = detection.box_px;
+  s.points_m = std::move(points);
+  return result;
+}
+
+}  // namespace fungraph::graph

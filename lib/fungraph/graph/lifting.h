@@ -1,0 +1,54 @@
+#pragma once
+// Lifting (paper Sec. III-C, Detection): a detection's mask and the frame's depth become a 3D
+// segment in the world frame, denoised with DBSCAN (largest cluster kept) and, for objects,
+// voxel-downsampled.
+
+#include <Eigen/Geometry>
+#include <functional>
+#include <opencv2/core/mat.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fungraph/core/camera.h"
+#include "fungraph/core/detection.h"
+#include "fungraph/graph/options.h"
+#include "fungraph/graph/point_ops.h"
+
+namespace fungraph::graph {
+
+// A lifted detection.
+struct Segment {
+  DetectionKind kind = DetectionKind::kObject;
+  std::string label;                     // object class, or affordance name for elements
+  std::optional<Affordance> affordance;  // elements
+  double score = 0;
+  std::vector<float> feature;
+  Box2d box_px;
+  Points points_m;      // world frame
+  int parent_idx = -1;  // elements: index of the object segment of the same frame, or -1
+};
+
+// Makes a CV_8UC1 mask of the image size for a detection that has none (the detect module's
+// box-prompted depth segmenter in the builder). `depth_m` is the frame's depth.
+using BoxSegmenter = std::function<cv::Mat(const Detection& detection, const cv::Mat& depth_m,
+                                           int image_width, int image_height)>;
+
+enum class LiftOutcome { kOk, kEmptyMask, kNoValidDepth, kTooFewPoints };
+const char* LiftOutcomeName(LiftOutcome outcome);
+
+struct LiftResult {
+  LiftOutcome outcome = LiftOutcome::kOk;
+  Segment segment;  // valid when outcome == kOk
+};
+
+// Back-projects the detection's mask (restricted to its box; the whole box when there is no mask
+// and no segmenter) through `depth_m` (CV_32FC1 metres; may have another size than the rgb image:
+// the mask is resized to it and the intrinsics scaled). Non-finite, non-positive or too far depth
+// is skipped. `intrinsics` describe the rgb image the boxes and masks refer to.
+LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
+                         const PinholeIntrinsics& intrinsics,
+                         const Eigen::Isometry3d& world_from_cam, const LiftingOptions& options,
+                         const BoxSegmenter& segmenter = {});
+
+}  // namespace fungraph::graph

@@ -1,0 +1,122 @@
+#include "fungraph/graph/merge.h"
+
+#include <map>
+#include <numeric>
+
+#include "fungraph/detect/similarity.h"
+
+namespace fungraph::graph {
+namespace {
+
+bool BoxesTouch(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double margin_m) {
+  if (a.isEmpty() || b.isEmpty()) return false;
+  return (a.min().array() - margin_m <= b.max().array()).all() &&
+         (b.min().array() - margin_m <= a.max().array()).all();
+}
+
+double Semantic(const MergeView& a, const MergeView& b) {
+  return detect::SemanticSimilarity(a.feature, a.label, b.feature, b.label);
+}
+
+// Union-find over pairs that pass; groups in order of their smallest member.
+template <class Pass>
+std::vector<std::vector<int>> Group(size_t n, Pass&& pass) {
+  std::vector<int> root(n);
+  std::iota(root.begin(), root.end(), 0);
+  auto find = [&](int x) {
+    while (root[x] != x) x = root[x] = root[root[x]];
+    return x;
+  };
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      const int ri = find(static_cast<int>(i)), rj = find(static_cast<int>(j));
+      if (ri == rj) continue;
+      if (pass(i, j)) root[std::max(ri, rj)] = std::min(ri, rj);
+    }
+  std::map<int, std::vector<int>> groups;
+  for (size_t i = 0; i < n; ++i) groups[find(static_cast<int>(i))].push_back(static_cast<int>(i));
+  std::vector<std::vector<int>> out;
+  for (auto& [r, members] : groups)
+    if (members.size() >= 2) out.push_back(std::move(members));
+  return out;
+}
+
+}  // namespace
+
+double ViewGeometricSimilarity(const MergeView& u, const MergeView& v, double radius_m) {
+  if (!u.points || !v.points || u.points->empty() || v.points->empty()) return 0.0;
+  if (!BoxesTouch(u.bbox_m, v.bbox_m, radius_m)) return 0.0;
+  return GeometricSimilarity(*u.points, *u.grid, *v.points, *v.grid, radius_m);
+}
+
+ObjectMergeDecision DecideObjectMerge(const MergeView& segment,
+                                      const std::vector<MergeView>& candidates,
+                                      const ObjectMergeOptions& options) {
+  ObjectMergeDecision best;
+  double best_sum = -1e300;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    // Semantic first: it is cheap and rejects most candidates.
+    const double sem = Semantic(segment, candidates[i]);
+    if (sem < options.min_semantic_similarity) continue;
+    const double geo = ViewGeometricSimilarity(segment, candidates[i], options.overlap_radius_m);
+    if (geo < options.min_geometric_similarity) continue;
+    if (geo + sem > best_sum) {
+      best_sum = geo + sem;
+      best = {static_cast<int>(i), geo, sem};
+    }
+  }
+  return best;
+}
+
+std::vector<int> DecideElementMerge(const MergeView& segment,
+                                    const std::vector<MergeView>& candidates,
+                                    const ElementMergeOptions& options) {
+  std::vector<int> out;
+  for (size_t i = 0; i < candidates.size(); ++i)
+    if (ViewGeometricSimilarity(segment, candidates[i], options.overlap_radius_m) >=
+        options.min_overlap)
+      out.push_back(static_cast<int>(i));
+  return out;
+}
+
+std::vector<std::vector<int>> DecideObjectBatchMerge(const std::vector<MergeView>& nodes,
+                                                     const ObjectMergeOptions& options) {
+  return Group(nodes.size(), [&](size_t i, size_t j) {
+    return Semantic(nodes[i], nodes[j]) >= options.min_semantic_similarity &&
+           ViewGeometricSimilarity(nodes[i], nodes[j], options.overlap_radius_m) >=
+               options.min_geometric_similarity;
+  });
+}
+
+std::vector<std::vector<int>> DecideElementBatchMerge(const std::vector<MergeView>& nodes,
+                                                      const ElementMergeOptions& options) {
+  return Group(nodes.size(), [&](size_t i, size_t j) {
+    return ViewGeometricSimilarity(nodes[i], nodes[j], options.overlap_radius_m) >=
+           options.min_overlap;
+  });
+}
+
+std::string MajorityLabel(const std::map<std::string, int>& votes) {
+  std::string best;
+  int best_count = 0;
+  for (const auto& [label, count] : votes)
+    if (count > best_count) {
+      best = label;
+      best_count = count;
+    }
+  return best;
+}
+
+void UpdateRunningMean(std::vector<float>& f, int n, std::span<const float> x) {
+  if (x.empty()) return;
+  if (f.empty() && n == 0) {
+    f.assign(x.begin(), x.end());
+    return;
+  }
+  if (f.empty()) f.assign(x.size(), 0.0f);  // paper: a new node starts with a zero feature
+  if (f.size() != x.size()) return;
+  for (size_t i = 0; i < f.size(); ++i)
+    f[i] = static_cast<float>((static_cast<double>(f[i]) * n + x[i]) / (n + 1));
+}
+
+}  // namespace fungraph::graph

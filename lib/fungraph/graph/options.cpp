@@ -1,0 +1,120 @@
+#include "fungraph/graph/options.h"
+
+namespace fungraph::graph {
+
+const OptionTable<DetectionFilterOptions>& DetectionFilterOptions::Table() {
+  using O = DetectionFilterOptions;
+  static const OptionTable<O> t(
+      "detection_filter",
+      {Opt("min_confidence", &O::min_confidence, "", "theta_bbox: minimum detection score",
+           InRange(0, 1)),
+       Opt("max_box_area_ratio", &O::max_box_area_ratio, "",
+           "theta_rarea: boxes covering more of the image are dropped", InRange(0, 1))});
+  return t;
+}
+
+const OptionTable<AssociationOptions>& AssociationOptions::Table() {
+  using O = AssociationOptions;
+  static const OptionTable<O> t(
+      "association",
+      {Opt("min_fraction_inside", &O::min_fraction_inside, "",
+           "theta_rel: fraction of an element box inside its object's box", InRange(0, 1))});
+  return t;
+}
+
+const OptionTable<LiftingOptions>& LiftingOptions::Table() {
+  using O = LiftingOptions;
+  static const OptionTable<O> t(
+      "lifting",
+      {Opt("object_pixel_stride", &O::object_pixel_stride, "px",
+           "mask pixel sampling step for objects", AtLeast(1)),
+       Opt("element_pixel_stride", &O::element_pixel_stride, "px",
+           "mask pixel sampling step for elements", AtLeast(1)),
+       Opt("max_depth_m", &O::max_depth_m, "m", "depth readings beyond this are ignored",
+           GreaterThan(0)),
+       Opt("object_dbscan_eps_m", &O::object_dbscan_eps_m, "m", "DBSCAN radius for objects",
+           GreaterThan(0)),
+       Opt("element_dbscan_eps_m", &O::element_dbscan_eps_m, "m", "DBSCAN radius for elements",
+           GreaterThan(0)),
+       Opt("dbscan_min_points", &O::dbscan_min_points, "", "DBSCAN core-point count", AtLeast(1)),
+       Opt("object_voxel_m", &O::object_voxel_m, "m",
+           "voxel size for object segments and nodes (0 = off)", AtLeast(0)),
+       Opt("min_points", &O::min_points, "", "segments with fewer points are dropped", AtLeast(1)),
+       Opt("segment_without_mask", &O::segment_without_mask, "",
+           "no mask: segment the box's foreground surface from depth (false: the whole box)")});
+  return t;
+}
+
+const OptionTable<ObjectMergeOptions>& ObjectMergeOptions::Table() {
+  using O = ObjectMergeOptions;
+  static const OptionTable<O> t(
+      "object_merge",
+      {Opt("min_geometric_similarity", &O::min_geometric_similarity, "", "theta_geo on S(u,v)",
+           InRange(0, 1)),
+       Opt("min_semantic_similarity", &O::min_semantic_similarity, "",
+           "theta_sem: feature cosine, or label agreement without features", InRange(-1, 1)),
+       Opt("overlap_radius_m", &O::overlap_radius_m, "m", "overlap distance for objects",
+           GreaterThan(0)),
+       Opt("batch_merge_interval_frames", &O::batch_merge_interval_frames, "",
+           "merge nodes with each other every n frames (0 = only at the end)", AtLeast(0))});
+  return t;
+}
+
+const OptionTable<ElementMergeOptions>& ElementMergeOptions::Table() {
+  using O = ElementMergeOptions;
+  static const OptionTable<O> t(
+      "element_merge",
+      {Opt("min_overlap", &O::min_overlap, "", "theta_geo2 on S(u,v)", InRange(0, 1)),
+       Opt("overlap_radius_m", &O::overlap_radius_m, "m", "overlap distance for elements",
+           GreaterThan(0)),
+       Opt("redundant_radius_m", &O::redundant_radius_m, "m",
+           "merged element points closer than this to existing ones are dropped", AtLeast(0))});
+  return t;
+}
+
+const OptionTable<NodeFilterOptions>& NodeFilterOptions::Table() {
+  using O = NodeFilterOptions;
+  static const OptionTable<O> t(
+      "node_filter", {Opt("min_detections", &O::min_detections, "",
+                          "theta_num: nodes merged from fewer segments are dropped", AtLeast(1)),
+                      Opt("radius_outlier_radius_m", &O::radius_outlier_radius_m, "m",
+                          "radius filter on element nodes", GreaterThan(0)),
+                      Opt("radius_outlier_min_neighbors", &O::radius_outlier_min_neighbors, "",
+                          "other points required within the radius (0 = filter off)", AtLeast(0)),
+                      Opt("statistical_outlier_neighbors", &O::statistical_outlier_neighbors, "",
+                          "k of the statistical filter (0 = filter off)", AtLeast(0)),
+                      Opt("statistical_outlier_std_ratio", &O::statistical_outlier_std_ratio, "",
+                          "points farther than mean + ratio * std are dropped", GreaterThan(0))});
+  return t;
+}
+
+const OptionTable<RelationOptions>& RelationOptions::Table() {
+  using O = RelationOptions;
+  static const OptionTable<O> t(
+      "relations",
+      {Opt("up_axis", &O::up_axis, "", "world up axis", OneOf({"x", "y", "z", "-x", "-y", "-z"})),
+       Opt("contact_tolerance_m", &O::contact_tolerance_m, "m", "on_top_of contact tolerance",
+           AtLeast(0)),
+       Opt("next_to_distance_m", &O::next_to_distance_m, "m", "next_to maximum horizontal gap",
+           AtLeast(0)),
+       Opt("min_footprint_overlap", &O::min_footprint_overlap, "",
+           "on_top_of/above/below: fraction of a's footprint over b's", InRange(0, 1)),
+       Opt("inside_fraction", &O::inside_fraction, "", "inside: fraction of a's box within b's",
+           InRange(0, 1)),
+       Opt("use_vlm", &O::use_vlm, "", "ask a VLM/LLM for relations (needs a chat client; off)")});
+  return t;
+}
+
+BuilderOptions BuilderOptions::FromConfig(Config& config) {
+  BuilderOptions o;
+  o.filter = config.Get(DetectionFilterOptions::Table());
+  o.association = config.Get(AssociationOptions::Table());
+  o.lifting = config.Get(LiftingOptions::Table());
+  o.object_merge = config.Get(ObjectMergeOptions::Table());
+  o.element_merge = config.Get(ElementMergeOptions::Table());
+  o.node_filter = config.Get(NodeFilterOptions::Table());
+  o.relations = config.Get(RelationOptions::Table());
+  return o;
+}
+
+}  // namespace fungraph::graph

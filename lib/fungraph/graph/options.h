@@ -1,0 +1,90 @@
+#pragma once
+// Options of the graph builder's stages, one OptionTable per configs/paper.json group. The paper's
+// thresholds keep the group/key names of paper.json; every other key has an in-class default.
+
+#include <string>
+
+#include "fungraph/core/options.h"
+
+namespace fungraph::graph {
+
+// theta_bbox and theta_rarea (paper Sec. III-C).
+struct DetectionFilterOptions {
+  double min_confidence = 0.4;      // theta_bbox: detections scoring lower are dropped
+  double max_box_area_ratio = 0.7;  // theta_rarea: boxes covering more of the image are dropped
+  static const OptionTable<DetectionFilterOptions>& Table();
+};
+
+// theta_rel: element -> object association by box containment.
+struct AssociationOptions {
+  double min_fraction_inside = 1.0;  // fraction of the element box inside the object box
+  static const OptionTable<AssociationOptions>& Table();
+};
+
+// Mask + depth -> 3D segment.
+struct LiftingOptions {
+  int object_pixel_stride = 2;        // sample every n-th mask pixel (rows and columns) for objects
+  int element_pixel_stride = 1;       // elements are small: every pixel
+  double max_depth_m = 8.0;           // farther depth readings are ignored (noisy)
+  double object_dbscan_eps_m = 0.05;  // DBSCAN radius for object segments
+  double element_dbscan_eps_m = 0.02;  // DBSCAN radius for element segments
+  int dbscan_min_points = 10;          // DBSCAN core-point count (point included)
+  double object_voxel_m = 0.01;        // voxel downsampling of object segments and nodes
+  int min_points = 10;                 // segments with fewer points after denoising are dropped
+  bool segment_without_mask = true;    // no mask: box-prompted depth segmenter (else the whole box)
+  static const OptionTable<LiftingOptions>& Table();
+};
+
+// theta_geo and theta_sem, plus the overlap radius and the batch merging period.
+struct ObjectMergeOptions {
+  double min_geometric_similarity = 0.5;  // theta_geo on S(u, v)
+  double min_semantic_similarity = 0.6;   // theta_sem: cosine, or label agreement without features
+  double overlap_radius_m = 0.025;        // a point of u overlaps v within this distance
+  int batch_merge_interval_frames =
+      25;  // merge nodes with each other every n frames (0 = only at the end)
+  static const OptionTable<ObjectMergeOptions>& Table();
+};
+
+// theta_geo2 and the element point handling.
+struct ElementMergeOptions {
+  double min_overlap = 0.6;           // theta_geo2 on S(u, v)
+  double overlap_radius_m = 0.01;     // element overlap radius
+  double redundant_radius_m = 0.003;  // merged points closer than this to kept ones are dropped
+  static const OptionTable<ElementMergeOptions>& Table();
+};
+
+// theta_num and the final outlier filters on element nodes.
+struct NodeFilterOptions {
+  int min_detections = 3;                  // theta_num
+  double radius_outlier_radius_m = 0.02;   // radius filter on element nodes
+  int radius_outlier_min_neighbors = 4;    // other points required within that radius
+  int statistical_outlier_neighbors = 20;  // k of the statistical filter
+  double statistical_outlier_std_ratio = 2.0;
+  static const OptionTable<NodeFilterOptions>& Table();
+};
+
+// Spatial relations between objects from their boxes.
+struct RelationOptions {
+  std::string up_axis = "z";           // world up: "x", "y", "z", "-x", "-y" or "-z"
+  double contact_tolerance_m = 0.05;   // on_top_of: bottom of a within this of the top of b
+  double next_to_distance_m = 0.3;     // next_to: horizontal gap between boxes at most this
+  double min_footprint_overlap = 0.3;  // on_top_of/above/below: overlap of a's footprint
+  double inside_fraction = 0.9;        // inside: fraction of a's box volume within b's
+  bool use_vlm = false;                // ask a VLM/LLM for relations (needs a chat client)
+  static const OptionTable<RelationOptions>& Table();
+};
+
+// Everything the builder needs.
+struct BuilderOptions {
+  DetectionFilterOptions filter;
+  AssociationOptions association;
+  LiftingOptions lifting;
+  ObjectMergeOptions object_merge;
+  ElementMergeOptions element_merge;
+  NodeFilterOptions node_filter;
+  RelationOptions relations;
+  // Loads every group from `config` (so they appear in config_used.json).
+  static BuilderOptions FromConfig(Config& config);
+};
+
+}  // namespace fungraph::graph

@@ -1,0 +1,256 @@
+#include "fungraph/graph/point_ops.h"
+
+#include <open3d/geometry/PointCloud.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace fungraph::graph {
+namespace {
+
+// Cells are offset from the cloud's first point so coordinates ~90 m from the origin stay small.
+constexpr int64_t kCellBias = int64_t{1} << 20;
+
+}  // namespace
+
+PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), cell_m_(cell_m) {
+  if (points.empty()) return;
+  origin_m_ = points.front();
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Array3i c = CellOf(points[i]);
+    keyed[i] = {Key(c.x(), c.y(), c.z()), static_cast<uint32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  order_.resize(keyed.size());
+  cells_.reserve(keyed.size() / 4 + 1);
+  for (size_t i = 0; i < keyed.size();) {
+    size_t j = i;
+    while (j < keyed.size() && keyed[j].first == keyed[i].first) {
+      order_[j] = keyed[j].second;
+      ++j;
+    }
+    cells_[keyed[i].first] = {static_cast<uint32_t>(i), static_cast<uint32_t>(j - i)};
+    i = j;
+  }
+}
+
+uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) const {
+  auto part = [](int64_t v) {
+    return static_cast<uint64_t>(std::clamp<int64_t>(v + kCellBias, 0, (int64_t{1} << 21) - 1));
+  };
+  return (part(x) << 42) | (part(y) << 21) | part(z);
+}
+
+Eigen::Array3i PointGrid::CellOf(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d q = (p - origin_m_) / cell_m_;
+  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+          static_cast<int>(std::floor(q.z()))};
+}
+
+template <class Fn>
+void PointGrid::ForEachNear(const Eigen::Vector3d& p, Fn&& fn) const {
+  if (empty() || !p.allFinite()) return;
+  const Eigen::Array3i c = CellOf(p);
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        const auto it = cells_.find(Key(c.x() + dx, c.y() + dy, c.z() + dz));
+        if (it == cells_.end()) continue;
+        for (uint32_t k = it->second.begin; k < it->second.begin + it->second.count; ++k)
+          if (!fn(order_[k])) return;
+      }
+}
+
+bool PointGrid::HasNeighbor(const Eigen::Vector3d& p, double radius_m) const {
+  const double r2 = radius_m * radius_m;
+  bool found = false;
+  ForEachNear(p, [&](uint32_t i) {
+    if (((*points_)[i] - p).squaredNorm() <= r2) found = true;
+    return !found;
+  });
+  return found;
+}
+
+void PointGrid::Neighbors(const Eigen::Vector3d& p, double radius_m,
+                          std::vector<uint32_t>& out) const {
+  out.clear();
+  const double r2 = radius_m * radius_m;
+  ForEachNear(p, [&](uint32_t i) {
+    if (((*points_)[i] - p).squaredNorm() <= r2) out.push_back(i);
+    return true;
+  });
+  std::sort(out.begin(), out.end());
+}
+
+size_t PointGrid::CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at) const {
+  const double r2 = radius_m * radius_m;
+  size_t n = 0;
+  ForEachNear(p, [&](uint32_t i) {
+    if (((*points_)[i] - p).squaredNorm() <= r2) ++n;
+    return n < stop_at;
+  });
+  return n;
+}
+
+double Overlap(const Points& u, const PointGrid& v_grid, double radius_m) {
+  if (u.empty() || v_grid.empty()) return 0.0;
+  size_t hits = 0;
+  for (const auto& p : u) hits += v_grid.HasNeighbor(p, radius_m);
+  return static_cast<double>(hits) / static_cast<double>(u.size());
+}
+
+double Overlap(const Points& u, const Points& v, double radius_m) {
+  const PointGrid grid(v, radius_m);
+  return Overlap(u, grid, radius_m);
+}
+
+double GeometricSimilarity(const Points& u, const PointGrid& u_grid, const Points& v,
+                           const PointGrid& v_grid, double radius_m) {
+  return std::max(Overlap(u, v_grid, radius_m), Overlap(v, u_grid, radius_m));
+}
+
+std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_points) {
+  constexpr int kUnvisited = -2, kNoise = -1;
+  std::vector<int> labels(points.size(), kUnvisited);
+  const PointGrid grid(points, eps_m);
+  std::vector<uint32_t> neighbors, queue;
+  int cluster = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (labels[i] != kUnvisited) continue;
+    grid.Neighbors(points[i], eps_m, neighbors);
+    if (neighbors.size() < min_points) {
+      labels[i] = kNoise;
+      continue;
+    }
+    labels[i] = cluster;
+    queue.assign(neighbors.begin(), neighbors.end());
+    for (size_t q = 0; q < queue.size(); ++q) {
+      const uint32_t j = queue[q];
+      if (labels[j] == kNoise) labels[j] = cluster;  // border point
+      if (labels[j] != kUnvisited) continue;
+      labels[j] = cluster;
+      grid.Neighbors(points[j], eps_m, neighbors);
+      if (neighbors.size() >= min_points)
+        for (uint32_t k : neighbors)
+          if (labels[k] == kUnvisited || labels[k] == kNoise) queue.push_back(k);
+    }
+    ++cluster;
+  }
+  return labels;
+}
+
+Points LargestCluster(const Points& points, double eps_m, size_t min_points) {
+  const std::vector<int> labels = DbscanLabels(points, eps_m, min_points);
+  const int num_clusters = labels.empty() ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
+  if (num_clusters <= 0) return {};
+  std::vector<size_t> sizes(static_cast<size_t>(num_clusters), 0);
+  for (int l : labels)
+    if (l >= 0) ++sizes[static_cast<size_t>(l)];
+  const int best = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  Points out;
+  out.reserve(sizes[static_cast<size_t>(best)]);
+  for (size_t i = 0; i < points.size(); ++i)
+    if (labels[i] == best) out.push_back(points[i]);
+  return out;
+}
+
+Points VoxelDownsample(const Points& points, double voxel_m) {
+  if (points.empty() || voxel_m <= 0) return points;
+  const Eigen::Vector3d origin = points.front();
+  std::unordered_map<uint64_t, uint32_t> slot;
+  slot.reserve(points.size() / 2 + 1);
+  std::vector<Eigen::Vector3d> sums;
+  std::vector<uint32_t> counts;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = (p - origin) / voxel_m;
+    auto part = [](double v) {
+      return static_cast<uint64_t>(std::clamp<int64_t>(
+          static_cast<int64_t>(std::floor(v)) + kCellBias, 0, (int64_t{1} << 21) - 1));
+    };
+    const uint64_t key = (part(q.x()) << 42) | (part(q.y()) << 21) | part(q.z());
+    const auto [it, inserted] = slot.try_emplace(key, static_cast<uint32_t>(sums.size()));
+    if (inserted) {
+      sums.push_back(p);
+      counts.push_back(1);
+    } else {
+      sums[it->second] += p;
+      ++counts[it->second];
+    }
+  }
+  Points out(sums.size());
+  for (size_t i = 0; i < sums.size(); ++i) out[i] = sums[i] / counts[i];
+  return out;
+}
+
+void AppendNonRedundant(Points& base, const Points& extra, double radius_m) {
+  if (extra.empty()) return;
+  if (radius_m <= 0) {
+    base.insert(base.end(), extra.begin(), extra.end());
+    return;
+  }
+  const PointGrid base_grid(base, radius_m);
+  AppendNonRedundant(base, base_grid, extra, radius_m);
+}
+
+void AppendNonRedundant(Points& base, const PointGrid& base_grid, const Points& extra,
+                        double radius_m) {
+  if (extra.empty()) return;
+  if (radius_m <= 0) {
+    base.insert(base.end(), extra.begin(), extra.end());
+    return;
+  }
+  const PointGrid extra_grid(extra, radius_m);
+  std::vector<uint8_t> accepted(extra.size(), 0);
+  std::vector<uint32_t> near;
+  for (size_t i = 0; i < extra.size(); ++i) {
+    if (base_grid.HasNeighbor(extra[i], radius_m)) continue;
+    extra_grid.Neighbors(extra[i], radius_m, near);
+    bool redundant = false;
+    for (uint32_t j : near) {
+      if (j >= i) break;  // ascending: only earlier points can have been accepted
+      if (accepted[j]) {
+        redundant = true;
+        break;
+      }
+    }
+    accepted[i] = !redundant;
+  }
+  for (size_t i = 0; i < extra.size(); ++i)
+    if (accepted[i]) base.push_back(extra[i]);
+}
+
+Points RemoveRadiusOutliers(const Points& points, double radius_m, size_t min_neighbors) {
+  const PointGrid grid(points, radius_m);
+  Points out;
+  for (const auto& p : points)
+    if (grid.CountNeighbors(p, radius_m, min_neighbors + 1) >= min_neighbors + 1) out.push_back(p);
+  return out;
+}
+
+Points RemoveStatisticalOutliers(const Points& points, size_t k, double std_ratio) {
+  if (points.size() <= k) return points;
+  open3d::geometry::PointCloud cloud(points);
+  const auto [filtered, kept] = cloud.RemoveStatisticalOutliers(k, std_ratio);
+  Points out;
+  out.reserve(kept.size());
+  std::vector<size_t> order(kept.begin(), kept.end());
+  std::sort(order.begin(), order.end());
+  for (size_t idx : order) out.push_back(points[idx]);
+  return out;
+}
+
+Eigen::AlignedBox3d Bounds(const Points& points) {
+  Eigen::AlignedBox3d box;
+  for (const auto& p : points) box.extend(p);
+  return box;
+}
+
+Eigen::Vector3d Mean(const Points& points) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : points) sum += p;
+  return points.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(points.size()));
+}
+
+}  // namespace fungraph::graph

@@ -1,0 +1,83 @@
+#pragma once
+// Point-set operations of the graph builder, written for determinism and speed: a uniform-grid
+// neighbour index, the overlap measure of the merge tests, grid DBSCAN, voxel downsampling,
+// redundant-point removal and outlier filters. Results depend only on the input order, never on
+// thread scheduling or hash-map iteration order.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace fungraph::graph {
+
+using Points = std::vector<Eigen::Vector3d>;
+
+// Uniform grid over a point set for fixed-radius queries (cell size = query radius, so a query
+// visits the 27 cells around the point).
+class PointGrid {
+ public:
+  PointGrid() = default;
+  PointGrid(const Points& points, double cell_m);
+
+  bool empty() const { return points_ == nullptr || points_->empty(); }
+  double cell_m() const { return cell_m_; }
+  // True when some indexed point lies within `radius_m` (<= cell_m) of `p`.
+  bool HasNeighbor(const Eigen::Vector3d& p, double radius_m) const;
+  // Indices of indexed points within `radius_m` (<= cell_m) of `p`, ascending.
+  void Neighbors(const Eigen::Vector3d& p, double radius_m, std::vector<uint32_t>& out) const;
+  // Number of indexed points within `radius_m`, stopping early once `stop_at` is reached.
+  size_t CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at) const;
+
+ private:
+  struct Range {
+    uint32_t begin = 0, count = 0;
+  };
+  uint64_t Key(int64_t x, int64_t y, int64_t z) const;
+  Eigen::Array3i CellOf(const Eigen::Vector3d& p) const;
+  template <class Fn>
+  void ForEachNear(const Eigen::Vector3d& p, Fn&& fn) const;
+
+  const Points* points_ = nullptr;
+  double cell_m_ = 1;
+  Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
+  std::vector<uint32_t> order_;  // point indices grouped by cell, ascending within a cell
+  std::unordered_map<uint64_t, Range> cells_;
+};
+
+// Fraction of `u`'s points that lie within `radius_m` of some point of `v` (0 for an empty `u`).
+// `v_grid` indexes `v` with cell >= radius_m.
+double Overlap(const Points& u, const PointGrid& v_grid, double radius_m);
+double Overlap(const Points& u, const Points& v, double radius_m);
+// S(u, v) = max(overlap(u, v), overlap(v, u)) (paper eq. 1).
+double GeometricSimilarity(const Points& u, const PointGrid& u_grid, const Points& v,
+                           const PointGrid& v_grid, double radius_m);
+
+// DBSCAN labels (-1 = noise, clusters 0, 1, ... numbered by their lowest point index). A point is
+// a core point when at least `min_points` points (itself included) lie within `eps_m`.
+std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_points);
+// The points of the largest DBSCAN cluster (ties: the lower cluster id), in input order. Empty
+// when every point is noise.
+Points LargestCluster(const Points& points, double eps_m, size_t min_points);
+
+// One point per occupied voxel (the mean of its points), voxels in order of first occurrence.
+Points VoxelDownsample(const Points& points, double voxel_m);
+// Appends to `base` the points of `extra` farther than `radius_m` from every point already in
+// `base` (and from the ones appended before them): a union without redundant points.
+void AppendNonRedundant(Points& base, const Points& extra, double radius_m);
+// Same, with `base_grid` already indexing `base` (cell >= radius_m); the grid is stale afterwards.
+void AppendNonRedundant(Points& base, const PointGrid& base_grid, const Points& extra,
+                        double radius_m);
+
+// Keeps the points with at least `min_neighbors` other points within `radius_m`.
+Points RemoveRadiusOutliers(const Points& points, double radius_m, size_t min_neighbors);
+// Keeps the points whose mean distance to their `k` nearest neighbours is at most
+// mean + std_ratio * stddev over the cloud (Open3D's statistical filter).
+Points RemoveStatisticalOutliers(const Points& points, size_t k, double std_ratio);
+
+// Axis-aligned bounds and mean of a point set (empty box / zero for no points).
+Eigen::AlignedBox3d Bounds(const Points& points);
+Eigen::Vector3d Mean(const Points& points);
+
+}  // namespace fungraph::graph

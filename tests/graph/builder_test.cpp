@@ -1,0 +1,457 @@
+// The builder on hand-made segments, and the whole pipeline on generated synthetic scenes with
+// the oracle detector: element segmentation quality, parent links, determinism, noise, bad input.
+#include "fungraph/graph/builder.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "fungraph/core/error.h"
+#include "fungraph/detect/detections_io.h"
+#include "fungraph/detect/file_source.h"
+#include "fungraph/detect/oracle.h"
+#include "fungraph/graph/build_io.h"
+#include "fungraph/graph/hierarchy.h"
+#include "fungraph/io/files.h"
+#include "fungraph/io/graph_json.h"
+#include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/io/synthetic_gt.h"
+#include "fungraph/synth/generate.h"
+#include "support/test_support.h"
+
+namespace fungraph::graph {
+namespace {
+
+namespace fs = std::filesystem;
+using V = Eigen::Vector3d;
+
+// A 10 x 10 cm patch of points 1 cm apart, shifted by `offset`.
+Points Patch(V offset, double size = 0.1, double step = 0.01) {
+  Points p;
+  for (double x = 0; x < size - 1e-9; x += step)
+    for (double y = 0; y < size - 1e-9; y += step) p.push_back(offset + V(x, y, 0));
+  return p;
+}
+
+Segment Seg(DetectionKind kind, const std::string& label, Points pts, int parent = -1) {
+  Segment s;
+  s.kind = kind;
+  s.label = label;
+  if (kind == DetectionKind::kElement) s.affordance = FindAffordance(label);
+  s.score = 0.8;
+  s.points_m = std::move(pts);
+  s.parent_idx = parent;
+  return s;
+}
+
+BuilderOptions LooseOptions() {
+  BuilderOptions o;
+  o.node_filter.radius_outlier_min_neighbors = 0;
+  o.node_filter.statistical_outlier_neighbors = 0;
+  o.object_merge.batch_merge_interval_frames = 0;
+  return o;
+}
+
+TEST(Builder, MergesRepeatedViewsAndFiltersRareNodes) {
+  SceneGraphBuilder b(LooseOptions());
+  for (int f = 0; f < 3; ++f) {
+    FrameSegments frame;
+    frame.segments.push_back(Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    frame.segments.push_back(
+        Seg(DetectionKind::kElement, "hook_pull", Patch(V(0.3, 0.3, 0), 0.1, 0.005), 0));
+    if (f == 0)
+      frame.segments.push_back(
+          Seg(DetectionKind::kObject, "table", Patch(V(5, 0, 0))));  // seen once
+    if (f < 2)
+      frame.segments.push_back(
+          Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    b.AddFrame(frame);
+  }
+  const SceneGraph g = b.Finish("s");
+  EXPECT_EQ(b.counts().objects_before_filter, 2u);  // cabinet + table
+  EXPECT_EQ(b.counts().object_new, 2u);
+  ASSERT_EQ(g.nodes().size(), 2u);  // the table (1 detection < 3) is gone
+  EXPECT_EQ(g.nodes()[0].id, "O1");
+  EXPECT_EQ(g.nodes()[0].label, "cabinet");
+  EXPECT_EQ(g.nodes()[0].num_detections, 5);
+  EXPECT_EQ(g.nodes()[0].points_m.size(), 2500u);  // same points each time: nothing added
+  EXPECT_EQ(g.nodes()[1].id, "F1");
+  EXPECT_EQ(g.nodes()[1].parent_id, "O1");
+  EXPECT_EQ(g.nodes()[1].affordance, Affordance::kHookPull);
+  EXPECT_EQ(g.nodes()[1].label, "cabinet handle");
+  EXPECT_EQ(g.nodes()[1].num_detections, 3);
+  EXPECT_NEAR(g.nodes()[1].confidence, 0.8, 1e-12);
+  EXPECT_TRUE(CheckHierarchy(g).empty());
+  ASSERT_EQ(g.edges().size(), 1u);
+  EXPECT_EQ(g.edges()[0].relation, "has_part");
+}
+
+TEST(Builder, MajorityLabelAndOrphansAndElementMultiMerge) {
+  BuilderOptions o = LooseOptions();
+  o.node_filter.min_detections = 1;
+  SceneGraphBuilder b(o);
+  const std::vector<std::string> labels = {"cabinet", "cabinet", "dresser"};
+  for (const auto& label : labels) {
+    FrameSegments frame;
+    frame.segments.push_back(Seg(DetectionKind::kObject, label, Patch(V(0, 0, 0), 1.0, 0.02)));
+    b.AddFrame(frame);
+  }
+  // "dresser" fails label agreement, so it is its own node.
+  // Two separate element nodes, then one segment covering both: it joins both.
+  for (double x : {0.2, 0.5}) {
+    FrameSegments frame;
+    frame.segments.push_back(Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    frame.segments.push_back(
+        Seg(DetectionKind::kElement, "rotate", Patch(V(x, 0.2, 0), 0.05, 0.005), 0));
+    b.AddFrame(frame);
+  }
+  {
+    FrameSegments frame;
+    frame.segments.push_back(Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    Points both = Patch(V(0.2, 0.2, 0), 0.05, 0.005);
+    const Points right = Patch(V(0.5, 0.2, 0), 0.05, 0.005);
+    both.insert(both.end(), right.begin(), right.end());
+    frame.segments.push_back(Seg(DetectionKind::kElement, "rotate", both, 0));
+    // An orphan switch far away.
+    frame.segments.push_back(
+        Seg(DetectionKind::kElement, "tip_push", Patch(V(3, 3, 1), 0.05, 0.005)));
+    b.AddFrame(frame);
+  }
+  EXPECT_EQ(b.counts().element_merge_targets, 2u);
+  const SceneGraph g = b.Finish("s");
+  std::map<std::string, const GraphNode*> by_label;
+  for (const auto& n : g.nodes()) by_label[n.label] = &n;
+  ASSERT_TRUE(by_label.count("cabinet"));
+  ASSERT_TRUE(by_label.count("dresser"));
+  EXPECT_EQ(by_label["cabinet"]->num_detections, 5);
+  ASSERT_TRUE(by_label.count("light switch"));
+  EXPECT_TRUE(by_label["light switch"]->parent_id.empty());
+  // The two knobs, each merged twice (once alone, once with the covering segment), batch merging
+  // does not fuse them (their overlap is 0).
+  size_t knobs = 0;
+  for (const auto& n : g.nodes())
+    if (n.label == "cabinet knob") {
+      ++knobs;
+      EXPECT_EQ(n.num_detections, 2);
+      EXPECT_EQ(n.parent_id, by_label["cabinet"]->id);
+    }
+  EXPECT_EQ(knobs, 2u);
+  EXPECT_TRUE(CheckHierarchy(g).empty());
+}
+
+TEST(Builder, BatchMergeFusesNodesThatGrewTogether) {
+  BuilderOptions o = LooseOptions();
+  o.node_filter.min_detections = 1;
+  o.object_merge.min_geometric_similarity = 0.9;
+  SceneGraphBuilder b(o);
+  // Two halves that do not pass 0.9 against each other at first...
+  FrameSegments f1, f2, f3;
+  f1.segments.push_back(Seg(DetectionKind::kObject, "bed", Patch(V(0, 0, 0), 1.0, 0.02)));
+  f2.segments.push_back(Seg(DetectionKind::kObject, "bed", Patch(V(0.5, 0, 0), 1.0, 0.02)));
+  b.AddFrame(f1);
+  b.AddFrame(f2);
+  EXPECT_EQ(b.num_live_nodes(), 2u);
+  // ...then the second grows to cover the first: the batch merge fuses them.
+  f3.segments.push_back(Seg(DetectionKind::kObject, "bed", Patch(V(0.0, 0, 0), 1.5, 0.02)));
+  b.AddFrame(f3);
+  b.BatchMerge();
+  EXPECT_EQ(b.num_live_nodes(), 1u);
+  EXPECT_GE(b.counts().batch_object_merges, 1u);
+}
+
+TEST(Builder, ProcessFrameRejectsDetectionsOfAnotherFrame) {
+  Frame frame;
+  frame.info.frame_id = "1.000";
+  frame.info.intrinsics = {10, 10, 10, 10, 5, 5};
+  frame.depth_m = cv::Mat(10, 10, CV_32FC1, cv::Scalar(1.0f));
+  FrameDetections d;
+  d.frame_id = "2.000";
+  try {
+    ProcessFrame(frame, d, BuilderOptions{});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("2.000"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("1.000"), std::string::npos);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Synthetic scenes
+
+// Scan vertices a node's points stand for: every scan point within 5 mm (FORMATS.md §3's
+// evaluation radius), found by brute force over a coarse bucket grid built here.
+class ScanIndex {
+ public:
+  explicit ScanIndex(const std::vector<V>& scan) : scan_(scan) {
+    for (uint32_t i = 0; i < scan.size(); ++i) buckets_[Key(scan[i])].push_back(i);
+  }
+  std::set<uint32_t> Near(const Points& pts, double r = 0.005) const {
+    std::set<uint32_t> out;
+    for (const V& p : pts)
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const auto k = Key(p);
+            const auto it =
+                buckets_.find({std::get<0>(k) + dx, std::get<1>(k) + dy, std::get<2>(k) + dz});
+            if (it == buckets_.end()) continue;
+            for (uint32_t i : it->second)
+              if ((scan_[i] - p).norm() <= r) out.insert(i);
+          }
+    return out;
+  }
+
+ private:
+  using K = std::tuple<int64_t, int64_t, int64_t>;
+  static K Key(const V& p) {
+    return {static_cast<int64_t>(std::floor(p.x() / 0.01)),
+            static_cast<int64_t>(std::floor(p.y() / 0.01)),
+            static_cast<int64_t>(std::floor(p.z() / 0.01))};
+  }
+  const std::vector<V>& scan_;
+  std::map<K, std::vector<uint32_t>> buckets_;
+};
+
+double IoU(const std::set<uint32_t>& a, const std::set<uint32_t>& b) {
+  size_t inter = 0;
+  for (uint32_t x : a) inter += b.count(x);
+  const size_t uni = a.size() + b.size() - inter;
+  return uni ? static_cast<double>(inter) / static_cast<double>(uni) : 0.0;
+}
+
+struct ElementScores {
+  double ap25 = 0;  // mean over classes with GT
+  size_t gt = 0, matched = 0, predictions = 0;
+  size_t parent_checks = 0, parent_errors = 0;
+};
+
+// A small AP25 of our own (the eval module scores graphs properly; this is an independent check):
+// per affordance class, predictions by decreasing confidence greedily take the unmatched GT with
+// the highest IoU > 0.25; AP = area under the (recall, precision) steps.
+ElementScores ScoreElements(const SceneGraph& g, const fs::path& visit) {
+  const io::SceneFun3DScene scene(visit);
+  const PointCloud scan = scene.ReadLaserScan();
+  const SceneAnnotations ann = scene.ReadAnnotations();
+  const io::SyntheticGroundTruth gt = io::ReadSyntheticGroundTruth(visit);
+  const ScanIndex index(scan.positions);
+  ElementScores s;
+  std::map<std::string, const Annotation*> by_id;
+  for (const auto& a : ann.annotations) by_id[a.annot_id] = &a;
+  std::map<std::string, std::set<uint32_t>> node_points;
+  for (const auto& n : g.nodes()) node_points[n.id] = index.Near(n.points_m);
+  std::map<int, double> ap;
+  std::map<std::string, std::string> matched_node_of_gt;
+  for (Affordance cls : AllAffordanceClasses()) {
+    std::vector<const Annotation*> gts;
+    for (const auto& a : ann.annotations)
+      if (a.label == cls && !a.indices.empty()) gts.push_back(&a);
+    std::vector<const GraphNode*> preds;
+    for (const auto& n : g.nodes())
+      if (n.kind == NodeKind::kElement && n.affordance == cls) preds.push_back(&n);
+    std::stable_sort(preds.begin(), preds.end(),
+                     [](auto* a, auto* b) { return a->confidence > b->confidence; });
+    s.predictions += preds.size();
+    if (gts.empty()) continue;
+    s.gt += gts.size();
+    std::vector<bool> used(gts.size(), false);
+    double tp = 0, fp = 0, area = 0, last_recall = 0;
+    for (const GraphNode* p : preds) {
+      int best = -1;
+      double best_iou = 0.25;
+      for (size_t k = 0; k < gts.size(); ++k) {
+        if (used[k]) continue;
+        const std::set<uint32_t> gset(gts[k]->indices.begin(), gts[k]->indices.end());
+        const double iou = IoU(node_points[p->id], gset);
+        if (iou > best_iou) {
+          best_iou = iou;
+          best = static_cast<int>(k);
+        }
+      }
+      if (best >= 0) {
+        used[static_cast<size_t>(best)] = true;
+        matched_node_of_gt[gts[static_cast<size_t>(best)]->annot_id] = p->id;
+        ++tp;
+      } else {
+        ++fp;
+      }
+      const double recall = tp / gts.size(), precision = tp / (tp + fp);
+      area += (recall - last_recall) * precision;
+      last_recall = recall;
+    }
+    s.matched += static_cast<size_t>(tp);
+    ap[static_cast<int>(cls)] = area;
+  }
+  double sum = 0;
+  for (const auto& [c, v] : ap) sum += v;
+  s.ap25 = ap.empty() ? 0 : sum / ap.size();
+  // Parent links: an element whose GT parent object was detected (an object node covering it with
+  // IoU > 0.25) must hang under that node.
+  std::map<std::string, std::string> object_node;
+  for (const auto& o : gt.objects) {
+    const std::set<uint32_t> oset(o.scan_indices.begin(), o.scan_indices.end());
+    double best = 0.25;
+    for (const auto& n : g.nodes())
+      if (n.kind == NodeKind::kObject) {
+        const double iou = IoU(node_points[n.id], oset);
+        if (iou > best) {
+          best = iou;
+          object_node[o.object_id] = n.id;
+        }
+      }
+  }
+  for (const auto& e : gt.elements) {
+    if (e.parent_object_id.empty() || !object_node.count(e.parent_object_id) ||
+        !matched_node_of_gt.count(e.annot_id))
+      continue;
+    ++s.parent_checks;
+    if (g.get(matched_node_of_gt[e.annot_id]).parent_id != object_node[e.parent_object_id])
+      ++s.parent_errors;
+  }
+  return s;
+}
+
+class SyntheticBuild : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    synth::SynthOptions o;
+    o.preset = "tiny";
+    o.frames = 24;
+    o.size = "480x360";
+    o.lowres = false;
+    visit_ = new fs::path(synth::GenerateScene(o, dir_->path()));
+    video_ = new std::string(io::SceneFun3DScene(*visit_).video_ids().at(0));
+  }
+  static void TearDownTestSuite() {
+    delete video_;
+    delete visit_;
+    delete dir_;
+  }
+  static BuildResult Build(const detect::OracleOptions& oracle, BuilderOptions options = {},
+                           int threads = 0) {
+    std::unique_ptr<tbb::global_control> limit;
+    if (threads > 0)
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    threads);
+    const io::SceneFun3DScene scene(*visit_);
+    const auto sequence = scene.OpenVideo(*video_);
+    const detect::OracleDetector source(detect::LoadOracleGroundTruth(*visit_, *video_), oracle,
+                                        dataset::ProjectionOptions{});
+    BuildSettings settings;
+    settings.scene_id = scene.visit_id();
+    settings.segmenter = DepthBoxSegmenter({});
+    return BuildSceneGraph(*sequence, source, options, settings);
+  }
+  static testing::TempDir* dir_;
+  static fs::path* visit_;
+  static std::string* video_;
+};
+testing::TempDir* SyntheticBuild::dir_ = nullptr;
+fs::path* SyntheticBuild::visit_ = nullptr;
+std::string* SyntheticBuild::video_ = nullptr;
+
+TEST_F(SyntheticBuild, NoiseFreeOracleGivesAccurateElementNodesLinkedToTheirParents) {
+  const BuildResult r = Build({});
+  const ElementScores s = ScoreElements(r.graph, *visit_);
+  std::cout << "noise-free: AP25 " << s.ap25 << ", matched " << s.matched << "/" << s.gt << ", "
+            << s.predictions << " element nodes, parent checks " << s.parent_checks << "\n"
+            << r.report.ToJson().dump(1) << "\n";
+  EXPECT_GE(s.ap25, 0.8);
+  EXPECT_GT(s.parent_checks, 0u);
+  EXPECT_EQ(s.parent_errors, 0u);
+  EXPECT_TRUE(CheckHierarchy(r.graph).empty()) << CheckHierarchy(r.graph).front();
+  EXPECT_EQ(r.report.frames_used, 24u);
+  EXPECT_GT(r.report.detections.kept, 0u);
+  EXPECT_GT(r.report.counts.objects_final, 0u);
+}
+
+TEST_F(SyntheticBuild, ByteIdenticalWithOneAndTwoThreads) {
+  testing::TempDir out;
+  detect::OracleOptions noisy;
+  noisy.seed = 3;
+  noisy.box_jitter = 0.05;
+  noisy.miss_rate = 0.1;
+  const BuildResult a = Build(noisy, {}, 1), b = Build(noisy, {}, 2);
+  io::WriteSceneGraph(out.path() / "a", a.graph);
+  io::WriteSceneGraph(out.path() / "b", b.graph);
+  for (const char* f : {io::kGraphJsonName, io::kGraphPointsName, io::kGraphLlmJsonName})
+    EXPECT_EQ(testing::ReadText(out.path() / "a" / f), testing::ReadText(out.path() / "b" / f))
+        << f;
+  EXPECT_EQ(a.report.threads, 1);
+}
+
+TEST_F(SyntheticBuild, NoiseDegradesScoresWithoutBreakingTheHierarchy) {
+  const double clean = ScoreElements(Build({}).graph, *visit_).ap25;
+  detect::OracleOptions heavy;
+  heavy.seed = 5;
+  heavy.miss_rate = 0.3;
+  heavy.box_jitter = 0.15;
+  heavy.mask_morph_sigma_px = 3;
+  heavy.label_confusion = 0.2;
+  heavy.false_positives_per_frame = 1;
+  heavy.score_min = 0.3;
+  const BuildResult r = Build(heavy);
+  const double noisy = ScoreElements(r.graph, *visit_).ap25;
+  std::cout << "AP25 clean " << clean << ", heavy noise " << noisy << "\n";
+  EXPECT_LE(noisy, clean + 1e-9);
+  EXPECT_GT(r.report.detections.low_confidence, 0u);  // scores below 0.4 were filtered
+  EXPECT_TRUE(CheckHierarchy(r.graph).empty());
+}
+
+TEST_F(SyntheticBuild, FrameStrideAndDetectionsForUnknownFrames) {
+  const io::SceneFun3DScene scene(*visit_);
+  const auto sequence = scene.OpenVideo(*video_);
+  const detect::OracleDetector oracle(detect::LoadOracleGroundTruth(*visit_, *video_), {},
+                                      dataset::ProjectionOptions{});
+  BuildSettings settings;
+  settings.frame_stride = 4;
+  const BuildResult r = BuildSceneGraph(*sequence, oracle, {}, settings);
+  EXPECT_EQ(r.report.frames_selected, 6u);
+  EXPECT_EQ(r.report.frames_used, 6u);
+  // A detections file that holds a frame the video does not have.
+  testing::TempDir tmp;
+  detect::DetectionsFile file;
+  file.header.producer = "test";
+  FrameDetections stray;
+  stray.frame_id = "99999.000";
+  stray.image_width = 480;
+  stray.image_height = 360;
+  file.frames.push_back(stray);
+  detect::WriteDetectionsFile(tmp.path() / "d.jsonl", file);
+  const detect::FileDetectionSource from_file(tmp.path() / "d.jsonl");
+  try {
+    BuildSceneGraph(*sequence, from_file, {}, {});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("99999.000"), std::string::npos) << e.what();
+  }
+  settings.frame_stride = 0;
+  EXPECT_THROW(BuildSceneGraph(*sequence, oracle, {}, settings), Error);
+}
+
+TEST_F(SyntheticBuild, OutputsAreResumable) {
+  testing::TempDir out;
+  const BuildResult r = Build({});
+  const fs::path dir = out.path() / "scene";
+  const nlohmann::json options = {{"a", 1}}, inputs = {{"scene", "x"}};
+  EXPECT_FALSE(IsBuildComplete(dir, options, inputs));
+  WriteBuildOutputs(dir, r, [&] {
+    io::WriteJsonAtomically(dir / kConfigUsedName, {{"options", options}, {"inputs", inputs}});
+  });
+  EXPECT_TRUE(IsBuildComplete(dir, options, inputs));
+  EXPECT_FALSE(IsBuildComplete(dir, {{"a", 2}}, inputs));
+  const auto report = io::ReadJsonFile(dir / kBuildReportName);
+  EXPECT_EQ(report["frames"]["used"], 24);
+  EXPECT_EQ(io::ReadSceneGraph(dir).nodes().size(), r.graph.nodes().size());
+  ForgetPreviousBuild(dir);
+  EXPECT_FALSE(IsBuildComplete(dir, options, inputs));
+}
+
+}  // namespace
+}  // namespace fungraph::graph

@@ -1,0 +1,292 @@
+// Graph JSON round trip and errors, compact LLM JSON, relations, labels and the hierarchy checker.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "fungraph/core/error.h"
+#include "fungraph/graph/hierarchy.h"
+#include "fungraph/graph/labels.h"
+#include "fungraph/graph/relations.h"
+#include "fungraph/io/files.h"
+#include "fungraph/io/graph_json.h"
+#include "fungraph/io/ply.h"
+#include "support/test_support.h"
+
+namespace fungraph {
+namespace {
+
+using V = Eigen::Vector3d;
+
+GraphNode Node(const std::string& id, NodeKind kind, const std::string& label, V lo, V hi,
+               std::optional<Affordance> aff = std::nullopt, const std::string& parent = "") {
+  GraphNode n;
+  n.id = id;
+  n.kind = kind;
+  n.label = label;
+  n.affordance = aff;
+  n.parent_id = parent;
+  n.bbox_m = Eigen::AlignedBox3d(lo, hi);
+  n.center_m = 0.5 * (lo + hi);
+  n.points_m = {lo, hi};
+  n.num_detections = 4;
+  n.confidence = 0.75;
+  return n;
+}
+
+// A fridge with two handles (the upper one the freezer's), a table with a cup on it, a wall
+// switch without parent.
+SceneGraph Kitchen() {
+  SceneGraph g;
+  g.scene_id = "420673";
+  g.AddNode(Node("O1", NodeKind::kObject, "refrigerator", V(90, 0, 0), V(90.8, 0.7, 1.8)));
+  g.AddNode(Node("O2", NodeKind::kObject, "table", V(92, 0, 0), V(93, 1, 0.75)));
+  g.AddNode(Node("O3", NodeKind::kObject, "cup", V(92.4, 0.4, 0.76), V(92.5, 0.5, 0.86)));
+  g.AddNode(Node("F1", NodeKind::kElement, "hook_pull", V(90.7, 0.72, 0.8), V(90.75, 0.75, 1.1),
+                 Affordance::kHookPull, "O1"));
+  g.AddNode(Node("F2", NodeKind::kElement, "hook_pull", V(90.7, 0.72, 1.4), V(90.75, 0.75, 1.6),
+                 Affordance::kHookPull, "O1"));
+  g.AddNode(Node("F3", NodeKind::kElement, "tip_push", V(95, 0, 1.2), V(95.05, 0.01, 1.25),
+                 Affordance::kTipPush));
+  g.mutable_nodes()[0].feature = {0.5f, -0.25f};
+  g.mutable_nodes()[0].label_votes = {{"refrigerator", 3}, {"cabinet", 1}};
+  return g;
+}
+
+TEST(GraphJson, RoundTripKeepsEverythingIncludingPoints) {
+  testing::TempDir tmp;
+  SceneGraph g = Kitchen();
+  for (auto& e : graph::HasPartEdges(g)) g.AddEdge(e);
+  g.AddEdge({"O3", "O2", "on_top_of", std::nullopt, 0.5});
+  io::WriteSceneGraph(tmp.path() / "scene", g);
+  EXPECT_TRUE(std::filesystem::exists(tmp.path() / "scene" / "graph_points.ply"));
+  EXPECT_TRUE(std::filesystem::exists(tmp.path() / "scene" / "graph_llm.json"));
+  const SceneGraph r = io::ReadSceneGraph(tmp.path() / "scene" / "graph.json");
+  EXPECT_EQ(r.scene_id, "420673");
+  ASSERT_EQ(r.nodes().size(), g.nodes().size());
+  for (size_t i = 0; i < g.nodes().size(); ++i) {
+    const auto &a = g.nodes()[i], &b = r.nodes()[i];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.kind, b.kind);
+    EXPECT_EQ(a.label, b.label);
+    EXPECT_EQ(a.affordance, b.affordance);
+    EXPECT_EQ(a.parent_id, b.parent_id);
+    EXPECT_EQ(a.center_m, b.center_m);
+    EXPECT_EQ(a.bbox_m.min(), b.bbox_m.min());
+    EXPECT_EQ(a.bbox_m.max(), b.bbox_m.max());
+    EXPECT_EQ(a.num_detections, b.num_detections);
+    EXPECT_EQ(a.confidence, b.confidence);
+    EXPECT_EQ(a.points_m, b.points_m);  // doubles in the PLY: exact
+    EXPECT_EQ(a.feature, b.feature);
+    EXPECT_EQ(a.label_votes, b.label_votes);
+  }
+  ASSERT_EQ(r.edges().size(), 3u);
+  EXPECT_EQ(r.edges()[0].relation, "has_part");
+  EXPECT_EQ(r.edges()[0].affordance, Affordance::kHookPull);
+  EXPECT_EQ(r.edges()[2].confidence, 0.5);
+  // A folder works as well as the file.
+  EXPECT_EQ(io::ReadSceneGraph(tmp.path() / "scene").nodes().size(), 6u);
+  // The networkx node-link header.
+  const auto j = io::ReadJsonFile(tmp.path() / "scene" / "graph.json");
+  EXPECT_EQ(j["format"], "fungraph-graph");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["directed"], true);
+  EXPECT_EQ(j["multigraph"], false);
+  EXPECT_EQ(j["links"][0]["source"], "O1");
+  EXPECT_EQ(j["nodes"][3]["point_offset"], 6);  // three objects of two points each
+}
+
+void ExpectBadInput(const nlohmann::json& j, const std::string& needle) {
+  try {
+    io::SceneGraphFromJson(j, "bad.json");
+    FAIL() << "expected an error for " << needle;
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+TEST(GraphJson, BadInputNamesFileAndValue) {
+  const nlohmann::json good = io::SceneGraphToJson(Kitchen());
+  auto j = good;
+  j["format"] = "something-else";
+  ExpectBadInput(j, "something-else");
+  j = good;
+  j["version"] = 2;
+  ExpectBadInput(j, "2");
+  j = good;
+  j["nodes"][0]["kind"] = "room";
+  ExpectBadInput(j, "room");
+  j = good;
+  j["nodes"][3]["affordance"] = "lick";
+  ExpectBadInput(j, "lick");
+  j = good;
+  j["links"] = {{{"source", "O1"}, {"target", "F99"}, {"relation", "has_part"}}};
+  ExpectBadInput(j, "F99");
+  j = good;
+  j["nodes"][3]["parent"] = "O42";
+  ExpectBadInput(j, "O42");
+  j = good;
+  j["nodes"][1]["id"] = "O1";
+  ExpectBadInput(j, "duplicate");
+  j = good;
+  j["nodes"][0]["center"] = {1, 2};
+  ExpectBadInput(j, "center");
+}
+
+TEST(GraphJson, PointRangesOutsideThePlyAreErrors) {
+  testing::TempDir tmp;
+  io::WriteSceneGraph(tmp.path(), Kitchen());
+  auto j = io::ReadJsonFile(tmp.path() / "graph.json");
+  j["nodes"][5]["num_points"] = 3;  // the PLY has 12 vertices, F3 starts at 10
+  io::WriteJsonAtomically(tmp.path() / "graph.json", j);
+  try {
+    io::ReadSceneGraph(tmp.path() / "graph.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("graph_points.ply"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("F3"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(tmp.path() / "graph_points.ply");
+  try {
+    io::ReadSceneGraph(tmp.path() / "graph.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kMissingInput);
+  }
+  try {
+    io::ReadSceneGraph(tmp.path() / "nothing.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kMissingInput);
+    EXPECT_NE(std::string(e.what()).find("nothing.json"), std::string::npos);
+  }
+}
+
+TEST(GraphJson, CompactLlmJsonGroupsPartsUnderObjects) {
+  SceneGraph g = Kitchen();
+  g.AddEdge({"O3", "O2", "on_top_of", std::nullopt, 1});
+  const auto c = io::CompactGraphJson(g);
+  ASSERT_EQ(c["objects"].size(), 3u);
+  EXPECT_EQ(c["objects"][0]["id"], "O1");
+  EXPECT_EQ(c["objects"][0]["parts"].size(), 2u);
+  EXPECT_EQ(c["objects"][0]["parts"][0]["affordance"], "hook_pull");
+  EXPECT_EQ(c["objects"][0]["extent"], nlohmann::json::array({0.8, 0.7, 1.8}));
+  EXPECT_EQ(c["objects"][2]["relations"][0]["relation"], "on_top_of");
+  EXPECT_EQ(c["objects"][2]["relations"][0]["target"], "O2");
+  ASSERT_EQ(c["orphan_elements"].size(), 1u);
+  EXPECT_EQ(c["orphan_elements"][0]["id"], "F3");
+}
+
+TEST(Relations, GeometryGivesTheExpectedRelations) {
+  graph::RelationOptions o;  // z up
+  using B = Eigen::AlignedBox3d;
+  const B table(V(0, 0, 0), V(1, 1, 0.75));
+  EXPECT_EQ(graph::SpatialRelation(B(V(0.4, 0.4, 0.76), V(0.5, 0.5, 0.86)), table, o), "on_top_of");
+  EXPECT_EQ(graph::SpatialRelation(B(V(0.4, 0.4, 1.5), V(0.5, 0.5, 1.6)), table, o), "above");
+  EXPECT_EQ(graph::SpatialRelation(table, B(V(0, 0, 1.5), V(1, 1, 1.6)), o), "below");
+  EXPECT_EQ(graph::SpatialRelation(B(V(1.1, 0, 0), V(1.5, 1, 0.5)), table, o), "next_to");
+  EXPECT_EQ(graph::SpatialRelation(B(V(2.0, 0, 0), V(2.5, 1, 0.5)), table, o), "");
+  EXPECT_EQ(graph::SpatialRelation(B(V(0.2, 0.2, 0.1), V(0.3, 0.3, 0.2)), table, o), "inside");
+  // The same scene with y pointing down (7-Scenes / camera-like worlds).
+  o.up_axis = "-y";
+  const B table_y(V(0, -0.75, 0), V(1, 0, 1));
+  EXPECT_EQ(graph::SpatialRelation(B(V(0.4, -0.86, 0.4), V(0.5, -0.76, 0.5)), table_y, o),
+            "on_top_of");
+}
+
+TEST(Relations, EdgesFromAGraph) {
+  SceneGraph g = Kitchen();
+  const auto parts = graph::HasPartEdges(g);
+  ASSERT_EQ(parts.size(), 2u);  // the orphan switch has none
+  EXPECT_EQ(parts[0].source_id, "O1");
+  EXPECT_EQ(parts[0].target_id, "F1");
+  EXPECT_EQ(parts[0].affordance, Affordance::kHookPull);
+  const auto spatial = graph::GeometricRelations(g, {});
+  ASSERT_EQ(spatial.size(), 1u);
+  EXPECT_EQ(spatial[0].source_id, "O3");
+  EXPECT_EQ(spatial[0].relation, "on_top_of");
+  EXPECT_EQ(spatial[0].target_id, "O2");
+}
+
+TEST(Labels, RulesGiveContextualNames) {
+  EXPECT_EQ(graph::RuleElementName("oven", Affordance::kRotate), "oven knob");
+  EXPECT_EQ(graph::RuleElementName("", Affordance::kTipPush), "light switch");
+  EXPECT_EQ(graph::RuleElementName("wall", Affordance::kTipPush), "light switch");
+  EXPECT_EQ(graph::RuleElementName("cabinet", Affordance::kHookPull), "cabinet handle");
+  EXPECT_EQ(graph::RuleElementName("door", Affordance::kHookTurn), "door handle");
+  EXPECT_EQ(graph::RuleElementName("toilet", Affordance::kKeyPress), "flush button");
+  EXPECT_EQ(graph::RuleElementName("", Affordance::kHookPull), "handle");
+  const auto names = graph::RuleElementNamer().Name(Kitchen());
+  EXPECT_EQ(names.at("F1"), "refrigerator handle");
+  EXPECT_EQ(names.at("F2"), "freezer handle");  // the higher one
+  EXPECT_EQ(names.at("F3"), "light switch");
+}
+
+class ScriptedChat : public graph::ChatClient {
+ public:
+  explicit ScriptedChat(std::string reply) : reply_(std::move(reply)) {}
+  std::string Complete(const std::vector<graph::ChatMessage>& messages) const override {
+    last_prompt = messages.back().content;
+    return reply_;
+  }
+  mutable std::string last_prompt;
+
+ private:
+  std::string reply_;
+};
+
+TEST(Labels, ChatNamerUsesTheAnswerAndFallsBackToRules) {
+  const SceneGraph g = Kitchen();
+  ScriptedChat chat(R"({"F1": "lower fridge handle", "F9": "ignored"})");
+  const auto names = graph::ChatElementNamer(chat).Name(g);
+  EXPECT_EQ(names.at("F1"), "lower fridge handle");
+  EXPECT_EQ(names.at("F2"), "freezer handle");  // not answered: rules
+  EXPECT_FALSE(names.count("F9"));
+  EXPECT_NE(chat.last_prompt.find("refrigerator"), std::string::npos);
+  ScriptedChat garbage("I think these are handles.");
+  EXPECT_EQ(graph::ChatElementNamer(garbage).Name(g), graph::RuleElementNamer().Name(g));
+  // The offline client answers the same prompt with the rules, per element.
+  graph::RuleChatClient offline;
+  const auto reply = nlohmann::json::parse(offline.Complete(graph::ElementNamingPrompt(g, "O1")));
+  EXPECT_EQ(reply["F1"], "refrigerator handle");
+  // OpenAI-compatible request and response shapes.
+  const auto req = graph::ChatCompletionsRequest("gpt-4o", graph::ElementNamingPrompt(g, "O1"));
+  EXPECT_EQ(req["model"], "gpt-4o");
+  EXPECT_EQ(req["messages"][0]["role"], "system");
+  EXPECT_EQ(
+      graph::ParseChatCompletionsResponse({{"choices", {{{"message", {{"content", "hi"}}}}}}}, "r"),
+      "hi");
+  try {
+    graph::ParseChatCompletionsResponse({{"error", "quota"}}, "response.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("response.json"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("quota"), std::string::npos);
+  }
+}
+
+TEST(Hierarchy, CheckerAcceptsAValidGraphAndNamesEachViolation) {
+  SceneGraph g = Kitchen();
+  for (auto& e : graph::HasPartEdges(g)) g.AddEdge(e);
+  g.AddEdge({"O3", "O2", "on_top_of", std::nullopt, 1});
+  EXPECT_TRUE(graph::CheckHierarchy(g).empty());
+  SceneGraph two = g;
+  two.AddEdge({"O2", "F1", "has_part", Affordance::kHookPull, 1});  // second parent
+  const auto v1 = graph::CheckHierarchy(two);
+  ASSERT_FALSE(v1.empty());
+  EXPECT_NE(v1[0].find("F1"), std::string::npos);
+  SceneGraph cross = g;
+  cross.AddEdge({"F1", "O2", "next_to", std::nullopt, 1});  // element related to another object
+  EXPECT_FALSE(graph::CheckHierarchy(cross).empty());
+  SceneGraph far = g;
+  far.get("F1").bbox_m = Eigen::AlignedBox3d(V(99, 0, 0), V(99.1, 0.1, 0.1));  // not at its parent
+  const auto v3 = graph::CheckHierarchy(far);
+  ASSERT_EQ(v3.size(), 1u);
+  EXPECT_NE(v3[0].find("locality"), std::string::npos);
+  SceneGraph missing = Kitchen();  // parents set but no has_part edges
+  EXPECT_EQ(graph::CheckHierarchy(missing).size(), 2u);
+}
+
+}  // namespace
+}  // namespace fungraph
