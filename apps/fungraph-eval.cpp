@@ -1,0 +1,113 @@
+// fungraph-eval: SceneFun3D Task 1 / Task 2 AP exactly as the official toolkit, FunGraph's AP10
+// and per-query grounding success, COCO bbox mAP, and export of official submission folders.
+// Flags and outputs: docs/cli/eval.md. All work is in lib/fungraph/eval/commands.h.
+
+#include <iostream>
+
+#include "app_common.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/eval/commands.h"
+
+namespace fe = fungraph::eval;
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "fungraph-eval: SceneFun3D scoring (Task 1/2 AP, AP10, grounding success), COCO mAP, "
+      "submission export"};
+  app.require_subcommand(1);
+  app.fallthrough();
+  fungraph::app::CommonFlags common;
+  fungraph::app::AddCommonFlags(app, common);
+
+  fe::SegmentationJob seg;
+  auto add_seg = [&](CLI::App* sub) {
+    sub->add_option("--gt", seg.gt_dir, "official GT folder (<unit>.txt, one id per scan vertex)");
+    sub->add_option("--scenes", seg.scenes_root,
+                    "SceneFun3D root: GT built from annotations.json (+ laser scans)");
+    sub->add_option("--pred", seg.pred_dir, "official submission folder");
+    sub->add_option("--visits", seg.visits, "only these visit ids");
+    sub->add_option("--out", seg.out_json, "result JSON (.md/.tex/.csv written beside it)")
+        ->required();
+    sub->add_flag("--overwrite", seg.overwrite, "replace existing outputs");
+  };
+  auto* seg_cmd = app.add_subcommand("seg", "Task 1 functionality segmentation AP/AP50/AP25/AP10");
+  add_seg(seg_cmd);
+  seg_cmd->add_option("--graphs", seg.graphs_dir,
+                      "scene graphs <DIR>/<visit>/graph.json instead of --pred (needs --scenes)");
+  auto* ground_cmd =
+      app.add_subcommand("ground", "Task 2 affordance grounding AP/AP50/AP25 (pooled)");
+  add_seg(ground_cmd);
+
+  fe::QueriesJob queries;
+  auto* q_cmd = app.add_subcommand("queries", "per-query grounding success (paper Table V)");
+  q_cmd->add_option("--scenes", queries.scenes_root, "SceneFun3D root")->required();
+  q_cmd->add_option("--pred", queries.pred_dir, "Task 2 submission folder")->required();
+  q_cmd->add_option("--visits", queries.visits, "only these visit ids");
+  q_cmd->add_option("--success-iou", queries.success_iou, "IoU for success (>=)")
+      ->capture_default_str();
+  q_cmd->add_option("--out", queries.out_json, "result JSON")->required();
+  q_cmd->add_flag("--overwrite", queries.overwrite, "replace existing outputs");
+
+  fe::CocoJob coco;
+  auto* c_cmd = app.add_subcommand("coco", "COCO bbox mAP50:95 / mAP50 as pycocotools");
+  c_cmd->add_option("--gt", coco.gt_json, "COCO dataset JSON")->required();
+  c_cmd->add_option("--results", coco.results_json, "detection results JSON (flat list)")
+      ->required();
+  c_cmd->add_option("--out", coco.out_json, "result JSON")->required();
+  c_cmd->add_flag("--overwrite", coco.overwrite, "replace existing outputs");
+
+  fe::ExportJob exp;
+  auto* e_cmd =
+      app.add_subcommand("export", "write an official Task 1 (or Task 2) submission folder");
+  e_cmd->add_option("--graphs", exp.graphs_dir, "scene graphs <DIR>/<visit>/graph.json")
+      ->required();
+  e_cmd->add_option("--scenes", exp.scenes_root, "SceneFun3D root (laser scans)")->required();
+  e_cmd->add_option("--grounding", exp.grounding_json,
+                    "Task 2: JSON {visit: {desc_id: [node ids]}}; omit for Task 1");
+  e_cmd->add_option("--visits", exp.visits, "only these visit ids");
+  e_cmd->add_option("--out", exp.out_dir, "submission folder")->required();
+  e_cmd->add_flag("--overwrite", exp.overwrite, "replace a non-empty output folder");
+
+  return fungraph::app::Run(app, argc, argv, [&] {
+    fungraph::Config config = fungraph::app::LoadConfig(common);
+    const auto threads = fungraph::app::LimitThreads(common.threads);
+    const auto association = config.Get(fe::ScanAssociationOptions::Table());
+    config.CheckOverridesConsumed();
+    std::filesystem::path out;
+    nlohmann::json inputs;
+    if (seg_cmd->parsed() || ground_cmd->parsed()) {
+      seg.encoding = seg_cmd->parsed() ? fe::GtEncoding::kTask1 : fe::GtEncoding::kTask2;
+      seg.association = association;
+      const auto j = fe::RunSegmentationJob(seg);
+      out = seg.out_json;
+      inputs = j["inputs"];
+      std::cout << "ap " << j["average"]["ap"] << "  ap50 " << j["average"]["ap50"] << "  ap25 "
+                << j["average"]["ap25"] << "  ap10 " << j["average"]["ap10"] << "\n";
+    } else if (q_cmd->parsed()) {
+      const auto j = fe::RunQueriesJob(queries);
+      out = queries.out_json;
+      inputs = j["inputs"];
+      std::cout << "queries " << j["total"]["queries"] << "  ap25 " << j["total"]["ap25"]
+                << "  ap>0 " << j["total"]["ap_gt0"] << "\n";
+    } else if (c_cmd->parsed()) {
+      const auto j = fe::RunCocoJob(coco);
+      out = coco.out_json;
+      inputs = j["inputs"];
+      std::cout << "mAP50:95 " << j["map"] << "  mAP50 " << j["map50"] << "\n";
+    } else {
+      exp.association = association;
+      const auto j = fe::RunExportJob(exp);
+      std::cout << "wrote " << j["units_written"] << " prediction files, " << j["masks_written"]
+                << " masks to " << exp.out_dir.string() << "\n";
+      // Beside the folder, not inside: the leaderboard accepts no extra files in a submission.
+      std::filesystem::path used = exp.out_dir.lexically_normal();
+      if (used.filename().empty()) used = used.parent_path();
+      used += ".config_used.json";
+      fungraph::app::WriteConfigUsed(used, config, argc, argv, j);
+      return;
+    }
+    std::filesystem::path used = out;
+    used.replace_filename(out.stem().string() + ".config_used.json");
+    fungraph::app::WriteConfigUsed(used, config, argc, argv, inputs);
+  });
+}

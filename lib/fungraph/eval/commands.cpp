@@ -1,0 +1,259 @@
+#include "fungraph/eval/commands.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <map>
+
+#include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/eval/coco_eval.h"
+#include "fungraph/eval/grounding_success.h"
+#include "fungraph/eval/report.h"
+#include "fungraph/eval/scenes_io.h"
+#include "fungraph/eval/submission_io.h"
+#include "fungraph/io/coco.h"
+#include "fungraph/io/files.h"
+#include "fungraph/io/graph_json.h"
+#include "fungraph/io/ply.h"
+
+namespace fs = std::filesystem;
+
+namespace fungraph::eval {
+namespace {
+
+void Usage(const std::string& what, const std::string& value = {}) {
+  throw Error(ErrorKind::kUsage, {}, what, value);
+}
+
+fs::path WithExt(const fs::path& json, const std::string& ext) {
+  fs::path p = json;
+  p.replace_extension(ext);
+  return p;
+}
+
+void CheckOutput(const fs::path& out_json, bool overwrite) {
+  if (out_json.empty()) Usage("--out is required");
+  if (out_json.extension() != ".json") Usage("--out must name a .json file", out_json.string());
+  if (fs::exists(out_json) && !overwrite)
+    throw Error(ErrorKind::kOutput, out_json.string(), "output exists (pass --overwrite)");
+  if (out_json.has_parent_path()) fs::create_directories(out_json.parent_path());
+}
+
+nlohmann::json ReportJson(const ReadReport& r) {
+  return {{"warnings", r.warnings},
+          {"units_without_prediction_file", r.units_without_prediction_file},
+          {"units_with_empty_prediction_file", r.units_with_empty_prediction_file}};
+}
+
+// Visits of a graphs folder: sub-folders holding graph.json, sorted.
+std::vector<std::string> GraphVisits(const fs::path& graphs_dir) {
+  if (!fs::is_directory(graphs_dir))
+    ThrowMissingInput(graphs_dir, "expected a folder of scene graphs");
+  std::vector<std::string> v;
+  for (const auto& e : fs::directory_iterator(graphs_dir))
+    if (e.is_directory() && fs::is_regular_file(e.path() / io::kGraphJsonName))
+      v.push_back(e.path().filename().string());
+  std::sort(v.begin(), v.end());
+  if (v.empty()) ThrowBadInput(graphs_dir, "no <visit>/graph.json in the graphs folder");
+  return v;
+}
+
+struct SceneGraphPredictions {
+  size_t vertex_count = 0;
+  std::vector<PredictionMask> masks;
+  SceneGraph graph;
+};
+
+SceneGraphPredictions GraphPredictions(const fs::path& graphs_dir, const fs::path& scenes_root,
+                                       const std::string& visit,
+                                       const ScanAssociationOptions& options) {
+  SceneGraphPredictions out;
+  const fs::path graph_path = graphs_dir / visit / io::kGraphJsonName;
+  out.graph = io::ReadSceneGraph(graph_path);
+  const fs::path scan_path = scenes_root / visit / (visit + "_laser_scan.ply");
+  const PointCloud scan = io::ReadPly(scan_path);
+  out.vertex_count = scan.size();
+  const ScanIndex index(scan.positions, options.max_distance_m);
+  out.masks = AssociatePredictions(index, PredictionsFromSceneGraph(out.graph, graph_path.string()),
+                                   options);
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
+  if (job.gt_dir.empty() == job.scenes_root.empty() && job.graphs_dir.empty())
+    Usage("give exactly one of --gt and --scenes");
+  if (job.pred_dir.empty() == job.graphs_dir.empty())
+    Usage("give exactly one of --pred and --graphs");
+  if (!job.graphs_dir.empty() && job.scenes_root.empty())
+    Usage("--graphs needs --scenes (the laser scans to associate the graph's points to)");
+  if (!job.graphs_dir.empty() && job.encoding == GtEncoding::kTask2)
+    Usage("--graphs scores Task 1; for Task 2 export a submission with grounding results first");
+  CheckOutput(job.out_json, job.overwrite);
+  job.association.Table().Validate(job.association, "scan_association");
+
+  ReadReport report;
+  std::vector<EvalUnit> units;
+  if (!job.gt_dir.empty()) {
+    if (!job.pred_dir.empty()) {
+      units = LoadUnitsFromGtDir(job.gt_dir, job.pred_dir, job.encoding, report);
+    } else {
+      for (const auto& name : ListGtUnits(job.gt_dir)) {
+        EvalUnit u;
+        u.name = name;
+        u.gt_ids = ReadGtFile(job.gt_dir / (name + ".txt"));
+        units.push_back(std::move(u));
+      }
+    }
+  } else {
+    units = BuildUnitsFromScenes(job.scenes_root, job.visits, job.encoding);
+    if (!job.pred_dir.empty()) AttachPredictions(units, job.pred_dir, job.encoding, report);
+  }
+  if (!job.visits.empty()) {  // keep the asked visits only
+    std::vector<EvalUnit> kept;
+    for (auto& u : units) {
+      const std::string visit = u.name.substr(0, u.name.find('_'));
+      if (std::find(job.visits.begin(), job.visits.end(), visit) != job.visits.end())
+        kept.push_back(std::move(u));
+    }
+    units = std::move(kept);
+  }
+  if (units.empty())
+    ThrowBadInput(job.gt_dir.empty() ? job.scenes_root : job.gt_dir, "no unit to evaluate");
+  if (!job.graphs_dir.empty()) {
+    for (auto& u : units) {  // one graph per visit; scans are large, so one visit at a time
+      const fs::path graph_path = job.graphs_dir / u.name / io::kGraphJsonName;
+      if (!fs::is_regular_file(graph_path)) {
+        u.predictions_missing = true;
+        report.units_without_prediction_file.push_back(u.name);
+        report.warnings.push_back("no scene graph " + graph_path.string() +
+                                  ": counted as no predictions");
+        LogWarn(report.warnings.back());
+        continue;
+      }
+      auto g = GraphPredictions(job.graphs_dir, job.scenes_root, u.name, job.association);
+      if (g.vertex_count != u.gt_ids.size())
+        ThrowBadInput(job.scenes_root / u.name,
+                      "laser scan vertex count differs from the GT length",
+                      std::to_string(g.vertex_count) + " vs " + std::to_string(u.gt_ids.size()));
+      u.predictions = std::move(g.masks);
+    }
+  }
+  const auto result = ScoreSegmentation(units, job.encoding);
+  nlohmann::json j = SegmentationToJson(result);
+  j["format"] = "fungraph-eval";
+  j["version"] = 1;
+  j["inputs"] = {{"gt_dir", job.gt_dir.string()},
+                 {"scenes_root", job.scenes_root.string()},
+                 {"pred_dir", job.pred_dir.string()},
+                 {"graphs_dir", job.graphs_dir.string()},
+                 {"visits", job.visits}};
+  if (!job.graphs_dir.empty())
+    j["options"] = {{"scan_association", job.association.Table().ToJson(job.association)}};
+  j["read_report"] = ReportJson(report);
+  std::vector<std::string> names;
+  for (const auto& u : units) names.push_back(u.name);
+  j["units"] = names;
+  io::WriteJsonAtomically(job.out_json, j);
+  io::WriteTextAtomically(WithExt(job.out_json, ".md"), SegmentationMarkdown(result));
+  io::WriteTextAtomically(WithExt(job.out_json, ".tex"), SegmentationLatex(result));
+  io::WriteTextAtomically(WithExt(job.out_json, ".csv"), SegmentationCsv(result));
+  if (result.num_units_without_predictions > 0)
+    LogWarn(result.num_units_without_predictions, " of ", result.num_units,
+            " units had no prediction");
+  return j;
+}
+
+nlohmann::json RunQueriesJob(const QueriesJob& job) {
+  if (job.scenes_root.empty()) Usage("--scenes is required");
+  if (job.pred_dir.empty()) Usage("--pred is required (a Task 2 submission folder)");
+  CheckOutput(job.out_json, job.overwrite);
+  ReadReport report;
+  const auto queries = LoadQueries(job.scenes_root, job.visits, job.pred_dir, report);
+  const auto result = ScoreGroundingSuccess(queries, job.success_iou);
+  nlohmann::json j = GroundingSuccessToJson(result);
+  j["format"] = "fungraph-eval";
+  j["version"] = 1;
+  j["inputs"] = {{"scenes_root", job.scenes_root.string()},
+                 {"pred_dir", job.pred_dir.string()},
+                 {"visits", job.visits}};
+  j["read_report"] = ReportJson(report);
+  io::WriteJsonAtomically(job.out_json, j);
+  io::WriteTextAtomically(WithExt(job.out_json, ".md"), GroundingSuccessMarkdown(result));
+  io::WriteTextAtomically(WithExt(job.out_json, ".tex"), GroundingSuccessLatex(result));
+  io::WriteTextAtomically(WithExt(job.out_json, ".csv"), GroundingSuccessCsv(result));
+  return j;
+}
+
+nlohmann::json RunCocoJob(const CocoJob& job) {
+  if (job.gt_json.empty() || job.results_json.empty()) Usage("--gt and --results are required");
+  CheckOutput(job.out_json, job.overwrite);
+  const auto gt = io::ReadCoco(job.gt_json);
+  const auto dt = io::ReadCocoResults(job.results_json);
+  const auto result = EvaluateCocoBoxes(gt, dt, job.results_json.string());
+  nlohmann::json j = CocoToJson(result);
+  j["format"] = "fungraph-eval";
+  j["version"] = 1;
+  j["inputs"] = {{"gt", job.gt_json.string()}, {"results", job.results_json.string()}};
+  io::WriteJsonAtomically(job.out_json, j);
+  io::WriteTextAtomically(WithExt(job.out_json, ".md"), CocoMarkdown(result));
+  return j;
+}
+
+nlohmann::json RunExportJob(const ExportJob& job) {
+  if (job.graphs_dir.empty() || job.scenes_root.empty() || job.out_dir.empty())
+    Usage("--graphs, --scenes and --out are required");
+  job.association.Table().Validate(job.association, "scan_association");
+  const auto visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
+  nlohmann::json grounding;
+  if (!job.grounding_json.empty()) grounding = io::ReadJsonFile(job.grounding_json);
+  io::PrepareOutputDir(job.out_dir, job.overwrite);
+  size_t units = 0, masks = 0;
+  for (const auto& visit : visits) {
+    auto g = GraphPredictions(job.graphs_dir, job.scenes_root, visit, job.association);
+    if (job.grounding_json.empty()) {
+      WriteSubmissionUnit(job.out_dir, visit, g.masks, g.vertex_count, GtEncoding::kTask1);
+      ++units;
+      masks += g.masks.size();
+      continue;
+    }
+    // Task 2: one line per grounded element node, with that node's mask and confidence.
+    std::map<std::string, size_t> mask_of_node;
+    size_t k = 0;
+    for (const auto& node : g.graph.nodes())
+      if (node.kind == NodeKind::kElement && node.affordance &&
+          *node.affordance != Affordance::kExclude)
+        mask_of_node[node.id] = k++;
+    if (!grounding.contains(visit)) continue;
+    const auto& per_desc = grounding.at(visit);
+    if (!per_desc.is_object())
+      ThrowBadInput(job.grounding_json, "expected {\"<desc_id>\": [node ids]} for visit " + visit);
+    for (const auto& [desc_id, node_ids] : per_desc.items()) {
+      if (!node_ids.is_array())
+        ThrowBadInput(job.grounding_json,
+                      "expected a list of node ids for " + visit + "/" + desc_id, node_ids.dump());
+      std::vector<PredictionMask> chosen;
+      for (const auto& id : node_ids) {
+        const std::string node_id = id.is_string() ? id.get<std::string>() : id.dump();
+        const auto it = mask_of_node.find(node_id);
+        if (it == mask_of_node.end())
+          ThrowBadInput(
+              job.grounding_json,
+              "grounded node is not an element with an affordance in the graph of " + visit,
+              node_id);
+        PredictionMask m = g.masks[it->second];
+        m.class_id = 1;
+        chosen.push_back(std::move(m));
+      }
+      WriteSubmissionUnit(job.out_dir, visit + "_" + desc_id, chosen, g.vertex_count,
+                          GtEncoding::kTask2);
+      ++units;
+      masks += chosen.size();
+    }
+  }
+  return {{"units_written", units}, {"masks_written", masks}, {"out_dir", job.out_dir.string()}};
+}
+
+}  // namespace fungraph::eval

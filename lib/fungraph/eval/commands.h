@@ -1,0 +1,62 @@
+#pragma once
+// The jobs behind `fungraph-eval` (docs/cli/eval.md), one function per subcommand, so the app only
+// parses flags. Each reads its inputs, scores, and writes <out>.json plus .md / .tex / .csv beside
+// it (same stem), each atomically; the JSON records the inputs and the options used.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "fungraph/eval/scan_association.h"
+#include "fungraph/eval/segmentation_ap.h"
+
+namespace fungraph::eval {
+
+struct SegmentationJob {
+  GtEncoding encoding = GtEncoding::kTask1;  // seg = Task 1, ground = Task 2
+  std::filesystem::path gt_dir;              // official GT txt folder, or
+  std::filesystem::path scenes_root;         // GT built from annotations (+ scans for --graphs)
+  std::filesystem::path pred_dir;            // official submission folder, or
+  std::filesystem::path graphs_dir;          // <graphs_dir>/<visit>/graph.json (Task 1 only)
+  std::vector<std::string> visits;           // empty: every unit found
+  std::filesystem::path out_json;
+  bool overwrite = false;
+  ScanAssociationOptions association;
+};
+// Returns the result JSON (also written). Throws kUsage for inconsistent flags.
+nlohmann::json RunSegmentationJob(const SegmentationJob& job);
+
+struct QueriesJob {
+  std::filesystem::path scenes_root;
+  std::filesystem::path pred_dir;  // Task 2 submission folder
+  std::vector<std::string> visits;
+  std::filesystem::path out_json;
+  bool overwrite = false;
+  double success_iou = 0.25;
+};
+nlohmann::json RunQueriesJob(const QueriesJob& job);
+
+struct CocoJob {
+  std::filesystem::path gt_json;
+  std::filesystem::path results_json;
+  std::filesystem::path out_json;
+  bool overwrite = false;
+};
+nlohmann::json RunCocoJob(const CocoJob& job);
+
+struct ExportJob {
+  std::filesystem::path graphs_dir;   // <graphs_dir>/<visit>/graph.json
+  std::filesystem::path scenes_root;  // laser scans
+  std::vector<std::string> visits;    // empty: every graph folder
+  // Task 2: JSON {"<visit>": {"<desc_id>": ["F3", ...]}} naming the element nodes grounded for
+  // each task; empty path: Task 1 export.
+  std::filesystem::path grounding_json;
+  std::filesystem::path out_dir;
+  bool overwrite = false;
+  ScanAssociationOptions association;
+};
+// Returns a summary (units and masks written).
+nlohmann::json RunExportJob(const ExportJob& job);
+
+}  // namespace fungraph::eval

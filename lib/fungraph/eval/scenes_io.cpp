@@ -1,0 +1,139 @@
+#include "fungraph/eval/scenes_io.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/eval/gt_build.h"
+#include "fungraph/io/ply.h"
+#include "fungraph/io/scenefun3d_json.h"
+
+namespace fs = std::filesystem;
+
+namespace fungraph::eval {
+
+std::vector<std::string> ListSceneVisits(const fs::path& scenes_root) {
+  if (!fs::is_directory(scenes_root))
+    ThrowMissingInput(scenes_root, "expected a scenes root folder");
+  std::vector<std::string> visits;
+  for (const auto& e : fs::directory_iterator(scenes_root)) {
+    if (!e.is_directory()) continue;
+    const std::string v = e.path().filename().string();
+    if (fs::is_regular_file(e.path() / (v + "_annotations.json"))) visits.push_back(v);
+  }
+  std::sort(visits.begin(), visits.end());
+  if (visits.empty())
+    ThrowBadInput(scenes_root, "no <visit>/<visit>_annotations.json under the scenes root");
+  return visits;
+}
+
+std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
+                                           const std::vector<std::string>& visits_in,
+                                           GtEncoding encoding) {
+  const auto visits = visits_in.empty() ? ListSceneVisits(scenes_root) : visits_in;
+  std::vector<std::vector<EvalUnit>> per_visit(visits.size());
+  tbb::parallel_for(size_t{0}, visits.size(), [&](size_t i) {
+    const fs::path dir = scenes_root / visits[i];
+    const fs::path scan = dir / (visits[i] + "_laser_scan.ply");
+    const fs::path annotations_path = dir / (visits[i] + "_annotations.json");
+    if (!fs::is_regular_file(scan))
+      ThrowMissingInput(scan, "the laser scan gives the vertex count");
+    const size_t n = io::ReadPlyHeader(scan).vertex_count;
+    const auto files = io::ReadAnnotationsFile(annotations_path);
+    if (files.empty()) ThrowBadInput(annotations_path, "no annotations for visit", visits[i]);
+    const SceneAnnotations& ann = files.front();
+    if (encoding == GtEncoding::kTask1) {
+      EvalUnit u;
+      u.name = visits[i];
+      u.gt_ids = BuildTask1Gt(ann, n, annotations_path.string());
+      per_visit[i].push_back(std::move(u));
+    } else {
+      const fs::path desc_path = dir / (visits[i] + "_descriptions.json");
+      for (const auto& d : io::ReadDescriptionsFile(desc_path)) {
+        for (const auto& desc : d.descriptions) {
+          EvalUnit u;
+          u.name = visits[i] + "_" + desc.desc_id;
+          u.gt_ids = BuildTask2Gt(ann, desc, n, desc_path.string());
+          per_visit[i].push_back(std::move(u));
+        }
+      }
+    }
+  });
+  std::vector<EvalUnit> units;
+  for (auto& v : per_visit)
+    for (auto& u : v) units.push_back(std::move(u));
+  std::sort(units.begin(), units.end(),
+            [](const EvalUnit& a, const EvalUnit& b) { return a.name < b.name; });
+  return units;
+}
+
+std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
+                                    const std::vector<std::string>& visits_in,
+                                    const fs::path& pred_dir, ReadReport& report) {
+  const auto visits = visits_in.empty() ? ListSceneVisits(scenes_root) : visits_in;
+  if (!fs::is_directory(pred_dir))
+    ThrowMissingInput(pred_dir, "expected a Task 2 submission folder");
+  struct PerQuery {
+    QueryInput q;
+    bool missing = false, empty = false;
+  };
+  std::vector<std::vector<PerQuery>> per_visit(visits.size());
+  tbb::parallel_for(size_t{0}, visits.size(), [&](size_t i) {
+    const fs::path dir = scenes_root / visits[i];
+    const fs::path scan = dir / (visits[i] + "_laser_scan.ply");
+    const fs::path annotations_path = dir / (visits[i] + "_annotations.json");
+    const fs::path desc_path = dir / (visits[i] + "_descriptions.json");
+    if (!fs::is_regular_file(scan))
+      ThrowMissingInput(scan, "the laser scan gives the vertex count");
+    const size_t n = io::ReadPlyHeader(scan).vertex_count;
+    const auto files = io::ReadAnnotationsFile(annotations_path);
+    if (files.empty()) ThrowBadInput(annotations_path, "no annotations for visit", visits[i]);
+    const SceneAnnotations& ann = files.front();
+    const auto excluded = ExcludedIndices(ann, n, annotations_path.string());
+    for (const auto& d : io::ReadDescriptionsFile(desc_path)) {
+      for (const auto& desc : d.descriptions) {
+        PerQuery pq;
+        pq.q.visit_id = visits[i];
+        pq.q.desc_id = desc.desc_id;
+        pq.q.text = desc.text;
+        pq.q.excluded = excluded;
+        for (const auto& id : desc.annot_ids) {
+          const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
+                                       [&](const Annotation& a) { return a.annot_id == id; });
+          if (it == ann.annotations.end())
+            ThrowBadInput(
+                desc_path,
+                "description " + desc.desc_id + " names an annotation that does not exist", id);
+          pq.q.gt_indices.insert(pq.q.gt_indices.end(), it->indices.begin(), it->indices.end());
+        }
+        const auto preds = ReadPredictionFile(pred_dir, visits[i] + "_" + desc.desc_id,
+                                              GtEncoding::kTask2, n, &pq.missing, &pq.empty);
+        for (const auto& p : preds)
+          pq.q.predicted.insert(pq.q.predicted.end(), p.vertex_indices.begin(),
+                                p.vertex_indices.end());
+        pq.q.prediction_missing = pq.missing || pq.empty;
+        per_visit[i].push_back(std::move(pq));
+      }
+    }
+  });
+  std::vector<QueryInput> out;
+  for (auto& v : per_visit)
+    for (auto& pq : v) {
+      const std::string file = (pred_dir / (pq.q.visit_id + "_" + pq.q.desc_id + ".txt")).string();
+      if (pq.missing) {
+        report.units_without_prediction_file.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
+        report.warnings.push_back("no prediction file " + file + ": query counted as failed");
+      } else if (pq.empty) {
+        report.units_with_empty_prediction_file.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
+        report.warnings.push_back("prediction file " + file +
+                                  " lists no mask: query counted as failed");
+      }
+      out.push_back(std::move(pq.q));
+    }
+  for (const auto& w : report.warnings) LogWarn(w);
+  return out;
+}
+
+}  // namespace fungraph::eval

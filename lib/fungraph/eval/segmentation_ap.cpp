@@ -1,0 +1,352 @@
+#include "fungraph/eval/segmentation_ap.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+#include "fungraph/core/affordance.h"
+#include "fungraph/core/error.h"
+
+namespace fungraph::eval {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A GT instance of one unit (distinct id after exclusion).
+struct GtInstance {
+  uint32_t id = 0;    // as the official script sees it (Task 2: 1000 + i + 1)
+  int class_idx = 0;  // 0-based index into SegmentationResult::classes
+  uint64_t vert_count = 0;
+  std::vector<std::pair<uint32_t, uint64_t>>
+      touching;  // (prediction idx, intersection), pred order
+};
+
+struct KeptPrediction {
+  int class_idx = 0;
+  double confidence = 0;
+  uint64_t vert_count = 0;                              // after removing excluded vertices
+  std::vector<std::pair<uint32_t, uint64_t>> touching;  // (instance idx, intersection), id order
+};
+
+struct PreparedUnit {
+  std::vector<GtInstance> instances;  // increasing id
+  std::vector<KeptPrediction> predictions;
+  size_t num_excluded = 0;
+  std::vector<size_t> dropped_per_class;
+};
+
+// The id the official loader produces for a raw GT value, and its class index (-1: not an
+// instance: background, excluded, or a value outside the classes).
+std::pair<uint32_t, int> InstanceOf(uint32_t raw, GtEncoding encoding, int num_classes) {
+  uint32_t id = raw;
+  if (encoding == GtEncoding::kTask2 && raw > 0 && raw < kExcludeId) id = raw + 1000;
+  if (id < 1000) return {id, -1};
+  const uint32_t label = id / 1000;
+  if (label < 1 || label > static_cast<uint32_t>(num_classes)) return {id, -1};
+  return {id, static_cast<int>(label) - 1};
+}
+
+PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes) {
+  PreparedUnit out;
+  out.dropped_per_class.assign(num_classes, 0);
+  const auto& gt = unit.gt_ids;
+  const size_t n = gt.size();
+
+  // Distinct instance ids and their vertex counts.
+  uint32_t max_raw = 0;
+  for (uint32_t v : gt) max_raw = std::max(max_raw, v);
+  std::map<uint32_t, uint64_t> counts_sparse;
+  std::vector<uint64_t> counts_dense;
+  const bool dense = max_raw < (1u << 22);
+  if (dense) counts_dense.assign(static_cast<size_t>(max_raw) + 1, 0);
+  for (uint32_t v : gt) {
+    if (v == kExcludeId) {
+      ++out.num_excluded;
+      continue;
+    }
+    if (dense)
+      ++counts_dense[v];
+    else
+      ++counts_sparse[v];
+  }
+  // raw value -> instance index (only raw values that are instances).
+  std::map<uint32_t, uint32_t> instance_of_raw_sparse;
+  std::vector<int32_t> instance_of_raw_dense;
+  if (dense) instance_of_raw_dense.assign(counts_dense.size(), -1);
+  std::vector<std::pair<uint32_t, uint32_t>> id_raw;  // (official id, raw)
+  auto consider = [&](uint32_t raw, uint64_t count) {
+    if (count == 0 || raw == kExcludeId) return;
+    const auto [id, class_idx] = InstanceOf(raw, encoding, num_classes);
+    if (class_idx < 0) return;
+    id_raw.emplace_back(id, raw);
+  };
+  if (dense) {
+    for (uint32_t raw = 0; raw < counts_dense.size(); ++raw) consider(raw, counts_dense[raw]);
+  } else {
+    for (const auto& [raw, count] : counts_sparse) consider(raw, count);
+  }
+  std::sort(id_raw.begin(), id_raw.end());
+  for (const auto& [id, raw] : id_raw) {
+    GtInstance inst;
+    inst.id = id;
+    inst.class_idx = InstanceOf(raw, encoding, num_classes).second;
+    inst.vert_count = dense ? counts_dense[raw] : counts_sparse[raw];
+    const auto idx = static_cast<uint32_t>(out.instances.size());
+    if (dense)
+      instance_of_raw_dense[raw] = static_cast<int32_t>(idx);
+    else
+      instance_of_raw_sparse[raw] = idx;
+    out.instances.push_back(std::move(inst));
+  }
+  auto instance_index = [&](uint32_t raw) -> int64_t {
+    if (dense) return raw < instance_of_raw_dense.size() ? instance_of_raw_dense[raw] : -1;
+    const auto it = instance_of_raw_sparse.find(raw);
+    return it == instance_of_raw_sparse.end() ? -1 : static_cast<int64_t>(it->second);
+  };
+
+  std::vector<uint64_t> inter(out.instances.size(), 0);
+  std::vector<uint32_t> touched;
+  for (const auto& pred : unit.predictions) {
+    const int max_class = encoding == GtEncoding::kTask2 ? 1 : kNumAffordanceClasses;
+    if (pred.class_id < 1 || pred.class_id > max_class)
+      ThrowBadInput(pred.source,
+                    encoding == GtEncoding::kTask2
+                        ? "Task 2 predictions have no class (internal class must be 1)"
+                        : "predicted class id outside 1..9",
+                    std::to_string(pred.class_id));
+    if (!std::isfinite(pred.confidence))
+      ThrowBadInput(pred.source, "prediction confidence is not a finite number",
+                    std::to_string(pred.confidence));
+    const int class_idx = pred.class_id - 1;
+    uint64_t kept = 0;
+    int64_t previous = -1;
+    for (uint32_t v : pred.vertex_indices) {
+      if (v >= n)
+        ThrowBadInput(pred.source,
+                      "predicted vertex index beyond the scan's vertex count " + std::to_string(n),
+                      std::to_string(v));
+      if (static_cast<int64_t>(v) <= previous)
+        ThrowBadInput(pred.source, "predicted vertex indices must be increasing and unique",
+                      std::to_string(v));
+      previous = v;
+      const uint32_t raw = gt[v];
+      if (raw == kExcludeId) continue;
+      ++kept;
+      const int64_t inst = instance_index(raw);
+      if (inst < 0 || out.instances[inst].class_idx != class_idx) continue;
+      if (inter[inst]++ == 0) touched.push_back(static_cast<uint32_t>(inst));
+    }
+    if (kept == 0) {  // empty after exclusion: the official script drops it
+      ++out.dropped_per_class[class_idx];
+      continue;
+    }
+    KeptPrediction kp;
+    kp.class_idx = class_idx;
+    kp.confidence = pred.confidence;
+    kp.vert_count = kept;
+    std::sort(touched.begin(), touched.end());
+    const auto pred_idx = static_cast<uint32_t>(out.predictions.size());
+    for (uint32_t inst : touched) {
+      kp.touching.emplace_back(inst, inter[inst]);
+      out.instances[inst].touching.emplace_back(pred_idx, inter[inst]);
+      inter[inst] = 0;
+    }
+    touched.clear();
+    out.predictions.push_back(std::move(kp));
+  }
+  return out;
+}
+
+double Iou(uint64_t intersection, uint64_t a, uint64_t b) {
+  return static_cast<double>(intersection) / static_cast<double>(a + b - intersection);
+}
+
+// Scored entries for one class and threshold from one unit, appended to scores/is_true.
+void MatchUnit(const PreparedUnit& unit, int class_idx, double threshold,
+               std::vector<double>& scores, std::vector<uint8_t>& is_true,
+               size_t& hard_false_negatives) {
+  std::vector<uint8_t> visited(unit.predictions.size(), 0);
+  for (const auto& gt : unit.instances) {
+    if (gt.class_idx != class_idx) continue;
+    bool matched = false;
+    double score = -std::numeric_limits<double>::infinity();
+    for (const auto& [pred_idx, intersection] : gt.touching) {
+      if (visited[pred_idx]) continue;
+      const auto& pred = unit.predictions[pred_idx];
+      if (!(Iou(intersection, gt.vert_count, pred.vert_count) > threshold)) continue;
+      if (matched) {
+        // A second match: the lower score becomes a false positive; the prediction stays free.
+        scores.push_back(std::min(score, pred.confidence));
+        is_true.push_back(0);
+        score = std::max(score, pred.confidence);
+      } else {
+        matched = true;
+        score = pred.confidence;
+        visited[pred_idx] = 1;
+      }
+    }
+    if (matched) {
+      scores.push_back(score);
+      is_true.push_back(1);
+    } else {
+      ++hard_false_negatives;
+    }
+  }
+  for (const auto& pred : unit.predictions) {
+    if (pred.class_idx != class_idx) continue;
+    bool found_gt = false;
+    for (const auto& [inst, intersection] : pred.touching) {
+      if (Iou(intersection, unit.instances[inst].vert_count, pred.vert_count) > threshold) {
+        found_gt = true;
+        break;
+      }
+    }
+    if (!found_gt) {
+      scores.push_back(pred.confidence);
+      is_true.push_back(0);
+    }
+  }
+}
+
+}  // namespace
+
+std::array<double, kNumThresholds> IouThresholds() {
+  std::array<double, kNumThresholds> t{};
+  // np.arange(0.5, 0.95, 0.05) computes start + i * ((start + step) - start).
+  const double delta = (0.5 + 0.05) - 0.5;
+  for (size_t i = 0; i < kNumApThresholds; ++i) t[i] = 0.5 + static_cast<double>(i) * delta;
+  t[kIdx25] = 0.25;
+  t[kIdx10] = 0.10;
+  return t;
+}
+
+double AveragePrecision(const std::vector<double>& scores, const std::vector<uint8_t>& is_true,
+                        size_t hard_false_negatives) {
+  const size_t n = scores.size();
+  if (n == 0) return 0.0;
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return scores[a] < scores[b]; });
+  // cumsum[i] = true entries among the i lowest scores.
+  std::vector<double> cumsum(n + 1, 0.0);
+  for (size_t i = 0; i < n; ++i) cumsum[i + 1] = cumsum[i] + (is_true[order[i]] ? 1.0 : 0.0);
+  const double num_true = cumsum[n];
+  std::vector<double> precision, recall;
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0 && scores[order[i]] == scores[order[i - 1]]) continue;  // one point per score
+    // Every entry with a score >= this one counts as detected.
+    const double below = cumsum[i];
+    const double tp = num_true - below;
+    const double fp = static_cast<double>(n - i) - tp;
+    const double fn = below + static_cast<double>(hard_false_negatives);
+    precision.push_back(tp / (tp + fp));
+    recall.push_back(tp / (tp + fn));
+  }
+  precision.push_back(1.0);
+  recall.push_back(0.0);
+  const size_t m = recall.size();
+  double ap = 0;
+  for (size_t j = 0; j < m; ++j) {
+    const double r_prev = j == 0 ? recall[0] : recall[j - 1];
+    const double r_next = j + 1 < m ? recall[j + 1] : 0.0;
+    ap += precision[j] * (0.5 * r_prev - 0.5 * r_next);
+  }
+  return ap;
+}
+
+SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncoding encoding) {
+  const int num_classes = encoding == GtEncoding::kTask2 ? 1 : kNumAffordanceClasses;
+  std::vector<PreparedUnit> prepared(units.size());
+  tbb::parallel_for(size_t{0}, units.size(),
+                    [&](size_t i) { prepared[i] = Prepare(units[i], encoding, num_classes); });
+
+  SegmentationResult result;
+  result.encoding = encoding;
+  result.num_units = units.size();
+  result.classes.resize(num_classes);
+  for (int c = 0; c < num_classes; ++c) {
+    auto& cls = result.classes[c];
+    cls.class_id = c + 1;
+    cls.name = encoding == GtEncoding::kTask2
+                   ? "functional_element"
+                   : std::string(AffordanceName(*AffordanceFromClassId(c + 1)));
+  }
+  std::vector<uint8_t> has_pred(num_classes, 0);
+  for (size_t u = 0; u < units.size(); ++u) {
+    const auto& p = prepared[u];
+    result.num_excluded_vertices += p.num_excluded;
+    result.num_vertices += units[u].gt_ids.size();
+    if (p.predictions.empty()) ++result.num_units_without_predictions;
+    for (const auto& inst : p.instances) {
+      result.classes[inst.class_idx].has_gt = true;
+      ++result.classes[inst.class_idx].num_gt_instances;
+    }
+    for (const auto& pred : p.predictions) {
+      has_pred[pred.class_idx] = 1;
+      ++result.classes[pred.class_idx].num_predictions;
+    }
+    for (int c = 0; c < num_classes; ++c)
+      result.classes[c].num_predictions_dropped += p.dropped_per_class[c];
+  }
+
+  const auto thresholds = IouThresholds();
+  // Each (class, threshold) cell is independent; computed in parallel into its own slot.
+  tbb::parallel_for(size_t{0}, static_cast<size_t>(num_classes) * kNumThresholds, [&](size_t cell) {
+    const int c = static_cast<int>(cell / kNumThresholds);
+    const size_t t = cell % kNumThresholds;
+    auto& cls = result.classes[c];
+    if (!cls.has_gt) {
+      cls.ap_at[t] = kNaN;
+      return;
+    }
+    if (!has_pred[c]) {
+      cls.ap_at[t] = 0.0;
+      return;
+    }
+    std::vector<double> scores;
+    std::vector<uint8_t> is_true;
+    size_t hard_fn = 0;
+    for (const auto& unit : prepared) MatchUnit(unit, c, thresholds[t], scores, is_true, hard_fn);
+    cls.ap_at[t] = AveragePrecision(scores, is_true, hard_fn);
+  });
+
+  double sum_ap = 0, sum50 = 0, sum25 = 0, sum10 = 0;
+  size_t with_gt = 0;
+  for (auto& cls : result.classes) {
+    result.num_gt_instances += cls.num_gt_instances;
+    result.num_predictions += cls.num_predictions;
+    result.num_predictions_dropped += cls.num_predictions_dropped;
+    if (!cls.has_gt) {
+      cls.ap = cls.ap50 = cls.ap25 = cls.ap10 = kNaN;
+      continue;
+    }
+    double s = 0;
+    for (size_t t = 0; t < kNumApThresholds; ++t) s += cls.ap_at[t];
+    cls.ap = s / static_cast<double>(kNumApThresholds);
+    cls.ap50 = cls.ap_at[0];
+    cls.ap25 = cls.ap_at[kIdx25];
+    cls.ap10 = cls.ap_at[kIdx10];
+    sum_ap += cls.ap;
+    sum50 += cls.ap50;
+    sum25 += cls.ap25;
+    sum10 += cls.ap10;
+    ++with_gt;
+  }
+  if (with_gt == 0) {
+    result.ap = result.ap50 = result.ap25 = result.ap10 = kNaN;
+  } else {
+    const double k = static_cast<double>(with_gt);
+    result.ap = sum_ap / k;
+    result.ap50 = sum50 / k;
+    result.ap25 = sum25 / k;
+    result.ap10 = sum10 / k;
+  }
+  return result;
+}
+
+}  // namespace fungraph::eval

@@ -1,0 +1,152 @@
+// Differential test: fungraph's scorer against the independent numpy reference
+// (benchmarks/eval_reference.py) on randomized Task 1 and Task 2 folders built to provoke every
+// rule: tied confidences, duplicates, overlapping and superset predictions, predictions inside
+// the excluded region, empty masks, classes without GT and GT without predictions, missing files.
+// All numbers must agree to 1e-9. Skips when no python3 with numpy is installed.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include "fungraph/core/random.h"
+#include "fungraph/eval/segmentation_ap.h"
+#include "fungraph/eval/submission_io.h"
+#include "fungraph/io/files.h"
+#include "support/test_support.h"
+
+namespace fungraph::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using fungraph::testing::TempDir;
+
+std::string PythonWithNumpy() {
+  for (const char* py : {"/usr/bin/python3", "python3"}) {
+    const std::string cmd = std::string(py) + " -c 'import numpy' > /dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0) return py;
+  }
+  return "";
+}
+
+std::vector<uint32_t> Segment(Rng& rng, uint32_t n, uint32_t max_len) {
+  const uint32_t len = 1 + static_cast<uint32_t>(rng.Index(max_len));
+  const uint32_t lo = static_cast<uint32_t>(rng.Index(n - len));
+  std::vector<uint32_t> v;
+  for (uint32_t i = lo; i < lo + len; ++i) v.push_back(i);
+  return v;
+}
+
+// Writes one randomized case; returns the number of units.
+void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::path& pred_dir) {
+  Rng rng(seed);
+  fs::create_directories(gt_dir);
+  fs::create_directories(pred_dir / "predicted_masks");
+  const int num_units = rng.Int(1, 4);
+  const double conf_levels[] = {0.1, 0.25, 0.5, 0.5, 0.75, 0.9, 1.0};
+  for (int u = 0; u < num_units; ++u) {
+    const uint32_t n = static_cast<uint32_t>(rng.Int(80, 400));
+    std::vector<uint32_t> ids(n, 0);
+    std::vector<std::pair<int, std::vector<uint32_t>>> gts;  // (class, vertices)
+    const int num_gt = rng.Int(0, 5);
+    for (int k = 0; k < num_gt; ++k) {
+      const int cls = enc == GtEncoding::kTask1 ? rng.Int(1, 3) : 1;
+      auto seg = Segment(rng, n, 30);
+      const uint32_t value = enc == GtEncoding::kTask1 ? cls * 1000 + k + 1 : k + 1;
+      for (uint32_t v : seg) ids[v] = value;  // later ones overwrite
+      gts.emplace_back(cls, seg);
+    }
+    if (rng.Bernoulli(0.7))
+      for (uint32_t v : Segment(rng, n, 40)) ids[v] = kExcludeId;
+    std::string name = std::to_string(100000 + seed % 1000) + std::to_string(u);
+    if (enc == GtEncoding::kTask2) name += "_desc" + std::to_string(rng.Int(0, 99));
+    WriteGtFile(gt_dir / (name + ".txt"), ids);
+    if (rng.Bernoulli(0.1)) continue;  // no prediction file for this unit
+    std::string listing;
+    const int num_pred = rng.Int(0, 8);
+    for (int p = 0; p < num_pred; ++p) {
+      std::vector<uint8_t> mask(n, 0);
+      const int kind = rng.Int(0, 5);
+      int cls = enc == GtEncoding::kTask1 ? rng.Int(1, 4) : 1;
+      if (kind <= 2 && !gts.empty()) {  // a perturbed copy of a GT (duplicates arise often)
+        const auto& g = gts[rng.Index(gts.size())];
+        if (enc == GtEncoding::kTask1 && rng.Bernoulli(0.8)) cls = g.first;
+        for (uint32_t v : g.second)
+          if (!rng.Bernoulli(kind == 0 ? 0.0 : 0.3)) mask[v] = 1;
+        if (kind == 2)
+          for (uint32_t v : Segment(rng, n, 20)) mask[v] = 1;
+      } else if (kind == 3 && gts.size() >= 2) {  // union of two GTs (IoU ~ .5 with each)
+        for (int j = 0; j < 2; ++j)
+          for (uint32_t v : gts[rng.Index(gts.size())].second) mask[v] = 1;
+      } else if (kind == 4) {  // nothing at all
+      } else {
+        for (uint32_t v : Segment(rng, n, 40)) mask[v] = 1;
+      }
+      const std::string rel = "predicted_masks/" + name + "_" + std::to_string(p) + ".txt";
+      io::WriteTextAtomically(pred_dir / rel, [&] {
+        std::string s;
+        for (uint32_t i = 0; i < n;) {
+          if (!mask[i]) {
+            ++i;
+            continue;
+          }
+          uint32_t j = i;
+          while (j < n && mask[j]) ++j;
+          s += (s.empty() ? "" : " ") + std::to_string(i + 1) + " " + std::to_string(j - i);
+          i = j;
+        }
+        return s;
+      }());
+      char conf[32];
+      std::snprintf(conf, sizeof conf, "%.17g",
+                    rng.Bernoulli(0.5) ? conf_levels[rng.Index(7)] : rng.Uniform());
+      listing +=
+          rel + (enc == GtEncoding::kTask1 ? " " + std::to_string(cls) : "") + " " + conf + "\n";
+    }
+    io::WriteTextAtomically(pred_dir / (name + ".txt"), listing);
+  }
+}
+
+void ExpectNear(const nlohmann::json& ref, double ours, const std::string& what) {
+  if (ref.is_null()) {
+    EXPECT_TRUE(std::isnan(ours)) << what << ": reference null, ours " << ours;
+  } else {
+    EXPECT_NEAR(ref.get<double>(), ours, 1e-9) << what;
+  }
+}
+
+void RunCases(GtEncoding enc, int num_cases, uint64_t seed0) {
+  const std::string py = PythonWithNumpy();
+  if (py.empty()) GTEST_SKIP() << "skipped: no python3 with numpy (Debian python3-numpy)";
+  const fs::path script = fungraph::testing::SourceDir() / "benchmarks" / "eval_reference.py";
+  TempDir tmp;
+  for (int c = 0; c < num_cases; ++c) {
+    const fs::path gt = tmp / ("gt" + std::to_string(c)), pred = tmp / ("pred" + std::to_string(c));
+    WriteCase(seed0 + c, enc, gt, pred);
+    const fs::path out = tmp / ("ref" + std::to_string(c) + ".json");
+    const std::string cmd = py + " " + script.string() +
+                            (enc == GtEncoding::kTask1 ? " seg" : " ground") + " --gt " +
+                            gt.string() + " --pred " + pred.string() + " --out " + out.string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const auto ref = io::ReadJsonFile(out);
+    ReadReport report;
+    const auto ours = ScoreSegmentation(LoadUnitsFromGtDir(gt, pred, enc, report), enc);
+    const std::string tag = "case " + std::to_string(c) + " ";
+    ExpectNear(ref["average"]["ap"], ours.ap, tag + "ap");
+    ExpectNear(ref["average"]["ap50"], ours.ap50, tag + "ap50");
+    ExpectNear(ref["average"]["ap25"], ours.ap25, tag + "ap25");
+    ExpectNear(ref["average"]["ap10"], ours.ap10, tag + "ap10");
+    ASSERT_EQ(ref["classes"].size(), ours.classes.size());
+    for (size_t k = 0; k < ours.classes.size(); ++k)
+      for (size_t t = 0; t < kNumThresholds; ++t)
+        ExpectNear(ref["classes"][k]["ap_per_threshold"][t], ours.classes[k].ap_at[t],
+                   tag + "class " + std::to_string(k + 1) + " threshold " + std::to_string(t));
+  }
+}
+
+TEST(Differential, Task1RandomizedAgainstNumpyReference) { RunCases(GtEncoding::kTask1, 60, 1000); }
+TEST(Differential, Task2RandomizedAgainstNumpyReference) { RunCases(GtEncoding::kTask2, 30, 5000); }
+
+}  // namespace
+}  // namespace fungraph::eval
