@@ -1,0 +1,219 @@
+#pragma once
+// The 2D detector training set of FunGraph Sec. III-B, built in two stages:
+//
+//  1. Scene stage (ProcessScene / RunSceneStage): per visit, project every annotation into every
+//     frame (projection.h), keep the boxes that pass the thresholds for the selected classes, note
+//     frames with no visible element as background candidates, and count everything that went
+//     wrong (frames without pose/depth, unreadable depth or RGB, annotations with out-of-range
+//     indices or no label) by path. The result is one JSON per scene, written atomically to
+//     <out>/scenes/<visit_id>.json; re-running skips scenes whose file exists with the same
+//     options fingerprint, so an interrupted job resumes, and `--shard K/N` runs a share.
+//  2. Merge stage (MergeDataset): split by scene (official lists or a seeded 80/20), add the
+//     seeded ~1 % background frames per split, materialise images (symlink / copy / re-encode),
+//     and write COCO JSON per split, YOLO labels + dataset YAML, a statistics report and previews.
+//
+// Both stages are deterministic: the same inputs, options and seed give byte-identical files with
+// 1 or N threads (per-frame results are collected by index; random choices use Rng(seed, hash)).
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fungraph/core/affordance.h"
+#include "fungraph/core/options.h"
+#include "fungraph/core/scene_types.h"
+#include "fungraph/dataset/projection.h"
+
+namespace fungraph::io {
+class SceneFun3DScene;
+}
+
+namespace fungraph::dataset {
+
+struct DatasetOptions {
+  // Classes written to the dataset (paper: 7, plug_in and unplug dropped). `exclude` is never one.
+  std::vector<std::string> classes = {"rotate",     "key_press", "tip_push", "hook_pull",
+                                      "pinch_pull", "hook_turn", "foot_push"};
+  double background_fraction = 0.01;   // share of each split's images with no element
+  double val_fraction = 0.2;           // split = "random": share of scenes in val
+  std::string split = "random";        // "random" (seeded, by scene) or "official" (file lists)
+  std::string split_lists_dir;         // split = "official": folder with train/val/test_scenes.txt
+  uint64_t seed = 0;                   // split, background and preview choices
+  std::string stream = "hires";        // "hires" (1920x1440, the paper) or "lowres"
+  int frame_stride = 1;                // use every n-th frame of each video
+  bool verify_images = true;           // decode each labelled frame's RGB (1/8 scale) to check it
+  std::string image_mode = "symlink";  // "symlink", "copy" or "reencode" (JPEG)
+  int jpeg_quality = 92;               // image_mode = "reencode"
+  std::string masks = "none";          // "none", "polygon" or "rle" per-instance masks
+  int mask_closing_px = 5;             // closing kernel joining the sparse projected points
+  int num_previews = 16;               // preview images with boxes drawn (seeded sample)
+  int max_parallel_scenes = 2;         // scenes in flight at once (bounds memory)
+
+  static const OptionTable<DatasetOptions>& Table();  // group "dataset"
+};
+
+// The classes as affordances in class-id order; throws a kConfig Error for unknown names or
+// `exclude`.
+std::vector<Affordance> SelectedClasses(const DatasetOptions& options);
+
+struct FrameLabel {
+  size_t annotation_idx = 0;
+  std::string annot_id;
+  Affordance label = Affordance::kRotate;
+  std::array<double, 4> bbox{};  // COCO [x, y, w, h] (CocoBboxFromBox of the projected box)
+  double area_px2 = 0;
+  size_t num_points = 0, num_visible = 0;
+  double visible_fraction = 0;
+  nlohmann::json segmentation;  // null, COCO polygons or RLE {"size", "counts"}
+};
+
+struct FrameRecord {
+  std::string video_id;
+  std::string frame_id;  // timestamp text
+  std::string rgb_path;
+  int width = 0, height = 0;
+  std::vector<FrameLabel> labels;     // kept annotations of the selected classes
+  bool background_candidate = false;  // no annotation (any label) has a visible point
+};
+
+struct Problem {
+  std::string path;
+  std::string reason;
+};
+
+// Fixed-edge histogram (the last bin is open-ended: values >= the last edge).
+struct Histogram {
+  std::vector<double> edges;  // lower edges, ascending
+  std::vector<uint64_t> counts;
+  static Histogram VisibleFraction();  // 0, 0.1, ..., 0.9
+  static Histogram BoxArea();          // px^2: 0, 100, 200, 400, ..., 409600
+  void Add(double v);
+  void Merge(const Histogram& other);
+};
+
+struct ClassStats {
+  uint64_t candidates = 0;    // (annotation, frame) pairs with >= 1 visible point
+  uint64_t kept = 0;          // passed both thresholds
+  uint64_t too_small = 0;     // box area below theta_area
+  uint64_t too_occluded = 0;  // visible fraction below theta_points (area ok)
+  Histogram visible_fraction = Histogram::VisibleFraction();  // over candidates
+  Histogram box_area_px2 = Histogram::BoxArea();              // over kept
+  void Merge(const ClassStats& o);
+};
+
+struct SceneStats {
+  uint64_t frames_total = 0;      // frames the reader listed (after frame_stride)
+  uint64_t frames_projected = 0;  // depth read and projected
+  uint64_t frames_with_labels = 0;
+  uint64_t background_candidates = 0;
+  uint64_t frames_skipped = 0;  // no pose / depth / intrinsics, unreadable depth or RGB
+  uint64_t annotations = 0;
+  uint64_t annotations_out_of_range = 0;        // dropped: an index >= the scan's vertex count
+  uint64_t annotations_unlabelled = 0;          // pre-release JSON: no label, never a class
+  std::map<std::string, ClassStats> per_class;  // by label name (all nine classes + exclude)
+  void Merge(const SceneStats& o);
+};
+
+struct SceneResult {
+  std::string visit_id;
+  std::string fingerprint;          // options the scene stage depends on (resume check)
+  bool failed = false;              // the whole scene could not be read (problems say why)
+  std::vector<FrameRecord> frames;  // frames with labels or background candidates, in order
+  SceneStats stats;
+  std::vector<Problem> problems;
+};
+
+// Everything ProcessFrame needs about a scene, prepared once: the scan points the annotations use
+// (gathered, so memory is bounded by the annotations and not the scan) and the checked annotations.
+struct SceneContext {
+  std::string visit_id;
+  std::vector<Eigen::Vector3d> points_world;  // only the referenced scan points
+  SceneAnnotations annotations;      // indices remapped into points_world; bad ones removed
+  std::vector<size_t> original_idx;  // annotation position in the file
+  std::vector<Affordance> classes;   // selected
+};
+
+// Builds the context from a full scan and its annotations; annotations with out-of-range indices
+// or without a label are removed and reported (path = `annotations_path`).
+SceneContext MakeSceneContext(const std::string& visit_id, const std::vector<Eigen::Vector3d>& scan,
+                              const SceneAnnotations& annotations,
+                              const std::string& annotations_path, const DatasetOptions& options,
+                              SceneStats* stats, std::vector<Problem>* problems);
+
+struct FrameOutcome {
+  FrameRecord record;
+  SceneStats stats;  // this frame's contribution (per_class counts and histograms)
+};
+
+// Labels one frame (pure; thread-safe).
+FrameOutcome ProcessFrame(const SceneContext& ctx, const std::string& video_id,
+                          const FrameInfo& info, const cv::Mat& depth_m,
+                          const ProjectionOptions& projection, const DatasetOptions& options);
+
+// Mask of a projected annotation (its visible pixels joined by a closing of mask_closing_px) as
+// COCO polygons or RLE, in the COCO pixel convention.
+nlohmann::json MaskSegmentation(const std::vector<Eigen::Vector2i>& visible_pixels, int width,
+                                int height, const DatasetOptions& options);
+
+// Options fingerprint of the scene stage.
+std::string SceneFingerprint(const ProjectionOptions& projection, const DatasetOptions& options);
+
+// Runs the scene stage on one visit; never throws for bad scene content (the result is marked
+// failed with the reason), only for programming errors.
+SceneResult ProcessScene(const io::SceneFun3DScene& scene, const ProjectionOptions& projection,
+                         const DatasetOptions& options);
+
+struct SceneStageOptions {
+  std::filesystem::path scenes_root;  // <root>/<visit_id>/...
+  std::filesystem::path out_dir;
+  std::vector<std::string> visit_ids;    // empty = every visit folder under scenes_root
+  int shard_index = 0, shard_count = 1;  // this job processes visits i with i % count == index
+};
+
+struct SceneStageSummary {
+  std::vector<std::string> processed, skipped_finished, failed;
+};
+
+// Visit folders under `root` (names of directories holding <name>_laser_scan.ply or
+// <name>_annotations.json), sorted. Throws kMissingInput if `root` does not exist.
+std::vector<std::string> ListVisits(const std::filesystem::path& root);
+
+SceneStageSummary RunSceneStage(const SceneStageOptions& stage, const ProjectionOptions& projection,
+                                const DatasetOptions& options);
+
+struct MergeSummary {
+  std::map<std::string, uint64_t> images_per_split, annotations_per_split, background_per_split;
+  uint64_t problems = 0;
+  std::vector<std::string> failed_scenes;
+};
+
+// Reads <out>/scenes/*.json and writes the dataset into `out_dir` (see docs/dataset.md).
+MergeSummary MergeDataset(const std::filesystem::path& out_dir, const DatasetOptions& options);
+
+// The official scene lists (train_scenes.txt, val_scenes.txt, test_scenes.txt).
+struct OfficialSplit {
+  std::vector<std::string> train, val, test;
+};
+OfficialSplit ReadOfficialSplit(const std::filesystem::path& lists_dir);
+
+// Scene split: visit id -> "train" / "val" (split = random: a seeded val_fraction of the scenes)
+// or "train" / "val" / "test" (split = official; visits in no list are absent from the map and
+// reported by the caller).
+std::map<std::string, std::string> SplitScenes(const std::vector<std::string>& visit_ids,
+                                               const DatasetOptions& options,
+                                               const OfficialSplit* official = nullptr);
+
+// Background frames for one split: how many (round(fraction * positives / (1 - fraction)), at
+// most the candidates) and which (the smallest Rng(seed, StableHash(key)) values), by key.
+std::vector<size_t> ChooseBackground(const std::vector<std::string>& candidate_keys,
+                                     size_t num_positive, const DatasetOptions& options);
+
+// Stable 64-bit FNV-1a hash (seeded choices keyed by names, not by positions).
+uint64_t StableHash(const std::string& text);
+
+}  // namespace fungraph::dataset

@@ -1,0 +1,322 @@
+// Merge stage of the dataset builder: scene results -> COCO / YOLO dataset with images, statistics,
+// problems and previews. Layout in docs/dataset.md.
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <set>
+
+#include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/core/progress.h"
+#include "fungraph/core/random.h"
+#include "fungraph/dataset/builder.h"
+#include "fungraph/dataset/dataset_io.h"
+#include "fungraph/io/coco.h"
+#include "fungraph/io/files.h"
+
+namespace fungraph::dataset {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ChosenFrame {
+  const SceneResult* scene;
+  const FrameRecord* frame;
+  std::string image_name;  // <visit>_<video>_<frame_id><ext>
+  bool background;
+};
+
+std::string FrameKey(const std::string& visit, const FrameRecord& f) {
+  return visit + "/" + f.video_id + "/" + f.frame_id;
+}
+
+std::string ImageName(const std::string& visit, const FrameRecord& f) {
+  std::string ext = fs::path(f.rgb_path).extension().string();
+  if (ext.empty()) ext = ".jpg";
+  return visit + "_" + f.video_id + "_" + f.frame_id + ext;
+}
+
+std::string Row(const std::string& name, const SceneStats& s) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "| %s | %llu | %llu | %llu | %llu | %llu |\n", name.c_str(),
+                static_cast<unsigned long long>(s.frames_total),
+                static_cast<unsigned long long>(s.frames_projected),
+                static_cast<unsigned long long>(s.frames_with_labels),
+                static_cast<unsigned long long>(s.background_candidates),
+                static_cast<unsigned long long>(s.frames_skipped));
+  return buf;
+}
+
+std::string HistRow(const std::string& name, const Histogram& h) {
+  std::string row = "| " + name + " |";
+  for (auto c : h.counts) row += " " + std::to_string(c) + " |";
+  return row + "\n";
+}
+
+std::string StatsMarkdown(const SceneStats& total,
+                          const std::map<std::string, SceneStats>& per_scene,
+                          const MergeSummary& summary, const std::vector<Affordance>& classes) {
+  std::string md =
+      "# fungraph-dataset statistics\n\n## Splits\n\n| split | images | annotations | "
+      "background images |\n|---|---|---|---|\n";
+  for (const auto& [split, n] : summary.images_per_split)
+    md += "| " + split + " | " + std::to_string(n) + " | " +
+          std::to_string(summary.annotations_per_split.at(split)) + " | " +
+          std::to_string(summary.background_per_split.at(split)) + " |\n";
+  md +=
+      "\n## Per class\n\n(annotation-frame pairs; candidates have >= 1 visible point; "
+      "`in dataset` marks the selected classes)\n\n| class | in dataset | candidates | kept | "
+      "too small | too occluded |\n|---|---|---|---|---|---|\n";
+  for (const auto& [name, c] : total.per_class) {
+    const auto a = FindAffordance(name);
+    const bool selected = a && std::find(classes.begin(), classes.end(), *a) != classes.end();
+    md += "| " + name + " | " + (selected ? "yes" : "no") + " | " + std::to_string(c.candidates) +
+          " | " + std::to_string(c.kept) + " | " + std::to_string(c.too_small) + " | " +
+          std::to_string(c.too_occluded) + " |\n";
+  }
+  const Histogram vf = Histogram::VisibleFraction(), ba = Histogram::BoxArea();
+  md += "\n## Visible fraction of candidates (bin lower edges)\n\n| class |";
+  for (double e : vf.edges) md += " " + std::to_string(e).substr(0, 3) + " |";
+  md += "\n|---|" + std::string(vf.edges.size() * 4, '-') + "\n";
+  for (const auto& [name, c] : total.per_class) md += HistRow(name, c.visible_fraction);
+  md += "\n## Box area of kept annotations, px^2 (bin lower edges)\n\n| class |";
+  for (double e : ba.edges) md += " " + std::to_string(static_cast<long long>(e)) + " |";
+  md += "\n|---|" + std::string(ba.edges.size() * 4, '-') + "\n";
+  for (const auto& [name, c] : total.per_class) md += HistRow(name, c.box_area_px2);
+  md +=
+      "\n## Per scene\n\n| visit | frames | projected | with labels | background candidates | "
+      "skipped |\n|---|---|---|---|---|---|\n";
+  for (const auto& [visit, s] : per_scene) md += Row(visit, s);
+  md += Row("**total**", total);
+  if (!summary.failed_scenes.empty()) {
+    md += "\nFailed scenes (see problems.json):";
+    for (const auto& v : summary.failed_scenes) md += " " + v;
+    md += "\n";
+  }
+  md += "\nProblems reported: " + std::to_string(summary.problems) + " (problems.json)\n";
+  return md;
+}
+
+}  // namespace
+
+MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options) {
+  DatasetOptions::Table().Validate(options, "dataset options");
+  const std::vector<Affordance> classes = SelectedClasses(options);
+  const fs::path scenes_dir = out_dir / "scenes";
+  std::error_code ec;
+  if (!fs::is_directory(scenes_dir, ec))
+    ThrowMissingInput(scenes_dir, "run `fungraph-dataset project` (or its shards) first");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(scenes_dir))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) ThrowMissingInput(scenes_dir, "no scene results (<visit_id>.json) in it");
+
+  std::vector<SceneResult> scenes(files.size());
+  tbb::parallel_for(size_t(0), files.size(),
+                    [&](size_t i) { scenes[i] = ReadSceneResult(files[i]); });
+
+  MergeSummary summary;
+  nlohmann::json problems = nlohmann::json::array();
+  auto add_problem = [&](const std::string& visit, const std::string& path,
+                         const std::string& why) {
+    problems.push_back({{"visit_id", visit}, {"path", path}, {"reason", why}});
+  };
+  // Every shard must have used the same scene-stage options.
+  std::set<std::string> fingerprints;
+  for (const auto& s : scenes) fingerprints.insert(s.fingerprint);
+  if (fingerprints.size() > 1)
+    ThrowConfig(scenes_dir.string(), "scene results were made with different options",
+                std::to_string(fingerprints.size()) + " fingerprints",
+                "re-run `project` with one config for every shard");
+  // Classes must match the scene stage's (labels of other classes were not recorded).
+  const auto fp = nlohmann::json::parse(*fingerprints.begin());
+  if (fp.at("classes") != nlohmann::json(options.classes))
+    ThrowConfig(scenes_dir.string(), "dataset.classes differs from the scene stage's",
+                nlohmann::json(options.classes).dump(),
+                "scene stage used " + fp.at("classes").dump());
+
+  std::vector<std::string> visit_ids;
+  SceneStats total;
+  std::map<std::string, SceneStats> per_scene;
+  for (const auto& s : scenes) {
+    for (const auto& p : s.problems) add_problem(s.visit_id, p.path, p.reason);
+    if (s.failed) {
+      summary.failed_scenes.push_back(s.visit_id);
+      continue;
+    }
+    visit_ids.push_back(s.visit_id);
+    total.Merge(s.stats);
+    per_scene[s.visit_id] = s.stats;
+  }
+  std::optional<OfficialSplit> official;
+  if (options.split == "official") official = ReadOfficialSplit(options.split_lists_dir);
+  const auto split_of = SplitScenes(visit_ids, options, official ? &*official : nullptr);
+
+  // Frames per split, in scene then frame order; background frames chosen per split.
+  std::map<std::string, std::vector<ChosenFrame>> chosen;
+  std::map<std::string, std::vector<ChosenFrame>> candidates;
+  for (const auto& s : scenes) {
+    if (s.failed) continue;
+    const auto it = split_of.find(s.visit_id);
+    if (it == split_of.end()) {
+      add_problem(s.visit_id, (scenes_dir / (s.visit_id + ".json")).string(),
+                  "visit is in none of the official split lists; left out");
+      continue;
+    }
+    for (const auto& f : s.frames) {
+      ChosenFrame c{&s, &f, ImageName(s.visit_id, f), f.labels.empty()};
+      if (!f.labels.empty())
+        chosen[it->second].push_back(c);
+      else if (f.background_candidate)
+        candidates[it->second].push_back(c);
+    }
+    chosen.try_emplace(it->second);
+  }
+  for (auto& [split, frames] : chosen) {
+    auto& cands = candidates[split];
+    std::vector<std::string> keys;
+    for (const auto& c : cands) keys.push_back(FrameKey(c.scene->visit_id, *c.frame));
+    for (size_t i : ChooseBackground(keys, frames.size(), options)) frames.push_back(cands[i]);
+    // Back into scene/frame order (pointers into `scenes` follow file order).
+    std::stable_sort(frames.begin(), frames.end(), [](const ChosenFrame& a, const ChosenFrame& b) {
+      if (a.scene != b.scene) return a.scene < b.scene;
+      return a.frame < b.frame;
+    });
+  }
+
+  // Fresh outputs: stale images or labels from an earlier merge would leak into training.
+  for (const char* sub : {"images", "labels", "annotations", "previews"})
+    fs::remove_all(out_dir / sub);
+  std::map<int64_t, int> class_index;
+  std::map<int64_t, std::string> category_names;
+  std::vector<std::string> names;
+  io::CocoDataset base;
+  for (Affordance a : classes) {
+    const int id = AffordanceClassId(a);
+    class_index[id] = static_cast<int>(names.size());
+    category_names[id] = std::string(AffordanceName(a));
+    names.emplace_back(AffordanceName(a));
+    base.categories.push_back({id, std::string(AffordanceName(a)), "functional_element"});
+  }
+  base.info = {{"description", "FunGraph functional-element detection set (fungraph-dataset)"},
+               {"version", "1"}};
+
+  std::vector<std::pair<std::string, const ChosenFrame*>> preview_pool;
+  std::vector<std::string> split_names;
+  for (auto& [split, frames] : chosen) {
+    split_names.push_back(split);
+    const fs::path images_dir = out_dir / "images" / split;
+    const fs::path labels_dir = out_dir / "labels" / split;
+    fs::create_directories(images_dir);
+    fs::create_directories(labels_dir);
+    std::vector<std::string> failure(frames.size());
+    {
+      Progress progress("images (" + split + ")", frames.size());
+      tbb::parallel_for(size_t(0), frames.size(), [&](size_t i) {
+        try {
+          MaterializeImage(frames[i].frame->rgb_path, images_dir / frames[i].image_name,
+                           options.image_mode, options.jpeg_quality);
+        } catch (const Error& e) {
+          failure[i] = e.what();
+        }
+        progress.Advance();
+      });
+    }
+    io::CocoDataset coco = base;
+    int64_t annotation_id = 1;
+    uint64_t background = 0;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const ChosenFrame& c = frames[i];
+      if (!failure[i].empty()) {
+        add_problem(c.scene->visit_id, c.frame->rgb_path, "image not written: " + failure[i]);
+        continue;
+      }
+      io::CocoImage im;
+      im.id = static_cast<int64_t>(coco.images.size()) + 1;
+      im.file_name = c.image_name;
+      im.width = c.frame->width;
+      im.height = c.frame->height;
+      im.extra = {{"visit_id", c.scene->visit_id},
+                  {"video_id", c.frame->video_id},
+                  {"frame_id", c.frame->frame_id}};
+      const size_t first = coco.annotations.size();
+      for (const auto& l : c.frame->labels) {
+        io::CocoAnnotation a;
+        a.id = annotation_id++;
+        a.image_id = im.id;
+        a.category_id = AffordanceClassId(l.label);
+        for (int k = 0; k < 4; ++k) a.bbox[k] = l.bbox[k];
+        a.area = l.area_px2;
+        a.iscrowd = 0;
+        a.segmentation = l.segmentation.is_null() ? nlohmann::json::array() : l.segmentation;
+        a.extra = {{"annot_id", l.annot_id}, {"visible_fraction", l.visible_fraction}};
+        coco.annotations.push_back(std::move(a));
+      }
+      std::vector<const io::CocoAnnotation*> mine;
+      for (size_t k = first; k < coco.annotations.size(); ++k) mine.push_back(&coco.annotations[k]);
+      io::WriteTextAtomically(labels_dir / (fs::path(im.file_name).stem().string() + ".txt"),
+                              YoloLabelText(mine, im.width, im.height, class_index));
+      if (c.background)
+        ++background;
+      else
+        preview_pool.emplace_back(split, &c);
+      coco.images.push_back(std::move(im));
+    }
+    summary.images_per_split[split] = coco.images.size();
+    summary.annotations_per_split[split] = coco.annotations.size();
+    summary.background_per_split[split] = background;
+    io::WriteCoco(out_dir / "annotations" / ("instances_" + split + ".json"), coco);
+    // Previews need the annotations of this split; draw them now.
+    if (options.num_previews > 0) {
+      std::vector<std::pair<uint64_t, const ChosenFrame*>> keyed;
+      for (const auto& [s, c] : preview_pool)
+        if (s == split)
+          keyed.emplace_back(
+              Rng(options.seed, StableHash("preview/" + FrameKey(c->scene->visit_id, *c->frame)))
+                  .NextU64(),
+              c);
+      std::sort(keyed.begin(), keyed.end());
+      const size_t n = std::min(keyed.size(), static_cast<size_t>(options.num_previews));
+      std::map<std::string, std::vector<const io::CocoAnnotation*>> by_name;
+      std::map<int64_t, std::string> name_of;
+      for (const auto& im : coco.images) name_of[im.id] = im.file_name;
+      for (const auto& a : coco.annotations) by_name[name_of[a.image_id]].push_back(&a);
+      fs::create_directories(out_dir / "previews");
+      for (size_t k = 0; k < n; ++k) {
+        const ChosenFrame* c = keyed[k].second;
+        try {
+          WritePreview(c->frame->rgb_path,
+                       out_dir / "previews" /
+                           (split + "_" + fs::path(c->image_name).stem().string() + ".jpg"),
+                       by_name[c->image_name], category_names);
+        } catch (const Error& e) {
+          add_problem(c->scene->visit_id, c->frame->rgb_path,
+                      std::string("no preview: ") + e.what());
+        }
+      }
+    }
+  }
+  io::WriteTextAtomically(out_dir / "data.yaml", DatasetYaml(out_dir, split_names, names));
+  summary.problems = problems.size();
+  io::WriteJsonAtomically(out_dir / "problems.json", problems);
+  nlohmann::json scenes_json = nlohmann::json::object();
+  for (const auto& [v, s] : per_scene) {
+    scenes_json[v] = StatsToJson(s);
+    scenes_json[v]["split"] = split_of.count(v) ? split_of.at(v) : "none";
+  }
+  io::WriteJsonAtomically(out_dir / "stats.json",
+                          {{"total", StatsToJson(total)},
+                           {"per_scene", scenes_json},
+                           {"images_per_split", summary.images_per_split},
+                           {"annotations_per_split", summary.annotations_per_split},
+                           {"background_per_split", summary.background_per_split},
+                           {"failed_scenes", summary.failed_scenes},
+                           {"problems", summary.problems}});
+  io::WriteTextAtomically(out_dir / "stats.md", StatsMarkdown(total, per_scene, summary, classes));
+  return summary;
+}
+
+}  // namespace fungraph::dataset
