@@ -25,7 +25,7 @@ const OptionTable<DnnOptions>& DnnOptions::Table() {
            GreaterThan(0.0)),
        Opt("swap_rb", &O::swap_rb, "", "feed RGB (frames are BGR)"),
        Opt("letterbox", &O::letterbox, "", "keep aspect ratio with padding instead of resizing"),
-       Opt("output_format", &O::output_format, "", "auto | darknet | yolov5 | yolov8",
+       Opt("output_format", &O::output_format, "", "auto, darknet, yolov5 or yolov8",
            OneOf({"auto", "darknet", "yolov5", "yolov8"})),
        Opt("min_score", &O::min_score, "", "drop candidates below this score before NMS",
            InRange(0.0, 1.0)),

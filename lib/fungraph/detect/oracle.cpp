@@ -94,7 +94,11 @@ cv::Mat DensifiedMask(const std::vector<Eigen::Vector2i>& pixels, const FrameInf
   std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
   const double spacing_px = point_spacing_m * info.intrinsics.fx / z[z.size() / 2];
   const int radius = std::min(50, static_cast<int>(std::ceil(0.5 * spacing_px)));
-  if (radius >= 1) cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, Disk(radius));
+  // A square closes the diagonal gaps of a point grid too (a disk of radius 1 is a cross).
+  if (radius >= 1)
+    cv::morphologyEx(
+        mask, mask, cv::MORPH_CLOSE,
+        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1)));
   return mask;
 }
 
@@ -342,6 +346,12 @@ FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
                   cv::Size(std::max(0, static_cast<int>(0.5 * d.box_px.width()) - 1),
                            std::max(0, static_cast<int>(0.5 * d.box_px.height()) - 1)),
                   0, 0, 360, cv::Scalar(255), cv::FILLED);
+      if (cv::countNonZero(d.mask) == 0) {  // a box a few pixels wide: take its pixels
+        const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
+        const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
+        if (c1 <= c0 || r1 <= r0) continue;
+        d.mask(cv::Rect(c0, r0, c1 - c0, r1 - r0)).setTo(255);
+      }
     }
     d.feature = NoisyFeature(*label, o, rng);
     out.detections.push_back(std::move(d));

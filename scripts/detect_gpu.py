@@ -1,0 +1,235 @@
+#!/usr/bin/env python3
+"""Write a fungraph detections file (docs/detections.md) with the FunGraph paper's models.
+
+This is the GPU side of `fungraph-build --detector file`: it runs, per frame,
+  * YOLO-World (open vocabulary, ultralytics) for objects, prompted with --object-classes;
+  * a fine-tuned RT-DETR (ultralytics) for functional elements, whose class names are the
+    SceneFun3D affordances (rotate, key_press, ...; see fungraph-dataset for the training set);
+  * SAM2 (ultralytics) prompted with every detection's box, for masks;
+  * CLIP (open_clip) image embeddings of every detection's crop, for features;
+and writes one JSON line per frame after a header line.
+
+It needs a GPU machine with `pip install ultralytics open_clip_torch pycocotools` and the model
+weights; NONE of that is available on the fungraph build machines, so this script is not run by
+the test suite. The test suite only byte-compiles it and runs `--self-test`, which exercises the
+file writer (pure Python, no third-party packages) and checks that fungraph's C++ reader accepts
+its output.
+
+Frame ids must be the ones fungraph's readers give the frames:
+  SceneFun3D video  <video>/hires_wide/<video>_<ts>.jpg  -> "<ts>" (e.g. "3081.960")
+                    <video>/lowres_wide/<video>_<ts>.png -> "<ts>"
+  7-Scenes folder   frame-000010.color.jpg               -> "000010"
+
+Example:
+  python3 scripts/detect_gpu.py --video-dir ROOT/420673/42445198 --stream hires \\
+      --rtdetr runs/rtdetr-fungraph/best.pt --yolo-world yolov8x-worldv2.pt \\
+      --sam sam2.1_b.pt --clip ViT-H-14:laion2b_s32b_b79k \\
+      --object-classes configs/object_classes.txt --out 42445198.detections.jsonl
+"""
+
+import argparse
+import json
+import os
+import re
+import sys
+
+FORMAT = "fungraph-detections"
+VERSION = 1
+
+
+# ----------------------------------------------------------------------------- file format
+def rle_counts(mask_rows):
+    """COCO compressed RLE "counts" string of a binary mask given as a list of rows (row-major),
+    exactly as pycocotools.mask.encode (column-major runs, starting with a run of zeros)."""
+    height = len(mask_rows)
+    width = len(mask_rows[0]) if height else 0
+    counts, current, run = [], 0, 0
+    for col in range(width):
+        for row in range(height):
+            value = 1 if mask_rows[row][col] else 0
+            if value != current:
+                counts.append(run)
+                current, run = value, 0
+            run += 1
+    counts.append(run)
+    out = []
+    for i, x in enumerate(counts):
+        if i > 2:
+            x -= counts[i - 2]
+        more = True
+        while more:
+            c = x & 0x1F
+            x >>= 5
+            more = (x != -1) if (c & 0x10) else (x != 0)
+            if more:
+                c |= 0x20
+            out.append(chr(c + 48))
+    return "".join(out)
+
+
+def detection_record(kind, label, score, box_xyxy, mask_rows=None, counts=None, feature=None,
+                     affordance=None):
+    """One detection. box_xyxy uses pixel edges ([0, W] x [0, H], like ultralytics' xyxy)."""
+    assert kind in ("object", "element")
+    rec = {"kind": kind, "label": label, "score": float(score),
+           "box": [float(v) for v in box_xyxy]}
+    if affordance:
+        rec["affordance"] = affordance
+    if mask_rows is not None:
+        counts = rle_counts(mask_rows)
+        rec["mask"] = {"size": [len(mask_rows), len(mask_rows[0])], "counts": counts}
+    elif counts is not None:
+        rec["mask"] = counts
+    if feature is not None:
+        rec["feature"] = [float(v) for v in feature]
+    return rec
+
+
+class DetectionsWriter:
+    """Writes the header, then one line per frame; the file appears (renamed) on close()."""
+
+    def __init__(self, path, producer, **extra):
+        self.path, self.tmp = path, "%s.tmp-%d" % (path, os.getpid())
+        self.f = open(self.tmp, "w", encoding="utf-8")
+        header = dict(extra, format=FORMAT, version=VERSION, producer=producer)
+        self.f.write(json.dumps(header, sort_keys=True) + "\n")
+
+    def frame(self, frame_id, width, height, detections):
+        for d in detections:
+            x0, y0, x1, y1 = d["box"]
+            d["box"] = [max(0.0, x0), max(0.0, y0), min(float(width), x1), min(float(height), y1)]
+        line = {"frame_id": frame_id, "image_width": width, "image_height": height,
+                "detections": [d for d in detections if d["box"][0] < d["box"][2]
+                               and d["box"][1] < d["box"][3]]}
+        self.f.write(json.dumps(line, sort_keys=True) + "\n")
+
+    def close(self):
+        self.f.close()
+        os.replace(self.tmp, self.path)
+
+
+# ----------------------------------------------------------------------------- frames
+def list_frames(args):
+    """(frame_id, image path) in time order, with the ids fungraph's readers use."""
+    frames = []
+    if args.video_dir:
+        video = os.path.basename(os.path.normpath(args.video_dir))
+        sub = "hires_wide" if args.stream == "hires" else "lowres_wide"
+        pattern = re.compile(re.escape(video) + r"_(\d+\.\d{3})\.(jpg|png)$")
+        for name in sorted(os.listdir(os.path.join(args.video_dir, sub))):
+            m = pattern.match(name)
+            if m:
+                frames.append((m.group(1), os.path.join(args.video_dir, sub, name)))
+        frames.sort(key=lambda f: float(f[0]))
+    else:
+        pattern = re.compile(r"frame-(\d+)\.color\.(jpg|png)$")
+        for name in sorted(os.listdir(args.rgbd_folder)):
+            m = pattern.match(name)
+            if m:
+                frames.append((m.group(1), os.path.join(args.rgbd_folder, name)))
+    return frames[:: args.stride]
+
+
+# ----------------------------------------------------------------------------- models
+def run_models(args):
+    import numpy as np  # noqa: F401 (used through the models' outputs)
+    import torch
+    from PIL import Image
+    from ultralytics import RTDETR, SAM, YOLOWorld
+    import open_clip
+
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    objects = YOLOWorld(args.yolo_world)
+    with open(args.object_classes, encoding="utf-8") as f:
+        object_classes = [line.strip() for line in f if line.strip()]
+    objects.set_classes(object_classes)
+    elements = RTDETR(args.rtdetr) if args.rtdetr else None
+    sam = SAM(args.sam) if args.sam else None
+    clip = None
+    if args.clip:
+        arch, pretrained = args.clip.split(":", 1)
+        clip, _, preprocess = open_clip.create_model_and_transforms(arch, pretrained=pretrained,
+                                                                    device=device)
+        clip.eval()
+
+    writer = DetectionsWriter(args.out, producer="scripts/detect_gpu.py",
+                              models={"objects": args.yolo_world, "elements": args.rtdetr,
+                                      "masks": args.sam, "features": args.clip})
+    for frame_id, path in list_frames(args):
+        image = Image.open(path).convert("RGB")
+        width, height = image.size
+        found = []  # (kind, label, score, xyxy)
+        for kind, model in (("object", objects), ("element", elements)):
+            if model is None:
+                continue
+            result = model.predict(path, conf=args.min_score, verbose=False, device=device)[0]
+            names = result.names
+            for xyxy, cls, conf in zip(result.boxes.xyxy.tolist(), result.boxes.cls.tolist(),
+                                       result.boxes.conf.tolist()):
+                found.append((kind, names[int(cls)], conf, xyxy))
+        masks = [None] * len(found)
+        if sam is not None and found:
+            sam_result = sam(path, bboxes=[f[3] for f in found], verbose=False, device=device)[0]
+            masks = [m.cpu().numpy().astype(bool) for m in sam_result.masks.data]
+        features = [None] * len(found)
+        if clip is not None and found:
+            crops = [preprocess(image.crop(tuple(int(round(v)) for v in f[3]))) for f in found]
+            with torch.no_grad():
+                emb = clip.encode_image(torch.stack(crops).to(device)).float()
+                emb = emb / emb.norm(dim=-1, keepdim=True)
+            features = emb.cpu().tolist()
+        records = []
+        for (kind, label, score, xyxy), mask, feature in zip(found, masks, features):
+            counts = None
+            if mask is not None and mask.any():
+                from pycocotools import mask as mask_utils
+                rle = mask_utils.encode(np.asfortranarray(mask.astype(np.uint8)))
+                counts = {"size": [height, width], "counts": rle["counts"].decode("ascii")}
+            records.append(detection_record(kind, label, score, xyxy, counts=counts,
+                                            feature=feature))
+        writer.frame(frame_id, width, height, records)
+    writer.close()
+
+
+# ----------------------------------------------------------------------------- self test
+def self_test(path):
+    """Writes a small file with the pure-Python writer only (no models, no third-party packages);
+    tests/detect/scripts_test.cpp reads it back with fungraph's C++ reader."""
+    writer = DetectionsWriter(path, producer="detect_gpu.py --self-test", video="selftest")
+    mask = [[0, 1, 1, 0], [0, 1, 1, 0], [0, 0, 0, 0]]
+    writer.frame("3081.960", 4, 3, [
+        detection_record("object", "cabinet", 0.9, [1, 0, 3, 2], mask_rows=mask,
+                         feature=[0.6, 0.8]),
+        detection_record("element", "hook_pull", 0.5, [0, 0, 4.2, 3], feature=[1.0, 0.0]),
+    ])
+    writer.frame("3082.060", 4, 3, [])
+    writer.close()
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--video-dir", help="SceneFun3D video folder <root>/<visit>/<video>")
+    src.add_argument("--rgbd-folder", help="7-Scenes-style folder (frame-XXXXXX.color.jpg)")
+    p.add_argument("--stream", choices=["hires", "lowres"], default="hires")
+    p.add_argument("--stride", type=int, default=1, help="use every N-th frame")
+    p.add_argument("--yolo-world", default="yolov8x-worldv2.pt")
+    p.add_argument("--object-classes", help="object vocabulary for YOLO-World, one per line")
+    p.add_argument("--rtdetr", help="fine-tuned RT-DETR weights for functional elements")
+    p.add_argument("--sam", default="sam2.1_b.pt", help="SAM2 weights ('' for box-only)")
+    p.add_argument("--clip", default="ViT-H-14:laion2b_s32b_b79k", help="open_clip arch:weights")
+    p.add_argument("--min-score", type=float, default=0.1)
+    p.add_argument("--out", help="detections file to write (.jsonl)")
+    p.add_argument("--self-test", metavar="OUT", help="write a small file without models")
+    args = p.parse_args(argv)
+    if args.self_test:
+        self_test(args.self_test)
+        return 0
+    if not (args.video_dir or args.rgbd_folder) or not args.out or not args.object_classes:
+        p.error("need --video-dir or --rgbd-folder, --object-classes and --out")
+    run_models(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

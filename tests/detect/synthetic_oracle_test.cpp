@@ -1,0 +1,198 @@
+// The oracle on a generated synthetic scene (tiny preset), the factory, and the figure the issue
+// asks for: how well the weight-free box segmenter reproduces the oracle's masks.
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "fungraph/core/error.h"
+#include "fungraph/detect/box_segmenter.h"
+#include "fungraph/detect/detections_io.h"
+#include "fungraph/detect/file_source.h"
+#include "fungraph/detect/oracle.h"
+#include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/synth/generate.h"
+#include "support/test_support.h"
+
+namespace fungraph::detect {
+namespace {
+
+namespace fs = std::filesystem;
+
+class SyntheticOracle : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    synth::SynthOptions o;
+    o.preset = "tiny";
+    visit_ = new fs::path(synth::GenerateScene(o, dir_->path()));
+    const io::SceneFun3DScene scene(*visit_);
+    video_ = new std::string(scene.video_ids().at(0));
+    auto sequence = scene.OpenVideo(*video_);
+    frames_ = new std::vector<Frame>();
+    for (size_t i = 0; i < sequence->size(); ++i) frames_->push_back(sequence->Load(i));
+  }
+  static void TearDownTestSuite() {
+    delete frames_;
+    delete video_;
+    delete visit_;
+    delete dir_;
+  }
+  static std::unique_ptr<OracleDetector> Oracle(OracleOptions o = {}) {
+    // The tiny preset's 320x240 frames show elements far smaller than the paper's 800 px^2
+    // (meant for 1920x1440); scale the area threshold with the image area.
+    dataset::ProjectionOptions projection;
+    projection.min_box_area_px2 = 800.0 * (320 * 240) / (1920 * 1440);
+    return std::make_unique<OracleDetector>(LoadOracleGroundTruth(*visit_, *video_), o, projection);
+  }
+  static testing::TempDir* dir_;
+  static fs::path* visit_;
+  static std::string* video_;
+  static std::vector<Frame>* frames_;
+};
+testing::TempDir* SyntheticOracle::dir_ = nullptr;
+fs::path* SyntheticOracle::visit_ = nullptr;
+std::string* SyntheticOracle::video_ = nullptr;
+std::vector<Frame>* SyntheticOracle::frames_ = nullptr;
+
+bool SameDetections(const FrameDetections& a, const FrameDetections& b) {
+  if (a.detections.size() != b.detections.size() || a.frame_id != b.frame_id) return false;
+  for (size_t k = 0; k < a.detections.size(); ++k) {
+    const auto &x = a.detections[k], &y = b.detections[k];
+    if (x.label != y.label || x.score != y.score || !(x.box_px == y.box_px) ||
+        x.feature != y.feature || x.mask.empty() != y.mask.empty())
+      return false;
+    if (!x.mask.empty() && cv::countNonZero(x.mask != y.mask) != 0) return false;
+  }
+  return true;
+}
+
+TEST_F(SyntheticOracle, DetectsObjectsAndElementsWithValidMasks) {
+  const auto oracle = Oracle();
+  size_t objects = 0, elements = 0;
+  for (size_t i = 0; i < frames_->size(); ++i) {
+    const Frame& f = (*frames_)[i];
+    const auto dets = oracle->Detect(f, i);
+    EXPECT_EQ(dets.frame_id, f.info.frame_id);
+    for (const auto& d : dets.detections) {
+      (d.kind == DetectionKind::kObject ? objects : elements)++;
+      ASSERT_EQ(d.mask.size(), cv::Size(dets.image_width, dets.image_height));
+      ASSERT_GT(cv::countNonZero(d.mask), 0);
+      const cv::Rect r = cv::boundingRect(d.mask);
+      EXPECT_GE(r.x, d.box_px.x_min);
+      EXPECT_LE(r.x + r.width - 1, d.box_px.x_max);
+      if (d.kind == DetectionKind::kElement) EXPECT_TRUE(d.affordance.has_value());
+    }
+  }
+  std::printf("tiny synthetic scene, %zu frames: %zu object and %zu element detections\n",
+              frames_->size(), objects, elements);
+  EXPECT_GT(objects, 0u);
+  EXPECT_GT(elements, 0u);
+}
+
+TEST_F(SyntheticOracle, NoisyOutputIsIdenticalWithOneOrManyThreads) {
+  OracleOptions o;
+  o.miss_rate = 0.2;
+  o.box_jitter = 0.05;
+  o.false_positives_per_frame = 1;
+  o.feature_noise = 0.3;
+  o.mask_morph_sigma_px = 1;
+  o.seed = 3;
+  const auto oracle = Oracle(o);
+  const size_t n = frames_->size();
+  std::vector<FrameDetections> serial(n), parallel(n);
+  for (size_t i = 0; i < n; ++i) serial[i] = oracle->Detect((*frames_)[i], i);
+  tbb::parallel_for(size_t{0}, n,
+                    [&](size_t i) { parallel[i] = oracle->Detect((*frames_)[i], i); });
+  for (size_t i = 0; i < n; ++i) EXPECT_TRUE(SameDetections(serial[i], parallel[i])) << i;
+  // And a written file serves exactly the same detections back.
+  testing::TempDir out;
+  DetectionsFile file;
+  file.frames = serial;
+  WriteDetectionsFile(out / "d.jsonl", file);
+  const FileDetectionSource source(out / "d.jsonl");
+  std::vector<std::string> ids;
+  for (const auto& f : *frames_) ids.push_back(f.info.frame_id);
+  source.CheckFrames(ids);
+  for (size_t i = 0; i < n; ++i)
+    EXPECT_TRUE(SameDetections(serial[i], source.Detect((*frames_)[i], i))) << i;
+}
+
+// The figure: IoU of the depth box segmenter's masks (prompted with the oracle's exact boxes)
+// against the oracle's masks (the synthetic instance images), per kind.
+TEST_F(SyntheticOracle, BoxSegmenterAgainstOracleMasks) {
+  const auto oracle = Oracle();
+  double iou_sum[2] = {0, 0};
+  size_t count[2] = {0, 0}, good[2] = {0, 0};
+  for (size_t i = 0; i < frames_->size(); ++i) {
+    const auto dets = oracle->Detect((*frames_)[i], i);
+    for (const auto& d : dets.detections) {
+      const cv::Mat m = SegmentBoxFromDepth((*frames_)[i].depth_m, d.box_px, dets.image_width,
+                                            dets.image_height, {});
+      const double iou = MaskIoU(m, d.mask);
+      const int k = d.kind == DetectionKind::kObject ? 0 : 1;
+      iou_sum[k] += iou;
+      good[k] += iou >= 0.5;
+      ++count[k];
+    }
+  }
+  ASSERT_GT(count[0], 0u);
+  ASSERT_GT(count[1], 0u);
+  std::printf(
+      "box segmenter vs oracle masks: objects mean IoU %.3f (%zu/%zu >= 0.5), "
+      "elements mean IoU %.3f (%zu/%zu >= 0.5)\n",
+      iou_sum[0] / count[0], good[0], count[0], iou_sum[1] / count[1], good[1], count[1]);
+  EXPECT_GT(iou_sum[0] / count[0], 0.5);
+  EXPECT_GT(iou_sum[1] / count[1], 0.3);
+}
+
+TEST_F(SyntheticOracle, FactoryBuildsEachSourceAndNamesBadRequests) {
+  Config config;
+  SourceSpec spec;
+  spec.detector = "oracle";
+  const auto oracle = MakeDetectionSource(spec, {*visit_, *video_}, config);
+  EXPECT_EQ(oracle->name(), "oracle");
+  EXPECT_TRUE(config.Used().contains("oracle"));
+  EXPECT_TRUE(config.Used().contains("projection"));
+  spec.detector = "magic";
+  try {
+    MakeDetectionSource(spec, {}, config);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kUsage);
+    EXPECT_NE(std::string(e.what()).find("magic"), std::string::npos);
+  }
+  spec.detector = "file";
+  EXPECT_THROW(MakeDetectionSource(spec, {}, config), Error);
+  spec.detections_path = dir_->path() / "absent.jsonl";
+  try {
+    MakeDetectionSource(spec, {}, config);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kMissingInput);
+  }
+  spec.detector = "oracle";
+  try {
+    MakeDetectionSource(spec, {}, config);  // an RGB-D folder has no ground truth
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kConfig);
+  }
+  spec.detector = "dnn";
+  EXPECT_THROW(MakeDetectionSource(spec, {}, config), Error);
+  // Bad oracle options are a config error naming the key.
+  Config bad = Config::FromJson({{"oracle", {{"miss_rate", 2.0}}}}, "test.json");
+  try {
+    MakeDetectionSource(SourceSpec{}, {*visit_, *video_}, bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("oracle.miss_rate"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace fungraph::detect
