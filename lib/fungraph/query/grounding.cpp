@@ -1,0 +1,93 @@
+#include "fungraph/query/grounding.h"
+
+#include <set>
+
+#include "fungraph/query/llm_grounder.h"
+#include "fungraph/query/rule_grounder.h"
+
+namespace fungraph::query {
+
+const OptionTable<QueryOptions>& QueryOptions::Table() {
+  using O = QueryOptions;
+  static const OptionTable<O> t(
+      "query",
+      {Opt("grounder", &O::grounder, "", "rules (offline, deterministic) or llm",
+           OneOf({"rules", "llm"})),
+       Opt("up_axis", &O::up_axis, "",
+           "gravity-up direction in the graph's world frame (3 numbers)",
+           [](const nlohmann::json& v) -> std::string {
+             if (v.size() != 3) return "must have 3 numbers";
+             double n2 = 0;
+             for (const auto& x : v) n2 += x.get<double>() * x.get<double>();
+             return n2 > 0 ? "" : "must not be the zero vector";
+           }),
+       Opt("affordance_weight", &O::affordance_weight, "", "score weight: expected affordance",
+           AtLeast(0.0)),
+       Opt("object_weight", &O::object_weight, "", "score weight: target noun vs labels",
+           AtLeast(0.0)),
+       Opt("element_weight", &O::element_weight, "", "score weight: element noun vs label",
+           AtLeast(0.0)),
+       Opt("part_weight", &O::part_weight, "", "score weight: part noun vs labels", AtLeast(0.0)),
+       Opt("attribute_weight", &O::attribute_weight, "", "score weight: colour/material words",
+           AtLeast(0.0)),
+       Opt("reference_weight", &O::reference_weight, "", "score weight: spatial references",
+           AtLeast(0.0)),
+       Opt("group_margin", &O::group_margin, "",
+           "candidates within this score of the best form the group qualifiers choose from",
+           AtLeast(0.0)),
+       Opt("level_tolerance_m", &O::level_tolerance_m, "m",
+           "elements closer than this in height are one row", GreaterThan(0.0)),
+       Opt("column_tolerance_m", &O::column_tolerance_m, "m",
+           "elements closer than this sideways are one column", GreaterThan(0.0)),
+       Opt("reference_distance_scale_m", &O::reference_distance_scale_m, "m",
+           "proximity score exp(-distance / scale) for spatial references", GreaterThan(0.0)),
+       Opt("min_confidence", &O::min_confidence, "", "answers below this confidence are empty",
+           InRange(0.0, 1.0)),
+       Opt("llm_url", &O::llm_url, "",
+           "OpenAI-compatible server (http only); empty = $FUNGRAPH_LLM_URL or "
+           "http://127.0.0.1:8000"),
+       Opt("llm_model", &O::llm_model, "", "model name; empty = $FUNGRAPH_LLM_MODEL or gpt-4o"),
+       Opt("llm_api_key_env", &O::llm_api_key_env, "",
+           "environment variable holding the API key (sent as a Bearer token)"),
+       Opt("llm_timeout_s", &O::llm_timeout_s, "s", "time limit of one LLM request",
+           GreaterThan(0.0)),
+       Opt("llm_temperature", &O::llm_temperature, "", "sampling temperature", InRange(0.0, 2.0)),
+       Opt("llm_max_tokens", &O::llm_max_tokens, "", "reply length limit", GreaterThan(0.0))});
+  return t;
+}
+
+std::unique_ptr<Grounder> MakeGrounder(const QueryOptions& options) {
+  if (options.grounder == "llm") return std::make_unique<LlmGrounder>(options);
+  if (options.grounder == "rules") return std::make_unique<RuleGrounder>(options);
+  ThrowConfig("query.grounder", "unknown grounder", options.grounder, "allowed: rules, llm");
+}
+
+GroundingResult GroundAll(const SceneGraph& graph, const std::vector<TaskQuery>& queries,
+                          Grounder& grounder) {
+  GroundingResult result;
+  result.scene_id = graph.scene_id;
+  result.grounder = grounder.name();
+  for (const auto& q : queries) result.answers.push_back(grounder.Ground(graph, q));
+  return result;
+}
+
+void ClassifyNodeIds(const SceneGraph& graph, GroundingAnswer& answer) {
+  answer.element_ids.clear();
+  answer.object_ids.clear();
+  std::set<std::string> objects;
+  auto add_object = [&](const std::string& id) {
+    if (objects.insert(id).second) answer.object_ids.push_back(id);
+  };
+  for (const auto& id : answer.node_ids) {
+    const GraphNode* n = graph.find(id);
+    if (!n) continue;
+    if (n->kind == NodeKind::kElement) {
+      answer.element_ids.push_back(id);
+      if (!n->parent_id.empty() && graph.has(n->parent_id)) add_object(n->parent_id);
+    } else {
+      add_object(id);
+    }
+  }
+}
+
+}  // namespace fungraph::query
