@@ -1,0 +1,511 @@
+#include "fungraph/synth/generate.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdio>
+#include <opencv2/core.hpp>
+
+#include "fungraph/core/camera.h"
+#include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/core/progress.h"
+#include "fungraph/core/random.h"
+#include "fungraph/io/camera_files.h"
+#include "fungraph/io/files.h"
+#include "fungraph/io/image.h"
+#include "fungraph/io/npy.h"
+#include "fungraph/io/ply.h"
+#include "fungraph/io/scenefun3d_json.h"
+#include "fungraph/io/synthetic_gt.h"
+#include "fungraph/synth/camera_path.h"
+#include "fungraph/synth/presets.h"
+#include "fungraph/synth/render.h"
+#include "fungraph/synth/scan.h"
+
+namespace fungraph::synth {
+
+namespace fs = std::filesystem;
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+
+const OptionTable<SynthOptions>& SynthOptions::Table() {
+  static const OptionTable<SynthOptions> t(
+      "synth",
+      {Opt("preset", &SynthOptions::preset, "", "scene preset", OneOf(PresetNames())),
+       Opt("seed", &SynthOptions::seed, "", "layout, colours, camera path and noise seed"),
+       Opt("visit_id", &SynthOptions::visit_id, "", "6-digit visit id (folder name)"),
+       Opt("frames", &SynthOptions::frames, "", "hires frames per video; -1: preset default"),
+       Opt("size", &SynthOptions::size, "px",
+           "hires WxH of a landscape video (Left videos are HxW); empty: preset default"),
+       Opt("videos", &SynthOptions::videos, "", "videos per visit; -1: preset default"),
+       Opt("left_videos", &SynthOptions::left_videos, "",
+           "how many of the last videos have sky direction Left (portrait); -1: preset default"),
+       Opt("fps", &SynthOptions::fps, "1/s", "hires frame rate", InRange(0.5, 60)),
+       Opt("lowres", &SynthOptions::lowres, "", "write ARKit lowres assets"),
+       Opt("lowres_fps", &SynthOptions::lowres_fps, "1/s", "lowres frame rate", InRange(1, 120)),
+       Opt("lowres_depth_noise", &SynthOptions::lowres_depth_noise, "m/m",
+           "lowres depth noise, 1 sigma per metre of depth", InRange(0, 0.2)),
+       Opt("instance_images", &SynthOptions::instance_images, "",
+           "write per-frame instance-id images into synthetic_gt/"),
+       Opt("pose_noise_deg", &SynthOptions::pose_noise_deg, "deg",
+           "amplitude of the hires pose rotation drift", InRange(0, 10)),
+       Opt("pose_noise_m", &SynthOptions::pose_noise_m, "m",
+           "amplitude of the hires pose translation drift", InRange(0, 1)),
+       Opt("depth_noise_m", &SynthOptions::depth_noise_m, "m", "hires depth noise, 1 sigma",
+           InRange(0, 0.5)),
+       Opt("scan_spacing_m", &SynthOptions::scan_spacing_m, "m",
+           "laser-scan grid spacing; -1: preset default"),
+       Opt("element_scan_spacing_m", &SynthOptions::element_scan_spacing_m, "m",
+           "scan spacing on functional elements", InRange(0.001, 0.05)),
+       Opt("scan_noise_m", &SynthOptions::scan_noise_m, "m", "laser range noise, 1 sigma",
+           InRange(0, 0.02)),
+       Opt("jpeg_quality", &SynthOptions::jpeg_quality, "", "hires JPEG quality",
+           InRange(1, 100))});
+  return t;
+}
+
+ResolvedSynthOptions ResolveSynthOptions(const SynthOptions& options) {
+  const std::string src = "synth options";
+  SynthOptions::Table().Validate(options, src);
+  const PresetDefaults d = DefaultsOf(options.preset);
+  ResolvedSynthOptions r;
+  r.options = options;
+  r.frames = options.frames == -1 ? d.frames : options.frames;
+  if (r.frames <= 0)
+    ThrowConfig(src, "synth.frames must be >= 1 (or -1 for the preset default)",
+                std::to_string(options.frames));
+  r.videos = options.videos == -1 ? d.videos : options.videos;
+  if (r.videos <= 0 || r.videos > 99)
+    ThrowConfig(src, "synth.videos must be in 1..99 (or -1 for the preset default)",
+                std::to_string(options.videos));
+  r.left_videos =
+      options.left_videos == -1 ? std::min(d.left_videos, r.videos) : options.left_videos;
+  if (r.left_videos < 0 || r.left_videos > r.videos)
+    ThrowConfig(src, "synth.left_videos must be in 0..videos (" + std::to_string(r.videos) + ")",
+                std::to_string(options.left_videos));
+  r.width = d.width;
+  r.height = d.height;
+  if (!options.size.empty()) {
+    int w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(options.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2)
+      ThrowConfig(src, "synth.size must look like WIDTHxHEIGHT, e.g. 1920x1440", options.size);
+    if (w < 16 || h < 16 || w > 8192 || h > 8192 || w % 2 || h % 2)
+      ThrowConfig(src, "synth.size must have even width and height in 16..8192", options.size);
+    if (w < h)
+      ThrowConfig(src,
+                  "synth.size is the landscape size (width >= height); Left videos are "
+                  "rotated to portrait automatically",
+                  options.size);
+    r.width = w;
+    r.height = h;
+  }
+  r.scan_spacing_m = options.scan_spacing_m == -1 ? d.scan_spacing_m : options.scan_spacing_m;
+  if (!(r.scan_spacing_m >= 0.002 && r.scan_spacing_m <= 0.2))
+    ThrowConfig(src, "synth.scan_spacing_m must be in 0.002..0.2 m (or -1)",
+                std::to_string(options.scan_spacing_m));
+  bool digits = options.visit_id.size() == 6;
+  for (char c : options.visit_id) digits = digits && c >= '0' && c <= '9';
+  if (!digits) ThrowConfig(src, "synth.visit_id must be 6 digits", options.visit_id);
+  return r;
+}
+
+namespace {
+
+// Deterministic RFC-4122-shaped (version 4) id from a seeded stream.
+std::string Uuid(uint64_t seed, uint64_t stream) {
+  Rng rng(seed, stream);
+  const uint64_t a = rng.NextU64(), b = rng.NextU64();
+  char buf[40];
+  std::snprintf(buf, sizeof(buf), "%08x-%04x-4%03x-%04x-%012llx", static_cast<unsigned>(a >> 32),
+                static_cast<unsigned>((a >> 16) & 0xffff), static_cast<unsigned>(a & 0xfff),
+                static_cast<unsigned>(0x8000 | ((b >> 48) & 0x3fff)),
+                static_cast<unsigned long long>(b & 0xffffffffffffull));
+  return buf;
+}
+
+// Faro-like frame: the room sits tens of metres from the scanner origin, rotated about z.
+Isometry3d LaserFromRoom(uint64_t seed) {
+  Rng rng(seed, 0xfa40ull);
+  Isometry3d t = Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(rng.Uniform(0, 2 * M_PI), Vector3d::UnitZ()).toRotationMatrix();
+  t.translation() = Vector3d(rng.Uniform(-40, 40), rng.Uniform(-40, 40), rng.Uniform(88, 92));
+  return t;
+}
+
+// ARKit world frame of a video: y up (gravity), origin where the capture started, random yaw.
+Isometry3d ArkitFromRoom(uint64_t seed, int video_idx, const Vector3d& start_room) {
+  Rng rng(seed, 0xa4c17ull + static_cast<uint64_t>(video_idx));
+  Eigen::Matrix3d y_up;
+  y_up << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // room z (up) -> ARKit y
+  const Eigen::Matrix3d yaw =
+      Eigen::AngleAxisd(rng.Uniform(0, 2 * M_PI), Vector3d::UnitY()).toRotationMatrix();
+  Isometry3d t = Isometry3d::Identity();
+  t.linear() = yaw * y_up;
+  t.translation() =
+      -(t.linear() * start_room) +
+      Vector3d(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
+  return t;
+}
+
+// Rotation taking the upright portrait camera (sky up in the rotated image) to the landscape
+// device camera of a sky-Left video: x_portrait = -y_device, y_portrait = x_device.
+Eigen::Matrix3d DeviceFromPortrait() {
+  Eigen::Matrix3d r;
+  r.col(0) = Vector3d(0, -1, 0);
+  r.col(1) = Vector3d(1, 0, 0);
+  r.col(2) = Vector3d(0, 0, 1);
+  return r;
+}
+
+std::string TimestampText(double t_s) { return io::FormatTimestamp(t_s); }
+
+std::string TruncatedTimestampText(double t_s) {
+  return io::FormatTimestamp(std::floor(t_s * 1000.0 + 1e-6) / 1000.0);
+}
+
+struct VideoPlan {
+  std::string video_id;
+  bool portrait = false;
+  PinholeIntrinsics landscape_k, hires_k, lowres_k;
+  CameraPath path;
+  Isometry3d arkit_from_room;
+  std::vector<double> hires_t, lowres_t;  // seconds since the capture start
+  double t0_s = 0;                        // device clock at capture start
+};
+
+cv::Mat Noisy(const cv::Mat& depth_m, uint64_t seed, uint64_t stream, double sigma_abs,
+              double sigma_per_m) {
+  cv::Mat out = depth_m.clone();
+  if (sigma_abs <= 0 && sigma_per_m <= 0) return out;
+  Rng rng(seed, stream);
+  for (int y = 0; y < out.rows; ++y) {
+    float* row = out.ptr<float>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      if (row[x] <= 0) continue;
+      const double sigma = sigma_abs + sigma_per_m * row[x];
+      row[x] = static_cast<float>(std::max(0.0, row[x] + rng.Normal(0, sigma)));
+    }
+  }
+  return out;
+}
+
+Rgb8 AlbedoRgb8(const Material& m) {
+  const auto q = [](float v) {
+    return static_cast<uint8_t>(std::lround(std::clamp(v, 0.f, 1.f) * 255));
+  };
+  return {q(m.albedo_rgb.x()), q(m.albedo_rgb.y()), q(m.albedo_rgb.z())};
+}
+
+}  // namespace
+
+fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite) {
+  const ResolvedSynthOptions ro = ResolveSynthOptions(raw_options);
+  const SynthOptions& opt = ro.options;
+  const uint64_t seed = opt.seed;
+  const std::string& visit = opt.visit_id;
+  const fs::path visit_dir = root / visit;
+  if (fs::exists(visit_dir) && fs::is_directory(visit_dir) && !fs::is_empty(visit_dir)) {
+    if (!overwrite)
+      throw Error(ErrorKind::kOutput, visit_dir.string(), "output folder exists and is not empty",
+                  {}, "pass --overwrite to replace it");
+    if (!io::HasSyntheticGroundTruth(visit_dir))
+      throw Error(ErrorKind::kOutput, visit_dir.string(),
+                  "refusing to overwrite a folder that is not a synthetic scene "
+                  "(no synthetic_gt/ground_truth.json)");
+    fs::remove_all(visit_dir);
+  }
+  io::PrepareOutputDir(visit_dir, overwrite);
+
+  // --- Scene model and laser scan -------------------------------------------------------------
+  SceneModel model = BuildPreset(opt.preset, seed);
+  ScanOptions scan_opt;
+  scan_opt.spacing_m = ro.scan_spacing_m;
+  scan_opt.element_spacing_m = opt.element_scan_spacing_m;
+  scan_opt.noise_m = opt.scan_noise_m;
+  const SampledScan scan = SampleScan(model, scan_opt, seed);
+  const Isometry3d laser_from_room = LaserFromRoom(seed);
+  const std::string prefix = (visit_dir / visit).string();
+  {
+    PointCloud cloud;
+    cloud.positions.reserve(scan.points_room.size());
+    for (const auto& p : scan.points_room) cloud.positions.push_back(laser_from_room * p);
+    cloud.colors_rgb = scan.colors_rgb;
+    io::WritePly(prefix + "_laser_scan.ply", cloud);
+    std::vector<uint8_t> keep(scan.points_room.size(), 1);
+    for (size_t i = scan.outside_begin; i < keep.size(); ++i) keep[i] = 0;
+    io::WriteNpyMask(prefix + "_crop_mask.npy", keep);
+  }
+  LogInfo("synth: " + opt.preset + " scene, " + std::to_string(scan.points_room.size()) +
+          " scan points, " + std::to_string(model.elements.size()) + " elements");
+
+  // --- Annotations, descriptions, motions, ground truth ----------------------------------------
+  const size_t n_obj = model.objects.size(), n_el = model.elements.size();
+  std::vector<std::vector<uint32_t>> obj_points(n_obj), el_points(n_el);
+  for (size_t i = 0; i < scan.owners.size(); ++i) {
+    const Owner& o = scan.owners[i];
+    if (o.idx == UINT32_MAX) continue;
+    (o.is_element ? el_points : obj_points)[o.idx].push_back(static_cast<uint32_t>(i));
+  }
+  std::vector<std::vector<uint32_t>> annotated = el_points;
+  for (size_t e = 0; e < n_el; ++e) {
+    const ElementSpec& spec = model.elements[e];
+    if (spec.shares_with < 0) continue;
+    // Points of the other element within share_radius of this element's own points.
+    const double r2 = spec.share_radius_m * spec.share_radius_m;
+    for (uint32_t q : el_points[spec.shares_with]) {
+      for (uint32_t p : el_points[e])
+        if ((scan.points_room[p] - scan.points_room[q]).squaredNorm() <= r2) {
+          annotated[e].push_back(q);
+          break;
+        }
+    }
+    std::sort(annotated[e].begin(), annotated[e].end());
+  }
+  SceneAnnotations annotations;
+  annotations.visit_id = visit;
+  std::vector<std::string> annot_ids(n_el);
+  for (size_t e = 0; e < n_el; ++e) {
+    annot_ids[e] = Uuid(seed, 0xa0000000ull + e);
+    annotations.annotations.push_back({annot_ids[e], annotated[e], model.elements[e].label});
+  }
+  for (size_t o = 0; o < n_obj; ++o)
+    if (model.objects[o].is_exclude)
+      annotations.annotations.push_back(
+          {Uuid(seed, 0xb0000000ull + o), obj_points[o], Affordance::kExclude});
+  io::WriteAnnotations(prefix + "_annotations.json", annotations);
+
+  io::SceneDescriptions descriptions;
+  descriptions.visit_id = visit;
+  for (size_t k = 0; k < model.tasks.size(); ++k) {
+    TaskDescription d;
+    d.desc_id = Uuid(seed, 0xc0000000ull + k);
+    for (int e : model.tasks[k].elements) d.annot_ids.push_back(annot_ids[e]);
+    d.text = model.tasks[k].text;
+    descriptions.descriptions.push_back(std::move(d));
+  }
+  io::WriteDescriptions(prefix + "_descriptions.json", descriptions);
+
+  io::SceneMotions motions;
+  motions.visit_id = visit;
+  for (size_t e = 0; e < n_el; ++e) {
+    const ElementSpec& spec = model.elements[e];
+    const auto& candidates = spec.motion.origin_on_parent && spec.parent_object >= 0
+                                 ? obj_points[spec.parent_object]
+                                 : el_points[e];
+    if (candidates.empty()) continue;
+    uint32_t best = candidates.front();
+    double best_d = 1e30;
+    for (uint32_t p : candidates) {
+      const double d = (scan.points_room[p] - spec.motion.origin_room).squaredNorm();
+      if (d < best_d) best_d = d, best = p;
+    }
+    Motion m;
+    m.motion_id = Uuid(seed, 0xd0000000ull + e);
+    m.annot_id = annot_ids[e];
+    m.motion_type = spec.motion.type;
+    m.motion_dir = laser_from_room.linear() * spec.motion.dir_room.normalized();
+    m.motion_origin_idx = best;
+    motions.motions.push_back(m);
+  }
+  io::WriteMotions(prefix + "_motions.json", motions);
+
+  io::SyntheticGroundTruth gt;
+  gt.visit_id = visit;
+  gt.preset = opt.preset;
+  gt.seed = seed;
+  gt.laser_from_room = laser_from_room;
+  for (size_t o = 0; o < n_obj; ++o) {
+    io::SyntheticObject so;
+    so.object_id = model.objects[o].object_id;
+    so.label = model.objects[o].label;
+    so.box.world_from_box = laser_from_room * model.objects[o].box_room.world_from_box;
+    so.box.extent_m = model.objects[o].box_room.extent_m;
+    so.scan_indices = obj_points[o];
+    gt.objects.push_back(std::move(so));
+  }
+  for (size_t e = 0; e < n_el; ++e) {
+    const ElementSpec& spec = model.elements[e];
+    io::SyntheticElement se;
+    se.annot_id = annot_ids[e];
+    se.parent_object_id =
+        spec.parent_object >= 0 ? model.objects[spec.parent_object].object_id : "";
+    se.label = spec.label;
+    se.name = spec.name;
+    gt.elements.push_back(std::move(se));
+  }
+
+  // --- Videos -----------------------------------------------------------------------------------
+  const RenderScene render_scene = RenderScene::FromModel(model);
+  std::vector<VideoPlan> plans;
+  size_t total_frames = 0;
+  for (int v = 0; v < ro.videos; ++v) {
+    const double duration_s = ro.frames / opt.fps;
+    Rng rng(seed, 0x1d00ull + static_cast<uint64_t>(v));
+    char vid[16];
+    std::snprintf(vid, sizeof(vid), "%s%02d", visit.c_str(), 10 + v);
+    PinholeIntrinsics k;
+    k.width = ro.width;
+    k.height = ro.height;
+    k.fx = k.fy = ro.width * rng.Uniform(0.74, 0.78);
+    k.cx = 0.5 * (ro.width - 1) + rng.Uniform(-0.01, 0.01) * ro.width;
+    k.cy = 0.5 * (ro.height - 1) + rng.Uniform(-0.01, 0.01) * ro.height;
+    const bool portrait = v >= ro.videos - ro.left_videos;
+    PinholeIntrinsics hk = k;
+    if (portrait) {  // the rotated (sky-up) image of a sky-Left capture
+      hk.width = k.height;
+      hk.height = k.width;
+      hk.fx = k.fy;
+      hk.fy = k.fx;
+      hk.cx = k.height - 1 - k.cy;
+      hk.cy = k.cx;
+    }
+    CameraPath path(model, seed, v, duration_s);
+    VideoPlan plan{vid,
+                   portrait,
+                   k,
+                   hk,
+                   k.Scaled(256.0 / k.width),
+                   path,
+                   ArkitFromRoom(seed, v, path.RoomFromCam(0).translation()),
+                   {},
+                   {},
+                   0};
+    // Device clock: starts at a random whole millisecond, like ARKit's uptime stamps.
+    plan.t0_s = static_cast<double>(rng.Int(500000, 5000000)) / 1000.0;
+    for (int f = 0; f < ro.frames; ++f) plan.hires_t.push_back(f / opt.fps);
+    if (opt.lowres) {
+      const double offset_s = 0.0042;  // the lowres stream starts a little after the hires one
+      const int n_low = static_cast<int>(std::floor((duration_s - offset_s) * opt.lowres_fps)) + 1;
+      for (int f = 0; f < n_low; ++f) plan.lowres_t.push_back(offset_s + f / opt.lowres_fps);
+    }
+    total_frames += plan.hires_t.size() + plan.lowres_t.size();
+    plans.push_back(std::move(plan));
+  }
+
+  Progress progress("frames", total_frames);
+  for (size_t v = 0; v < plans.size(); ++v) {
+    const VideoPlan& plan = plans[v];
+    const fs::path vdir = visit_dir / plan.video_id;
+    for (const char* sub : {"hires_wide", "hires_depth", "hires_wide_intrinsics"})
+      fs::create_directories(vdir / sub);
+    if (opt.lowres)
+      for (const char* sub : {"lowres_wide", "lowres_depth", "lowres_wide_intrinsics"})
+        fs::create_directories(vdir / sub);
+    const auto room_from_device = [&](double t) {
+      Isometry3d upright = plan.path.RoomFromCam(t);
+      if (plan.portrait) upright.linear() = upright.linear() * DeviceFromPortrait().transpose();
+      return upright;
+    };
+    const auto room_from_hires = [&](double t) {
+      Isometry3d device = room_from_device(t);
+      if (plan.portrait) device.linear() = device.linear() * DeviceFromPortrait();
+      return device;
+    };
+    const auto stamp = [&](double t) {
+      // Whole milliseconds of the device clock, so names and traj rows agree exactly.
+      return (std::round((plan.t0_s + t) * 1000.0)) / 1000.0;
+    };
+    // Hires frames.
+    std::vector<io::TrajPose> hires_poses(plan.hires_t.size());
+    tbb::parallel_for(size_t{0}, plan.hires_t.size(), [&](size_t f) {
+      thread_local RenderBuffers buffers;
+      const double t = plan.hires_t[f];
+      const std::string ts = TimestampText(stamp(t));
+      const Isometry3d room_from_cam = room_from_hires(t);
+      RenderRequest req;
+      req.instance = opt.instance_images;
+      req.noise_seed = Rng(seed, 0xf000000ull + v * 100000 + f).NextU64();
+      RenderOutput out;
+      RenderFrame(render_scene, plan.hires_k, room_from_cam.inverse(), req, buffers, out);
+      const std::string base = plan.video_id + "_" + ts;
+      io::WriteColorImage(vdir / "hires_wide" / (base + ".jpg"), out.bgr, opt.jpeg_quality);
+      io::WriteDepthPngMm(
+          vdir / "hires_depth" / (base + ".png"),
+          Noisy(out.depth_m, seed, 0xe000000ull + v * 100000 + f, opt.depth_noise_m, 0));
+      io::WritePincam(vdir / "hires_wide_intrinsics" / (base + ".pincam"), plan.hires_k);
+      if (opt.instance_images)
+        io::WriteSyntheticInstanceImage(visit_dir, plan.video_id, ts, out.instance);
+      Isometry3d laser_from_cam = laser_from_room * room_from_cam;
+      if (opt.pose_noise_deg > 0 || opt.pose_noise_m > 0)
+        laser_from_cam = laser_from_cam * PoseDrift(seed, static_cast<int>(v), t,
+                                                    opt.pose_noise_deg, opt.pose_noise_m);
+      hires_poses[f].timestamp_text = ts;
+      hires_poses[f].timestamp_s = stamp(t);
+      hires_poses[f].cam_from_world = laser_from_cam.inverse();
+      progress.Advance();
+    });
+    io::WriteTraj(vdir / "hires_poses.traj", hires_poses);
+
+    // Lowres (ARKit) frames: device camera, ARKit frame, noisy depth.
+    if (opt.lowres) {
+      std::vector<io::TrajPose> lowres_poses(plan.lowres_t.size());
+      tbb::parallel_for(size_t{0}, plan.lowres_t.size(), [&](size_t f) {
+        thread_local RenderBuffers buffers;
+        const double t = plan.lowres_t[f];
+        const double clock = plan.t0_s + t;
+        const std::string ts = TimestampText(clock);
+        const Isometry3d room_from_cam = room_from_device(t);
+        RenderRequest req;
+        req.instance = false;
+        req.noise_seed = Rng(seed, 0xf800000ull + v * 1000000 + f).NextU64();
+        req.sensor_noise = 3.0f;
+        RenderOutput out;
+        RenderFrame(render_scene, plan.lowres_k, room_from_cam.inverse(), req, buffers, out);
+        const std::string base = plan.video_id + "_" + ts;
+        io::WriteColorImage(vdir / "lowres_wide" / (base + ".png"), out.bgr);
+        io::WriteDepthPngMm(vdir / "lowres_depth" / (base + ".png"),
+                            Noisy(out.depth_m, seed, 0xe800000ull + v * 1000000 + f, 0.002,
+                                  opt.lowres_depth_noise));
+        // ARKit names some intrinsics files 1 ms off the frame; truncation reproduces that.
+        io::WritePincam(vdir / "lowres_wide_intrinsics" /
+                            (plan.video_id + "_" + TruncatedTimestampText(clock) + ".pincam"),
+                        plan.lowres_k);
+        char text[32];
+        std::snprintf(text, sizeof(text), "%.6f", clock);
+        lowres_poses[f].timestamp_text = text;
+        lowres_poses[f].timestamp_s = clock;
+        lowres_poses[f].cam_from_world = (plan.arkit_from_room * room_from_cam).inverse();
+        progress.Advance();
+      });
+      io::WriteTraj(vdir / "lowres_poses.traj", lowres_poses);
+    }
+    const Isometry3d arkit_from_laser = plan.arkit_from_room * laser_from_room.inverse();
+    io::WriteNpyMatrix4d(vdir / (plan.video_id + "_transform.npy"), arkit_from_laser.matrix());
+
+    // 3dod object boxes (furniture) in the ARKit frame.
+    std::vector<ObjectBox> boxes;
+    for (size_t o = 0; o < n_obj; ++o) {
+      if (!model.objects[o].in_3dod) continue;
+      ObjectBox b;
+      b.uid = Uuid(seed, 0x3d000000ull + v * 10000 + o);
+      b.label = model.objects[o].label;
+      b.box.world_from_box = plan.arkit_from_room * model.objects[o].box_room.world_from_box;
+      b.box.extent_m = model.objects[o].box_room.extent_m;
+      boxes.push_back(b);
+    }
+    io::Write3dodAnnotation(vdir / (plan.video_id + "_3dod_annotation.json"), boxes);
+
+    // ARKit mesh: the room and furniture without the small functional elements (ARKit's
+    // reconstruction does not resolve centimetre details), in the ARKit frame.
+    io::TriangleMesh mesh;
+    for (const Triangle& t : model.triangles) {
+      if (t.owner.is_element) continue;
+      const int base = static_cast<int>(mesh.vertices.positions.size());
+      for (const Vector3d* p : {&t.a, &t.b, &t.c}) {
+        mesh.vertices.positions.push_back(plan.arkit_from_room * *p);
+        mesh.vertices.colors_rgb.push_back(AlbedoRgb8(model.materials[t.material_idx]));
+      }
+      mesh.triangles.emplace_back(base, base + 1, base + 2);
+    }
+    io::WritePlyMesh(vdir / (plan.video_id + "_arkit_mesh.ply"), mesh);
+
+    gt.videos.push_back({plan.video_id, plan.portrait ? SkyDirection::kLeft : SkyDirection::kUp,
+                         plan.hires_t.size(), plan.lowres_t.size()});
+  }
+  io::WriteSyntheticGroundTruth(visit_dir, gt);
+  return visit_dir;
+}
+
+}  // namespace fungraph::synth
