@@ -6,6 +6,7 @@ Written from the protocol text, separately from fungraph's C++ scorer, for the d
 
   eval_reference.py seg    --gt GT_DIR --pred PRED_DIR --out result.json   (Task 1)
   eval_reference.py ground --gt GT_DIR --pred PRED_DIR --out result.json   (Task 2)
+  eval_reference.py seg|ground --cases ROOT    (every ROOT/<case>/{gt,pred} -> ROOT/<case>/reference.json)
 
 Works on full per-vertex masks like the official toolkit: decode each RLE mask over the scan,
 drop excluded vertices (GT value 255) from GT and predictions, drop predictions left empty.
@@ -194,20 +195,30 @@ def score_units(units, task):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("command", choices=["seg", "ground"])
-    ap.add_argument("--gt", required=True)
-    ap.add_argument("--pred", required=True)
-    ap.add_argument("--out", required=True)
+    ap.add_argument("--gt")
+    ap.add_argument("--pred")
+    ap.add_argument("--out")
+    ap.add_argument("--cases", help="folder of <case>/{gt,pred} sub-folders (one python start)")
     a = ap.parse_args()
     task = 1 if a.command == "seg" else 2
-    names = sorted(f[:-4] for f in os.listdir(a.gt) if f.endswith(".txt"))
-    units = []
-    for name in names:
-        ids = read_gt(os.path.join(a.gt, name + ".txt"))
-        units.append((ids, read_predictions(a.pred, name, ids.size, task)))
-    res = score_units(units, task)
-    res["units"] = len(units)
-    with open(a.out, "w") as f:
-        json.dump(res, f, indent=1)
+    if a.cases:
+        jobs = [(os.path.join(a.cases, c, "gt"), os.path.join(a.cases, c, "pred"),
+                 os.path.join(a.cases, c, "reference.json"))
+                for c in sorted(os.listdir(a.cases)) if os.path.isdir(os.path.join(a.cases, c, "gt"))]
+    elif a.gt and a.pred and a.out:
+        jobs = [(a.gt, a.pred, a.out)]
+    else:
+        ap.error("give --gt, --pred and --out, or --cases")
+    for gt, pred, out in jobs:
+        names = sorted(f[:-4] for f in os.listdir(gt) if f.endswith(".txt"))
+        units = []
+        for name in names:
+            ids = read_gt(os.path.join(gt, name + ".txt"))
+            units.append((ids, read_predictions(pred, name, ids.size, task)))
+        res = score_units(units, task)
+        res["units"] = len(units)
+        with open(out, "w") as f:
+            json.dump(res, f, indent=1)
     return 0
 
 

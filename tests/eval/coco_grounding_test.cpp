@@ -101,7 +101,7 @@ TEST(CocoEval, DetectionOnUnknownImageIsAnError) {
 }
 
 TEST(GroundingSuccess, IouWithExclusionAndPerSceneRates) {
-  QueryInput a;  // GT {0..9}, predicted {5..14}, 12..14 excluded: IoU 5 / 10 = .5
+  QueryInput a;  // GT {0..9}, predicted {5..14}, 12..14 excluded: IoU 5 / 12
   a.visit_id = "420683";
   a.desc_id = "d1";
   for (uint32_t v = 0; v < 10; ++v) a.gt_indices.push_back(v);
@@ -117,7 +117,8 @@ TEST(GroundingSuccess, IouWithExclusionAndPerSceneRates) {
   c.predicted.clear();
   c.prediction_missing = true;
   const auto r = ScoreGroundingSuccess({a, b, c});
-  EXPECT_DOUBLE_EQ(r.queries[0].iou, 0.5);
+  EXPECT_DOUBLE_EQ(r.queries[0].iou, 5.0 / 12.0);
+  EXPECT_TRUE(r.queries[0].success25);
   EXPECT_EQ(r.queries[0].num_predicted, 7u);
   EXPECT_DOUBLE_EQ(r.queries[1].iou, 1.0 / 19.0);
   EXPECT_FALSE(r.queries[1].success25);

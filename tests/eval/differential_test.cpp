@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "fungraph/core/logging.h"
 #include "fungraph/core/random.h"
 #include "fungraph/eval/segmentation_ap.h"
 #include "fungraph/eval/submission_io.h"
@@ -38,7 +39,7 @@ std::vector<uint32_t> Segment(Rng& rng, uint32_t n, uint32_t max_len) {
   return v;
 }
 
-// Writes one randomized case; returns the number of units.
+// Writes one randomized case.
 void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::path& pred_dir) {
   Rng rng(seed);
   fs::create_directories(gt_dir);
@@ -121,17 +122,24 @@ void RunCases(GtEncoding enc, int num_cases, uint64_t seed0) {
   if (py.empty()) GTEST_SKIP() << "skipped: no python3 with numpy (Debian python3-numpy)";
   const fs::path script = fungraph::testing::SourceDir() / "benchmarks" / "eval_reference.py";
   TempDir tmp;
+  auto case_dir = [&](int c) { return tmp / ("case" + std::to_string(1000 + c)); };
+  for (int c = 0; c < num_cases; ++c)
+    WriteCase(seed0 + c, enc, case_dir(c) / "gt", case_dir(c) / "pred");
+  // One python start for all cases (importing numpy dominates the reference's run time).
+  const std::string cmd = py + " " + script.string() +
+                          (enc == GtEncoding::kTask1 ? " seg" : " ground") + " --cases " +
+                          tmp.path().string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   for (int c = 0; c < num_cases; ++c) {
-    const fs::path gt = tmp / ("gt" + std::to_string(c)), pred = tmp / ("pred" + std::to_string(c));
-    WriteCase(seed0 + c, enc, gt, pred);
-    const fs::path out = tmp / ("ref" + std::to_string(c) + ".json");
-    const std::string cmd = py + " " + script.string() +
-                            (enc == GtEncoding::kTask1 ? " seg" : " ground") + " --gt " +
-                            gt.string() + " --pred " + pred.string() + " --out " + out.string();
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const fs::path gt = case_dir(c) / "gt", pred = case_dir(c) / "pred";
+    const fs::path out = case_dir(c) / "reference.json";
     const auto ref = io::ReadJsonFile(out);
     ReadReport report;
-    const auto ours = ScoreSegmentation(LoadUnitsFromGtDir(gt, pred, enc, report), enc);
+    const LogLevel level = GetLogLevel();
+    SetLogLevel(LogLevel::kError);  // the cases have missing/empty files on purpose
+    const auto units = LoadUnitsFromGtDir(gt, pred, enc, report);
+    SetLogLevel(level);
+    const auto ours = ScoreSegmentation(units, enc);
     const std::string tag = "case " + std::to_string(c) + " ";
     ExpectNear(ref["average"]["ap"], ours.ap, tag + "ap");
     ExpectNear(ref["average"]["ap50"], ours.ap50, tag + "ap50");
