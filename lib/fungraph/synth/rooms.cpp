@@ -398,7 +398,7 @@ void BuildBathroom(Kit& kit) {
     const int mirror = kit.AddBoxObject(mf, "mirror_0", "mirror", "mirror", {0.06, -0.021, 1.3},
                                         {0.46, -0.019, 1.8}, pal.glass, false, MeshBuilder::kMinY);
     m.objects[mirror].is_exclude = true;
-    kit.AddSocket(1, D - 0.4, 1.2, false, "");
+    kit.AddSocket(1, D - 0.4, 1.2, true, "hair dryer");
   }
   // Bathtub along wall 2.
   kit.AddBoxObject(room.PieceFrame(2, 0.05, 0.72), "bathtub_0", "bathtub", "bathtub", {0, 0, 0},
