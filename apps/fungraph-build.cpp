@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   graph::BuildSettings settings;
   bool overwrite = false;
+  size_t render = 0;
   app.add_option("--scene", input.scene_dir, "SceneFun3D-layout visit folder ROOT/VISIT");
   app.add_option("--video", input.video_id, "video id inside the visit (default: the first)");
   app.add_option("--stream", input.stream, "hires or lowres frames")->capture_default_str();
@@ -36,6 +37,10 @@ int main(int argc, char** argv) {
   app.add_option("--frame-stride", settings.frame_stride, "use every n-th frame")
       ->capture_default_str();
   app.add_option("--max-frames", settings.max_frames, "stop after this many frames (0 = all)")
+      ->capture_default_str();
+  app.add_option(
+         "--render", render,
+         "also draw the graph's boxes on N evenly spaced frames into OUT/<scene_id>/render/")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite,
                "rebuild even when OUT/<scene_id> holds a finished build with the same config");
@@ -67,6 +72,8 @@ int main(int argc, char** argv) {
     graph::WriteBuildOutputs(scene_out, result, [&] {
       app::WriteConfigUsed(scene_out / graph::kConfigUsedName, config, argc, argv, inputs);
     });
+    for (const auto& path : graph::WriteRenders(scene_out, result.graph, *in.sequence, render))
+      LogInfo("rendered ", path.string());
     const auto& c = result.report.counts;
     LogInfo("wrote ", scene_out.string(), ": ", c.objects_final, " objects, ", c.elements_final,
             " elements (", c.orphan_elements_final, " orphans), ", result.report.frames_used,

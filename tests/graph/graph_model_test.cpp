@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <opencv2/core.hpp>
 
 #include "fungraph/core/error.h"
 #include "fungraph/graph/hierarchy.h"
 #include "fungraph/graph/labels.h"
 #include "fungraph/graph/relations.h"
+#include "fungraph/graph/render.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
 #include "fungraph/io/ply.h"
@@ -286,6 +288,22 @@ TEST(Hierarchy, CheckerAcceptsAValidGraphAndNamesEachViolation) {
   EXPECT_NE(v3[0].find("locality"), std::string::npos);
   SceneGraph missing = Kitchen();  // parents set but no has_part edges
   EXPECT_EQ(graph::CheckHierarchy(missing).size(), 2u);
+}
+
+TEST(Render, DrawsBoxesInFrontOfTheCameraOnly) {
+  Frame frame;
+  frame.info.intrinsics = {200, 100, 100, 100, 99.5, 49.5};
+  frame.rgb = cv::Mat(100, 200, CV_8UC3, cv::Scalar(0, 0, 0));
+  SceneGraph g;
+  // A box 2 m ahead spanning x in [-0.2, 0.2]: columns 99.5 +- 10 (100 * 0.2 / 2).
+  g.AddNode(Node("O1", NodeKind::kObject, "cabinet", V(-0.2, -0.2, 2.0), V(0.2, 0.2, 2.5)));
+  g.AddNode(Node("O2", NodeKind::kObject, "behind", V(-0.2, -0.2, -3.0), V(0.2, 0.2, -2.5)));
+  const cv::Mat out = graph::RenderGraphOnFrame(g, frame);
+  // The near face's left edge at column ~90, rows 40..59, is drawn; the image corner is not.
+  EXPECT_NE(out.at<cv::Vec3b>(50, 90), cv::Vec3b(0, 0, 0));
+  EXPECT_EQ(out.at<cv::Vec3b>(95, 5), cv::Vec3b(0, 0, 0));
+  g.RemoveNode("O1");
+  EXPECT_EQ(cv::countNonZero(graph::RenderGraphOnFrame(g, frame).reshape(1)), 0);
 }
 
 }  // namespace

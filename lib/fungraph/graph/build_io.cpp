@@ -1,8 +1,10 @@
 #include "fungraph/graph/build_io.h"
 
 #include "fungraph/core/error.h"
+#include "fungraph/graph/render.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
+#include "fungraph/io/image.h"
 #include "fungraph/io/rgbd_folder.h"
 #include "fungraph/io/scenefun3d_scene.h"
 
@@ -82,6 +84,25 @@ void WriteBuildOutputs(const fs::path& scene_out_dir, const BuildResult& result,
   io::WriteSceneGraph(scene_out_dir, result.graph);
   if (before_report) before_report();
   io::WriteJsonAtomically(scene_out_dir / kBuildReportName, result.report.ToJson());
+}
+
+std::vector<fs::path> WriteRenders(const fs::path& scene_out_dir, const SceneGraph& graph,
+                                   const io::Sequence& sequence, size_t count) {
+  std::vector<fs::path> written;
+  if (count == 0 || sequence.size() == 0) return written;
+  count = std::min(count, sequence.size());
+  for (size_t k = 0; k < count; ++k) {
+    const size_t idx = count == 1 ? 0 : k * (sequence.size() - 1) / (count - 1);
+    const Frame frame = sequence.Load(idx);
+    std::string name = frame.info.frame_id;
+    for (char& c : name)
+      if (c == '/' || c == '\\') c = '_';
+    const fs::path path = scene_out_dir / "render" / (name + ".jpg");
+    fs::create_directories(path.parent_path());
+    io::WriteColorImage(path, RenderGraphOnFrame(graph, frame));
+    written.push_back(path);
+  }
+  return written;
 }
 
 BoxSegmenter DepthBoxSegmenter(const detect::BoxSegmenterOptions& options) {

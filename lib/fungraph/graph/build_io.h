@@ -12,6 +12,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "fungraph/detect/box_segmenter.h"
 #include "fungraph/detect/source.h"
@@ -53,6 +54,12 @@ void ForgetPreviousBuild(const std::filesystem::path& scene_out_dir);
 // report last: its presence marks a finished build.
 void WriteBuildOutputs(const std::filesystem::path& scene_out_dir, const BuildResult& result,
                        const std::function<void()>& before_report = {});
+
+// Draws the graph's boxes on `count` evenly spaced frames of `sequence` (render.h) and writes
+// them as <dir>/render/<frame_id>.jpg. Returns the paths written.
+std::vector<std::filesystem::path> WriteRenders(const std::filesystem::path& scene_out_dir,
+                                                const SceneGraph& graph,
+                                                const io::Sequence& sequence, size_t count);
 
 // The detect module's weight-free box segmenter as the builder's mask maker.
 BoxSegmenter DepthBoxSegmenter(const detect::BoxSegmenterOptions& options);
