@@ -96,7 +96,7 @@ TEST(OracleGroundTruth, MaskClosingFillsGapsBetweenSparsePoints) {
   idx = sparse;  // (i, j) in {0, 2, 4}^2: 9 pixels of the 5x5 block cols 32..36, rows 24..28
   OracleOptions o;
   o.objects = false;
-  o.point_spacing_m = 0.04;  // 2 px at 2 m -> closing radius 1
+  o.point_spacing_m = 0.02;  // 1 px at 2 m -> closing radius 1 (3x3 square)
   const auto closed =
       GroundTruthInFrame(s.gt, s.frame.info, s.frame.depth_m, cv::Mat(), s.projection, o);
   ASSERT_EQ(closed.size(), 1u);

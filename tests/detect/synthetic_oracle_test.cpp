@@ -150,6 +150,40 @@ TEST_F(SyntheticOracle, BoxSegmenterAgainstOracleMasks) {
   EXPECT_GT(iou_sum[1] / count[1], 0.3);
 }
 
+// Real scenes have no instance images: the oracle then closes the projected scan points. Measure
+// that path against the exact instance masks (same instances, same order: visibility is decided
+// by the projection in both cases).
+TEST_F(SyntheticOracle, ProjectedMasksAgainstInstanceMasks) {
+  OracleOptions o;
+  o.point_spacing_m = 0.05;  // the tiny preset's scan spacing (elements are denser)
+  dataset::ProjectionOptions projection;
+  projection.min_box_area_px2 = 800.0 * (320 * 240) / (1920 * 1440);
+  OracleGroundTruth exact = LoadOracleGroundTruth(*visit_, *video_);
+  ASSERT_TRUE(exact.has_instance_images);
+  OracleGroundTruth projected = exact;
+  projected.has_instance_images = false;
+  const OracleDetector with_ids(exact, o, projection), without_ids(projected, o, projection);
+  double sum[2] = {0, 0};
+  size_t n[2] = {0, 0};
+  for (size_t i = 0; i < frames_->size(); ++i) {
+    const auto a = with_ids.Detect((*frames_)[i], i), b = without_ids.Detect((*frames_)[i], i);
+    ASSERT_EQ(a.detections.size(), b.detections.size());
+    for (size_t k = 0; k < a.detections.size(); ++k) {
+      ASSERT_EQ(a.detections[k].label, b.detections[k].label);
+      const int kind = a.detections[k].kind == DetectionKind::kObject ? 0 : 1;
+      sum[kind] += MaskIoU(a.detections[k].mask, b.detections[k].mask);
+      ++n[kind];
+    }
+  }
+  ASSERT_GT(n[0] * n[1], 0u);
+  std::printf(
+      "projected-point masks vs instance masks: objects mean IoU %.3f (%zu), elements "
+      "%.3f (%zu)\n",
+      sum[0] / n[0], n[0], sum[1] / n[1], n[1]);
+  EXPECT_GT(sum[0] / n[0], 0.5);
+  EXPECT_GT(sum[1] / n[1], 0.3);
+}
+
 TEST_F(SyntheticOracle, FactoryBuildsEachSourceAndNamesBadRequests) {
   Config config;
   SourceSpec spec;

@@ -27,7 +27,7 @@ const OptionTable<OracleOptions>& OracleOptions::Table() {
        Opt("object_min_mask_px", &O::object_min_mask_px, "px^2",
            "min mask area of an object (3dod boxes)", AtLeast(0.0)),
        Opt("point_spacing_m", &O::point_spacing_m, "m",
-           "gap between neighbouring scan points that masks close", AtLeast(0.0)),
+           "scan point spacing; masks close gaps up to twice its projection", AtLeast(0.0)),
        Opt("miss_rate", &O::miss_rate, "", "probability a true detection is dropped",
            InRange(0.0, 1.0)),
        Opt("label_confusion", &O::label_confusion, "",
@@ -93,7 +93,9 @@ cv::Mat DensifiedMask(const std::vector<Eigen::Vector2i>& pixels, const FrameInf
   if (z.empty() || point_spacing_m <= 0) return mask;
   std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
   const double spacing_px = point_spacing_m * info.intrinsics.fx / z[z.size() / 2];
-  const int radius = std::min(50, static_cast<int>(std::ceil(0.5 * spacing_px)));
+  // Radius = one spacing: closes gaps up to twice the spacing, which covers the diagonal of the
+  // point grid and surfaces seen obliquely (their projected spacing grows by 1 / cos(angle)).
+  const int radius = std::min(50, static_cast<int>(std::ceil(spacing_px)));
   // A square closes the diagonal gaps of a point grid too (a disk of radius 1 is a cross).
   if (radius >= 1)
     cv::morphologyEx(

@@ -47,7 +47,7 @@ struct OracleOptions {
   int feature_dim = 64;  // 0: no features (semantic similarity falls back to labels)
   double object_min_visible_fraction = 0.2;  // objects' visible fraction threshold
   double object_min_mask_px = 800;           // objects need this many mask pixels
-  double point_spacing_m = 0.01;  // gap between neighbouring scan points closed in masks (m)
+  double point_spacing_m = 0.005;  // scan point spacing (SceneFun3D: 5 mm); see DensifiedMask
   // Noise model.
   double miss_rate = 0;
   double label_confusion = 0;
