@@ -274,7 +274,7 @@ std::vector<uint8_t> DecodeCocoRle(const std::string& counts_text, int width, in
         ThrowBadInput(source, "COCO RLE counts string ends inside a number",
                       counts_text.substr(0, 80));
       const int c = static_cast<unsigned char>(counts_text[p]) - 48;
-      if (c < 0 || c > 63 || k > 12)
+      if (c < 0 || c > 63 || k >= 12)  // 12 groups = 60 bits: more is garbage
         ThrowBadInput(source, "invalid character in COCO RLE counts string",
                       std::string(1, counts_text[p]) + " at position " + std::to_string(p));
       x |= static_cast<int64_t>(c & 0x1f) << (5 * k);

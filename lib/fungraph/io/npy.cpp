@@ -134,6 +134,7 @@ std::vector<int64_t> ReadInts(std::istream& in, const std::string& source, const
                   "expected |b1, |u1, |i1 or little-endian <i2..<i8 / <u2..<u8");
   if (h.shape.size() != 1) ThrowBadInput(source, "expected a 1-D npy array", h.shape_text());
   const size_t n = h.shape[0];
+  if (n > (size_t{1} << 36)) ThrowBadInput(source, "implausible npy length", h.shape_text());
   const auto data = ReadData(in, n * type->bytes, source, h);
   std::vector<int64_t> values(n);
   const auto* p = reinterpret_cast<const unsigned char*>(data.data());

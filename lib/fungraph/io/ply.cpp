@@ -258,6 +258,18 @@ void CheckFinite(const PointCloud& cloud, const std::string& source) {
 // Reads `bytes` bytes from `in`; throws a "truncated" error naming what was being read.
 std::vector<char> ReadExactly(std::istream& in, size_t bytes, const std::string& source,
                               const std::string& what) {
+  // Seekable streams: compare with what is left before allocating, so a corrupt vertex count
+  // fails with a clear message instead of a huge allocation.
+  const std::streampos here = in.tellg();
+  if (here != std::streampos(-1)) {
+    in.seekg(0, std::ios::end);
+    const std::streampos end = in.tellg();
+    in.seekg(here);
+    const auto left = static_cast<size_t>(end - here);
+    if (end != std::streampos(-1) && left < bytes)
+      ThrowBadInput(source, "PLY file is truncated while reading " + what,
+                    std::to_string(left) + " of " + std::to_string(bytes) + " bytes");
+  }
   std::vector<char> data(bytes);
   if (bytes > 0) {
     in.read(data.data(), static_cast<std::streamsize>(bytes));
@@ -305,9 +317,10 @@ struct BinaryCursor {
       Need(count * TypeSize(prop.type), "element '" + e.name + "'");
       if (list_out && !list_taken) {
         list_out->push_back(static_cast<int64_t>(count));
-        for (size_t k = 0; k < count; ++k)
-          list_out->push_back(
-              static_cast<int64_t>(LoadAsDouble(p + k * TypeSize(prop.type), prop.type, swap)));
+        for (size_t k = 0; k < count; ++k) {
+          const double v = LoadAsDouble(p + k * TypeSize(prop.type), prop.type, swap);
+          list_out->push_back(std::abs(v) < 9e18 ? static_cast<int64_t>(v) : -1);
+        }
         list_taken = true;
       }
       p += count * TypeSize(prop.type);
@@ -524,7 +537,8 @@ PlyData ReadAscii(std::istream& in, const Header& h, const std::string& source, 
           if (take) polygon.push_back(static_cast<int64_t>(count));
           for (size_t c = 0; c < count; ++c) {
             const double item = number(what);
-            if (take) polygon.push_back(static_cast<int64_t>(item));
+            // Out-of-range values become -1 so AppendTriangles reports them (no UB cast).
+            if (take) polygon.push_back(std::abs(item) < 9e18 ? static_cast<int64_t>(item) : -1);
           }
           list_taken = list_taken || take;
           continue;
