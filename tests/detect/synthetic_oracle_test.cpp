@@ -85,7 +85,9 @@ TEST_F(SyntheticOracle, DetectsObjectsAndElementsWithValidMasks) {
       const cv::Rect r = cv::boundingRect(d.mask);
       EXPECT_GE(r.x, d.box_px.x_min);
       EXPECT_LE(r.x + r.width - 1, d.box_px.x_max);
-      if (d.kind == DetectionKind::kElement) EXPECT_TRUE(d.affordance.has_value());
+      if (d.kind == DetectionKind::kElement) {
+        EXPECT_TRUE(d.affordance.has_value());
+      }
     }
   }
   std::printf("tiny synthetic scene, %zu frames: %zu object and %zu element detections\n",
