@@ -97,7 +97,7 @@ std::vector<fs::path> WriteRenders(const fs::path& scene_out_dir, const SceneGra
     std::string name = frame.info.frame_id;
     for (char& c : name)
       if (c == '/' || c == '\\') c = '_';
-    const fs::path path = scene_out_dir / "render" / (name + ".jpg");
+    const fs::path path = scene_out_dir / "render" / (name + ".png");
     fs::create_directories(path.parent_path());
     io::WriteColorImage(path, RenderGraphOnFrame(graph, frame));
     written.push_back(path);

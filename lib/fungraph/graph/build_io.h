@@ -56,7 +56,7 @@ void WriteBuildOutputs(const std::filesystem::path& scene_out_dir, const BuildRe
                        const std::function<void()>& before_report = {});
 
 // Draws the graph's boxes on `count` evenly spaced frames of `sequence` (render.h) and writes
-// them as <dir>/render/<frame_id>.jpg. Returns the paths written.
+// them as <dir>/render/<frame_id>.png. Returns the paths written.
 std::vector<std::filesystem::path> WriteRenders(const std::filesystem::path& scene_out_dir,
                                                 const SceneGraph& graph,
                                                 const io::Sequence& sequence, size_t count);
