@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -256,8 +257,8 @@ void CheckFinite(const PointCloud& cloud, const std::string& source) {
 }
 
 // Reads `bytes` bytes from `in`; throws a "truncated" error naming what was being read.
-std::vector<char> ReadExactly(std::istream& in, size_t bytes, const std::string& source,
-                              const std::string& what) {
+void CheckRemaining(std::istream& in, size_t bytes, const std::string& source,
+                    const std::string& what) {
   // Seekable streams: compare with what is left before allocating, so a corrupt vertex count
   // fails with a clear message instead of a huge allocation.
   const std::streampos here = in.tellg();
@@ -270,6 +271,11 @@ std::vector<char> ReadExactly(std::istream& in, size_t bytes, const std::string&
       ThrowBadInput(source, "PLY file is truncated while reading " + what,
                     std::to_string(left) + " of " + std::to_string(bytes) + " bytes");
   }
+}
+
+std::vector<char> ReadExactly(std::istream& in, size_t bytes, const std::string& source,
+                              const std::string& what) {
+  CheckRemaining(in, bytes, source, what);
   std::vector<char> data(bytes);
   if (bytes > 0) {
     in.read(data.data(), static_cast<std::streamsize>(bytes));
@@ -329,18 +335,18 @@ struct BinaryCursor {
 };
 
 // Fast path: fixed-stride vertex rows in one contiguous block.
+// Rows [0, count) of `data` become vertices first .. first + count - 1 of `cloud`.
 void DecodeVertexBlock(const char* data, const Element& v, const VertexLayout& l, bool swap,
-                       PointCloud& cloud) {
+                       PointCloud& cloud, size_t first, size_t count) {
   std::vector<size_t> offsets(v.properties.size());
   size_t stride = 0;
   for (size_t i = 0; i < v.properties.size(); ++i) {
     offsets[i] = stride;
     stride += TypeSize(v.properties[i].type);
   }
-  const size_t n = v.count;
-  cloud.positions.resize(n);
   const bool colors = l.r >= 0;
-  if (colors) cloud.colors_rgb.resize(n);
+  if (cloud.positions.size() != v.count) cloud.positions.resize(v.count);
+  if (colors && cloud.colors_rgb.size() != v.count) cloud.colors_rgb.resize(v.count);
   const Type tx = v.properties[l.x].type, ty = v.properties[l.y].type, tz = v.properties[l.z].type;
   const size_t ox = offsets[l.x], oy = offsets[l.y], oz = offsets[l.z];
   const bool all_float = tx == Type::kFloat32 && ty == Type::kFloat32 && tz == Type::kFloat32;
@@ -355,11 +361,11 @@ void DecodeVertexBlock(const char* data, const Element& v, const VertexLayout& l
     }
   }
   const bool uchar_colors = tc[0] == Type::kUInt8 && tc[1] == Type::kUInt8 && tc[2] == Type::kUInt8;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>&
-                                                                       range) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 1 << 15), [&](const tbb::blocked_range<
+                                                                       size_t>& range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       const char* row = data + i * stride;
-      Eigen::Vector3d& p = cloud.positions[i];
+      Eigen::Vector3d& p = cloud.positions[first + i];
       if (all_float) {
         p = {Load<float>(row + ox, swap), Load<float>(row + oy, swap), Load<float>(row + oz, swap)};
       } else if (all_double) {
@@ -370,7 +376,7 @@ void DecodeVertexBlock(const char* data, const Element& v, const VertexLayout& l
              LoadAsDouble(row + oz, tz, swap)};
       }
       if (colors) {
-        Rgb8& c = cloud.colors_rgb[i];
+        Rgb8& c = cloud.colors_rgb[first + i];
         if (uchar_colors) {
           c = {static_cast<uint8_t>(row[oc[0]]), static_cast<uint8_t>(row[oc[1]]),
                static_cast<uint8_t>(row[oc[2]])};
@@ -417,9 +423,24 @@ PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source,
   const std::string vertex_what = "the vertex data (" + std::to_string(vertex.count) + " vertices)";
   if (simple_prefix) {
     if (prefix_bytes > 0) ReadExactly(in, prefix_bytes, source, "elements before 'vertex'");
-    // One read of the whole vertex block, then a fixed-stride decode.
-    const auto block = ReadExactly(in, vertex.count * vertex.fixed_stride(), source, vertex_what);
-    DecodeVertexBlock(block.data(), vertex, layout, swap, out.cloud);
+    // Large reads into one reused 4 MB buffer, each decoded with a fixed stride: no per-value
+    // stream calls and no second copy of the whole block in memory.
+    const size_t stride = vertex.fixed_stride();
+    const size_t total = vertex.count * stride;
+    CheckRemaining(in, total, source, vertex_what);
+    const size_t chunk_rows = std::max<size_t>(1, (size_t{4} << 20) / std::max<size_t>(stride, 1));
+    std::vector<char> chunk(std::min(vertex.count, chunk_rows) * stride);
+    out.cloud.positions.resize(vertex.count);
+    if (layout.r >= 0) out.cloud.colors_rgb.resize(vertex.count);
+    for (size_t first = 0; first < vertex.count; first += chunk_rows) {
+      const size_t rows = std::min(chunk_rows, vertex.count - first);
+      in.read(chunk.data(), static_cast<std::streamsize>(rows * stride));
+      if (static_cast<size_t>(in.gcount()) != rows * stride)
+        ThrowBadInput(source, "PLY file is truncated while reading " + vertex_what,
+                      std::to_string(first * stride + static_cast<size_t>(in.gcount())) + " of " +
+                          std::to_string(total) + " bytes");
+      DecodeVertexBlock(chunk.data(), vertex, layout, swap, out.cloud, first, rows);
+    }
     if (!want_faces || h.face_element < 0) return out;
   }
   const auto rest = ReadRest(in);
@@ -429,7 +450,7 @@ PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source,
     if (static_cast<int>(e) == h.vertex_element) {
       if (!element.has_lists()) {
         cursor.Need(element.count * element.fixed_stride(), vertex_what);
-        DecodeVertexBlock(cursor.p, element, layout, swap, out.cloud);
+        DecodeVertexBlock(cursor.p, element, layout, swap, out.cloud, 0, element.count);
         cursor.p += element.count * element.fixed_stride();
       } else {
         // Vertex rows with list properties: decode row by row.
