@@ -47,9 +47,15 @@ void Render(benchmark::State& state, int width, int height, bool color) {
 void BM_RenderHiresFull(benchmark::State& s) { Render(s, 1920, 1440, true); }
 void BM_RenderHiresDepthOnly(benchmark::State& s) { Render(s, 1920, 1440, false); }
 void BM_RenderLowres(benchmark::State& s) { Render(s, 256, 192, true); }
-BENCHMARK(BM_RenderHiresFull)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RenderHiresDepthOnly)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RenderLowres)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderHiresFull)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+BENCHMARK(BM_RenderHiresDepthOnly)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+BENCHMARK(BM_RenderLowres)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 }  // namespace
 

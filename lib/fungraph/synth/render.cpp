@@ -1,5 +1,8 @@
 #include "fungraph/synth/render.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -163,50 +166,61 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
   const Eigen::Vector3f cam_pos = room_from_cam.translation();
   const float inv_fx = 1.0f / fx, inv_fy = 1.0f / fy;
   const float inv_diag2 = 4.0f / (static_cast<float>(W) * W + static_cast<float>(H) * H);
-  for (int y = 0; y < H; ++y) {
-    float* drow = out.depth_m.ptr<float>(y);
-    uint16_t* irow = request.instance ? out.instance.ptr<uint16_t>(y) : nullptr;
-    uint8_t* crow = request.color ? out.bgr.ptr<uint8_t>(y) : nullptr;
-    for (int x = 0; x < W; ++x) {
-      const size_t i = static_cast<size_t>(y) * W + x;
-      const int32_t tri = buf.triangle_ids[i];
-      if (tri < 0) {
-        drow[x] = 0;
-        if (irow) irow[x] = 0;
-        if (crow) crow[3 * x] = crow[3 * x + 1] = crow[3 * x + 2] = 0;
-        continue;
-      }
-      const float z = buf.z_buffer[i];
-      drow[x] = z;
-      if (irow) irow[x] = scene.instance_id[tri];
-      if (!crow) continue;
-      const Eigen::Vector3f ray((x - cx) * inv_fx, (y - cy) * inv_fy, 1.0f);
-      const Eigen::Vector3f p_room = Rrc * (ray * z) + cam_pos;
-      Eigen::Vector3f n = scene.normals[tri];
-      const Eigen::Vector3f to_cam = cam_pos - p_room;
-      if (n.dot(to_cam) < 0) n = -n;
-      const Material& m = scene.materials[scene.material_idx[tri]];
-      const Eigen::Vector3f albedo = SurfaceAlbedo(m, p_room, n);
-      const Eigen::Vector3f to_light = scene.light_room - p_room;
-      const float dist2 = std::max(0.05f, to_light.squaredNorm());
-      const float lambert = std::max(0.0f, n.dot(to_light) / std::sqrt(dist2));
-      float light = 0.38f + 0.85f * lambert * std::min(1.0f, 2.5f / dist2);
-      float specular = 0;
-      if (m.pattern == Pattern::kMetal || m.pattern == Pattern::kGlass) {
-        const Eigen::Vector3f h = (to_light.normalized() + to_cam.normalized()).normalized();
-        specular = std::pow(std::max(0.0f, n.dot(h)), 40.0f) * 0.6f;
-      }
-      const float r2 =
-          ((x - 0.5f * W) * (x - 0.5f * W) + (y - 0.5f * H) * (y - 0.5f * H)) * inv_diag2;
-      light *= 1.0f - 0.22f * r2;  // lens vignetting
-      const uint32_t h = PixelHash(request.noise_seed, static_cast<uint32_t>(i));
-      const float noise = request.sensor_noise * ((h & 0xff) + ((h >> 8) & 0xff) - 255.0f) / 147.0f;
-      for (int c = 0; c < 3; ++c) {
-        const float value = 255.0f * (albedo[2 - c] * light + specular) + noise;
-        crow[3 * x + c] = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
+  // Ray direction in the room frame, per pixel: row_origin + x * step (no matrix per pixel).
+  const Eigen::Vector3f step = Rrc.col(0) * inv_fx;
+  // Shading is per pixel and independent: split rows across threads (nested inside the frame
+  // loop, TBB balances both levels; results do not depend on the split).
+  tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      float* drow = out.depth_m.ptr<float>(y);
+      uint16_t* irow = request.instance ? out.instance.ptr<uint16_t>(y) : nullptr;
+      uint8_t* crow = request.color ? out.bgr.ptr<uint8_t>(y) : nullptr;
+      const Eigen::Vector3f row_origin =
+          Rrc * Eigen::Vector3f(-cx * inv_fx, (y - cy) * inv_fy, 1.0f);
+      const float dy2 = (y - 0.5f * H) * (y - 0.5f * H);
+      for (int x = 0; x < W; ++x) {
+        const size_t i = static_cast<size_t>(y) * W + x;
+        const int32_t tri = buf.triangle_ids[i];
+        if (tri < 0) {
+          drow[x] = 0;
+          if (irow) irow[x] = 0;
+          if (crow) crow[3 * x] = crow[3 * x + 1] = crow[3 * x + 2] = 0;
+          continue;
+        }
+        const float z = buf.z_buffer[i];
+        drow[x] = z;
+        if (irow) irow[x] = scene.instance_id[tri];
+        if (!crow) continue;
+        const Eigen::Vector3f p_room = cam_pos + z * (row_origin + static_cast<float>(x) * step);
+        Eigen::Vector3f n = scene.normals[tri];
+        const Eigen::Vector3f to_cam = cam_pos - p_room;
+        if (n.dot(to_cam) < 0) n = -n;
+        const Material& m = scene.materials[scene.material_idx[tri]];
+        const Eigen::Vector3f albedo = SurfaceAlbedo(m, p_room, n);
+        const Eigen::Vector3f to_light = scene.light_room - p_room;
+        const float dist2 = std::max(0.05f, to_light.squaredNorm());
+        const float lambert = std::max(0.0f, n.dot(to_light) / std::sqrt(dist2));
+        float light = 0.38f + 0.85f * lambert * std::min(1.0f, 2.5f / dist2);
+        float specular = 0;
+        if (m.pattern == Pattern::kMetal || m.pattern == Pattern::kGlass) {
+          const Eigen::Vector3f h = (to_light.normalized() + to_cam.normalized()).normalized();
+          float c = std::max(0.0f, n.dot(h));  // c^40 by squaring: c^8 * c^32
+          const float c2 = c * c, c4 = c2 * c2, c8 = c4 * c4, c16 = c8 * c8, c32 = c16 * c16;
+          c = c8 * c32;
+          specular = 0.6f * c;
+        }
+        const float r2 = ((x - 0.5f * W) * (x - 0.5f * W) + dy2) * inv_diag2;
+        light *= 1.0f - 0.22f * r2;  // lens vignetting
+        const uint32_t h = PixelHash(request.noise_seed, static_cast<uint32_t>(i));
+        const float noise =
+            request.sensor_noise * ((h & 0xff) + ((h >> 8) & 0xff) - 255.0f) / 147.0f;
+        for (int c = 0; c < 3; ++c) {
+          const float value = 255.0f * (albedo[2 - c] * light + specular) + noise;
+          crow[3 * x + c] = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
+        }
       }
     }
-  }
+  });
 }
 
 }  // namespace fungraph::synth

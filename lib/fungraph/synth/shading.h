@@ -20,6 +20,14 @@ inline float Hash3(int x, int y, int z) {
   return static_cast<float>(h & 0xffffffu) * (1.0f / 16777216.0f);
 }
 
+// sin(x) to about 1e-3, several times cheaper than std::sin: textures only need the shape.
+inline float FastSin(float x) {  // NOLINT
+  constexpr float kInvTwoPi = 0.15915494f, kPi = 3.14159265f;
+  x -= 6.2831853f * std::floor(x * kInvTwoPi + 0.5f);  // [-pi, pi)
+  const float y = (4.0f / kPi) * x - (4.0f / (kPi * kPi)) * x * std::abs(x);
+  return 0.225f * (y * std::abs(y) - y) + y;
+}
+
 // Albedo (RGB in [0, 1]) of a material at a room-frame point with surface normal n.
 inline Eigen::Vector3f SurfaceAlbedo(const Material& m, const Eigen::Vector3f& p,
                                      const Eigen::Vector3f& n) {
@@ -33,7 +41,7 @@ inline Eigen::Vector3f SurfaceAlbedo(const Material& m, const Eigen::Vector3f& p
       const bool vertical = std::abs(n.z()) < 0.5f;
       const float a = vertical ? p.z() : p.x() + 0.37f * p.y();
       const float b = vertical ? p.x() + p.y() : p.y() - 0.37f * p.x();
-      const float ring = std::sin((b + 0.02f * std::sin(a * 7.0f)) * (6.2832f / s * 0.2f) * 5.0f);
+      const float ring = FastSin((b + 0.02f * FastSin(a * 7.0f)) * (6.2832f / s * 0.2f) * 5.0f);
       f = 0.86f + 0.14f * ring * ring;
       break;
     }
@@ -54,14 +62,14 @@ inline Eigen::Vector3f SurfaceAlbedo(const Material& m, const Eigen::Vector3f& p
       break;
     }
     case Pattern::kMetal:
-      f = 0.9f + 0.1f * std::sin((p.x() + p.y() + p.z()) * (6.2832f / s));
+      f = 0.9f + 0.1f * FastSin((p.x() + p.y() + p.z()) * (6.2832f / s));
       break;
     case Pattern::kGlass:
       // A soft sky gradient, brighter near the top.
       f = 0.85f + 0.25f * std::clamp(p.z() - 1.0f, 0.0f, 1.0f);
       break;
     case Pattern::kFabric: {
-      const float w = std::sin(p.x() * (6.2832f / s)) * std::sin((p.y() + p.z()) * (6.2832f / s));
+      const float w = FastSin(p.x() * (6.2832f / s)) * FastSin((p.y() + p.z()) * (6.2832f / s));
       f = 0.9f + 0.1f * w;
       break;
     }
