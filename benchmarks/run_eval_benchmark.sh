@@ -19,14 +19,25 @@ if [ ! -f "$WORK/gt/420004.txt" ]; then
   echo "[bench] writing 5 visits x $POINTS points to $WORK"
   "$PY" benchmarks/eval_benchmark_data.py --out "$WORK" --visits 5 --points "$POINTS" --preds 40
 fi
-now() { date +%s.%N; }
-t0=$(now); "$EVAL" seg --gt "$WORK/gt" --pred "$WORK/pred" --out "$WORK/fungraph.json" --overwrite --log-level warn >/dev/null
-t1=$(now); "$EVAL" seg --gt "$WORK/gt" --pred "$WORK/pred" --out "$WORK/fungraph1.json" --overwrite --log-level warn --threads 1 >/dev/null
-t2=$(now); "$PY" benchmarks/eval_reference.py seg --gt "$WORK/gt" --pred "$WORK/pred" --out "$WORK/reference.json"
-t3=$(now)
-"$PY" - "$WORK" "$t0" "$t1" "$t2" "$t3" <<'PYEOF'
+# Wall and CPU (user + system) seconds of each run, from /usr/bin/time when present.
+run() {
+  local tag=$1; shift
+  if [ -x /usr/bin/time ]; then
+    /usr/bin/time -f "%e %U %S" -o "$WORK/time_$tag" "$@"
+  else
+    local a b; a=$(date +%s.%N); "$@"; b=$(date +%s.%N)
+    echo "$(echo "$b - $a" | bc) 0 0" > "$WORK/time_$tag"
+  fi
+}
+run fg "$EVAL" seg --gt "$WORK/gt" --pred "$WORK/pred" --out "$WORK/fungraph.json" --overwrite --log-level warn >/dev/null
+run fg1 "$EVAL" seg --gt "$WORK/gt" --pred "$WORK/pred" --out "$WORK/fungraph1.json" --overwrite --log-level warn --threads 1 >/dev/null
+run py "$PY" benchmarks/eval_reference.py seg --gt "$WORK/gt" --pred "$WORK/pred" --out "$WORK/reference.json"
+"$PY" - "$WORK" <<'PYEOF'
 import json, sys
-w, t0, t1, t2, t3 = sys.argv[1], *map(float, sys.argv[2:])
+w = sys.argv[1]
+def t(tag):
+    wall, user, sys_ = map(float, open(f"{w}/time_{tag}").read().split()[-3:])
+    return wall, user + sys_
 ours = json.load(open(w + "/fungraph.json"))
 ours1 = json.load(open(w + "/fungraph1.json"))
 ref = json.load(open(w + "/reference.json"))
@@ -35,8 +46,11 @@ for k in ("ap", "ap50", "ap25", "ap10"):
     a, b = ours["average"][k], ref["average"][k]
     worst = max(worst, abs(a - b))
     assert ours1["average"][k] == a, "1 thread and N threads differ"
-fg, fg1, py = t1 - t0, t2 - t1, t3 - t2
-print(f"[bench] fungraph-eval (all cores): {fg:.2f} s   (1 thread): {fg1:.2f} s   numpy reference: {py:.2f} s")
-print(f"[bench] speed-up: {py / fg:.1f}x (all cores), {py / fg1:.1f}x (1 thread); "
-      f"ap {ours['average']['ap']:.6f}, max |difference| {worst:.2e}")
+(fg, fgc), (fg1, fg1c), (py, pyc) = t("fg"), t("fg1"), t("py")
+print(f"[bench] wall s: fungraph-eval {fg:.2f} (all cores), {fg1:.2f} (1 thread); numpy reference {py:.2f}")
+print(f"[bench] cpu  s: fungraph-eval {fgc:.2f} (all cores), {fg1c:.2f} (1 thread); numpy reference {pyc:.2f}")
+print(f"[bench] speed-up wall: {py / fg:.1f}x (all cores), {py / fg1:.1f}x (1 thread); "
+      f"cpu: {pyc / max(fg1c, 1e-9):.1f}x (1 thread)")
+print(f"[bench] ap {ours['average']['ap']:.6f}, max |difference| to the reference {worst:.2e}; "
+      f"1 and N threads identical")
 PYEOF

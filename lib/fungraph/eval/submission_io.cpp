@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -68,7 +69,16 @@ std::string ShortestDouble(double v) {
 
 std::vector<uint32_t> ReadGtFile(const fs::path& path) {
   if (!fs::is_regular_file(path)) ThrowMissingInput(path, "expected a GT txt file");
-  const std::string text = io::ReadTextFile(path);
+  // One read into a buffer of the file's size (GT files of real scans have millions of lines).
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) ThrowMissingInput(path, "cannot open the GT txt file");
+    text.resize(static_cast<size_t>(fs::file_size(path)));
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    if (static_cast<size_t>(in.gcount()) != text.size())
+      ThrowBadInput(path, "could not read the whole file");
+  }
   std::vector<uint32_t> ids;
   ids.reserve(text.size() / 2);
   const char* p = text.data();
