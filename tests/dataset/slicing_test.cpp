@@ -8,12 +8,16 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 
 #include "fungraph/core/error.h"
+#include "fungraph/dataset/dataset_io.h"
+#include "fungraph/io/files.h"
 #include "support/test_support.h"
 
 namespace fungraph::dataset {
 namespace {
+namespace fs = std::filesystem;
 
 // A reader independent of io::ReadCoco, so these checks do not share its code.
 io::CocoDataset ParseFixture(const std::filesystem::path& path) {
@@ -201,6 +205,37 @@ TEST(SliceCoco, MalformedAnnotationsAreReportedNotFatal) {
   EXPECT_THAT(r.problems[1], ::testing::HasSubstr("annotation 6"));
   EXPECT_THAT(r.problems[2], ::testing::HasSubstr("b.jpg"));
   EXPECT_EQ(r.num_degenerate, 1u);
+}
+
+TEST(SliceCocoFiles, WritesSlicesAndReportsUnreadableImages) {
+  const auto dir = testing::SharedDataDir("sahi-terrain1");
+  FUNGRAPH_REQUIRE_SHARED(dir, "SAHI terrain1 fixture");
+  testing::TempDir tmp;
+  // terrain1 plus a second image whose file is missing.
+  auto j = io::ReadJsonFile(dir / "terrain1_coco.json");
+  j["images"].push_back({{"id", 2}, {"file_name", "gone.jpg"}, {"width", 800}, {"height", 600}});
+  io::WriteJsonAtomically(tmp / "in.json", j);
+  fs::copy_file(dir / "terrain1.jpg", tmp / "terrain1.jpg");
+  const auto s = SliceCocoFiles(tmp / "in.json", tmp.path(), tmp / "out", "t", SahiTestOptions(),
+                                /*write_yolo=*/true);
+  EXPECT_EQ(s.images_in, 2u);
+  EXPECT_EQ(s.slices, 18u);
+  EXPECT_EQ(s.annotations, 14u);
+  ASSERT_EQ(s.problems.size(), 1u);
+  EXPECT_THAT(s.problems[0], ::testing::HasSubstr("gone.jpg"));
+  const auto out = io::ReadCoco(tmp / "out" / "t_coco.json");
+  ASSERT_EQ(out.images.size(), 18u);
+  EXPECT_EQ(out.annotations[2].image_id, 14);
+  // The slice pixels are the source's crop (JPEG re-encoding: compare loosely).
+  const cv::Mat src = cv::imread((dir / "terrain1.jpg").string());
+  const cv::Mat s13 = cv::imread((tmp / "out" / "images" / out.images[13].file_name).string());
+  ASSERT_EQ(s13.size(), cv::Size(512, 512));
+  EXPECT_LT(cv::norm(src(cv::Rect(308, 853, 512, 512)), s13, cv::NORM_L1) / (512.0 * 512 * 3), 4.0);
+  const auto label = testing::ReadText(
+      tmp / "out" / "labels" / (fs::path(out.images[13].file_name).stem().string() + ".txt"));
+  // Annotation id 3 in image 14: bbox [340, 204, 73, 171] in a 512x512 slice.
+  EXPECT_THAT(label, ::testing::HasSubstr("0 0.735352 0.565430 0.142578 0.333984"));
+  EXPECT_TRUE(fs::exists(tmp / "out" / "problems.json"));
 }
 
 }  // namespace
