@@ -43,11 +43,6 @@ double BoxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
   return BoxGap(a, b).norm();
 }
 
-double HorizontalBoxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b,
-                             const Eigen::Vector3d& up) {
-  return HorizontalPart(BoxGap(a, b), up).norm();
-}
-
 Eigen::Vector3d SceneCentroid(const SceneGraph& graph) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int count = 0;
@@ -135,11 +130,17 @@ double ReferenceScore(const ReferenceContext& ctx, const GraphNode& element,
   std::vector<std::vector<std::pair<const GraphNode*, double>>> resolved;
   for (const auto& noun : ref.nouns) {
     std::vector<std::pair<const GraphNode*, double>> nodes;
-    for (const auto& n : ctx.graph.nodes()) {
-      if (n.id == element.id || (parent && n.id == parent->id)) continue;
-      if (parent && n.kind == NodeKind::kElement && n.parent_id == parent->id) continue;
-      const double m = LabelMatch(noun, n.label);
-      if (m >= 0.6) nodes.push_back({&n, m});
+    // Objects first ("next to the door" is the door, not every door knob); elements only when
+    // no object carries the name ("next to the socket").
+    for (const NodeKind kind : {NodeKind::kObject, NodeKind::kElement}) {
+      for (const auto& n : ctx.graph.nodes()) {
+        if (n.kind != kind) continue;
+        if (n.id == element.id || (parent && n.id == parent->id)) continue;
+        if (parent && n.kind == NodeKind::kElement && n.parent_id == parent->id) continue;
+        const double m = LabelMatch(noun, n.label);
+        if (m >= 0.6) nodes.push_back({&n, m});
+      }
+      if (!nodes.empty()) break;
     }
     if (nodes.empty()) return -1;
     resolved.push_back(std::move(nodes));
@@ -159,22 +160,26 @@ double ReferenceScore(const ReferenceContext& ctx, const GraphNode& element,
       case Relation::kBetween:
         g = std::exp(-BoxDistance(element_box, rbox) / s);
         break;
+      // Vertical relations: the right side (1 or 0.1) times horizontal closeness of the centres
+      // ("the cabinet under the sink" is the one centred under it, not its neighbour).
       case Relation::kAbove:
         g = Sigmoid01(body.center_m.dot(up) > r.center_m.dot(up)) *
-            std::exp(-HorizontalBoxDistance(body_box, rbox, up) / s);
+            std::exp(-HorizontalPart(body.center_m - r.center_m, up).norm() / s);
         break;
       case Relation::kBelow:
         g = Sigmoid01(body.center_m.dot(up) < r.center_m.dot(up)) *
-            std::exp(-HorizontalBoxDistance(body_box, rbox, up) / s);
+            std::exp(-HorizontalPart(body.center_m - r.center_m, up).norm() / s);
         break;
       case Relation::kOn:
         g = Sigmoid01(body.center_m.dot(up) > r.center_m.dot(up)) *
-            std::exp(-(HorizontalBoxDistance(body_box, rbox, up) + BoxDistance(body_box, rbox)) /
+            std::exp(-(HorizontalPart(body.center_m - r.center_m, up).norm() +
+                       BoxDistance(body_box, rbox)) /
                      s);
         break;
       case Relation::kSupports:
         g = Sigmoid01(body.center_m.dot(up) < r.center_m.dot(up)) *
-            std::exp(-(HorizontalBoxDistance(body_box, rbox, up) + BoxDistance(body_box, rbox)) /
+            std::exp(-(HorizontalPart(body.center_m - r.center_m, up).norm() +
+                       BoxDistance(body_box, rbox)) /
                      s);
         break;
       case Relation::kLeftOf:
@@ -283,8 +288,11 @@ std::vector<CandidateScore> RuleGrounder::Score(const SceneGraph& graph,
     if (task.target) {
       const double parent_match = p ? LabelMatch(*task.target, p->label) : 0.0;
       const double own_match = LabelMatch(*task.target, e.label);
-      // The contextual label ("freezer handle") is the finer evidence: it breaks ties.
-      c.object = 0.8 * std::max(parent_match, own_match) + 0.2 * own_match;
+      // The contextual label ("freezer handle") is the finer evidence: it breaks ties. A target
+      // that only stands in for the part ("Open the door") must be the parent itself, not any
+      // element whose name mentions a door.
+      c.object = task.target_from_part ? parent_match
+                                       : 0.8 * std::max(parent_match, own_match) + 0.2 * own_match;
     }
     if (task.element) c.element = LabelMatch(*task.element, e.label);
     if (use_part)
@@ -303,6 +311,8 @@ std::vector<CandidateScore> RuleGrounder::Score(const SceneGraph& graph,
     c.total = options_.affordance_weight * c.affordance + options_.object_weight * c.object +
               options_.element_weight * c.element + options_.part_weight * c.part +
               options_.attribute_weight * c.attribute + options_.reference_weight * c.reference;
+    // An element that cannot perform the action is a poor answer however well it is named.
+    if (!expected.empty() && c.affordance == 0) c.total *= 0.5;
     scores.push_back(c);
   }
   return scores;
@@ -469,13 +479,18 @@ GroundingAnswer RuleGrounder::GroundParsed(const SceneGraph& graph, const TaskQu
       if (same) selected.push_back(c);
     }
   }
-  // Equally good candidates left out make the answer a guess.
+  // Equally good candidates left out make the answer a guess: others in the group that no
+  // qualifier removed, or as good elements of another object.
+  bool guessed = false;
   for (const auto* c : group)
     if (std::find(selected.begin(), selected.end(), c) == selected.end() &&
-        c->total >= top->total - 0.05) {
-      penalty *= 0.7;
-      break;
-    }
+        c->total >= top->total - 0.05)
+      guessed = true;
+  if (!task.want_all)
+    for (const auto& c : scores)
+      if (graph.get(c.element_id).parent_id != best_parent && c.total >= top->total - 0.05)
+        guessed = true;
+  if (guessed) penalty *= 0.7;
 
   double confidence = max_total > 0 ? top->total / max_total * penalty : 0.0;
   confidence = std::clamp(confidence, 0.0, 1.0);

@@ -28,7 +28,8 @@ const std::vector<Concept>& Concepts() {
        {}},
       {"dresser",
        K::kObject,
-       {"dresser", "chest of drawers", "drawer chest", "commode", "bureau"},
+       {"dresser", "chest of drawers", "drawer chest", "commode", "bureau", "drawer unit",
+        "drawer cabinet"},
        {"cabinet"}},
       {"nightstand",
        K::kObject,
@@ -256,12 +257,13 @@ bool IsStopWord(const std::string& word) {
 
 bool IsAttribute(const std::string& word) {
   static const std::set<std::string> kAttributes = {
-      "white",  "black",         "red",    "blue",   "green",  "brown",         "grey",   "gray",
-      "yellow", "orange",        "pink",   "purple", "silver", "golden",        "gold",   "beige",
-      "dark",   "light-colored", "wooden", "wood",   "metal",  "metallic",      "glass",  "plastic",
-      "small",  "big",           "large",  "tall",   "short",  "long",          "little", "tiny",
-      "huge",   "round",         "square", "old",    "new",    "white-colored", "single", "double",
-      "main",   "kitchen's",     "sliding"};
+      "white",    "black",  "red",           "blue",          "green",   "brown",  "grey",
+      "gray",     "yellow", "orange",        "pink",          "purple",  "silver", "golden",
+      "gold",     "beige",  "dark",          "light-colored", "wooden",  "wood",   "metal",
+      "metallic", "glass",  "plastic",       "small",         "big",     "large",  "tall",
+      "short",    "long",   "little",        "tiny",          "huge",    "round",  "square",
+      "old",      "new",    "white-colored", "single",        "double",  "main",   "kitchen's",
+      "sliding",  "base",   "corner",        "built-in",      "mirrored"};
   return kAttributes.count(word) > 0;
 }
 

@@ -278,8 +278,16 @@ std::vector<AffordanceWeight> ExpectedAffordances(const ParsedTask& t,
     bool concept_ok = false;
     for (const auto& c : prior.concepts)
       for (const auto* n : {&t.target, &t.element, &t.part})
-        if (*n && lexicon::IsA((*n)->concept_name, c)) concept_ok = true;
-    if (concept_ok) AddWeights(weights, prior.affordances);
+        if (*n && !((n == &t.part || (n == &t.target && t.target_from_part)) && t.element) &&
+            lexicon::IsA((*n)->concept_name, c))
+          concept_ok = true;
+    if (!concept_ok) continue;
+    // The object's own mechanism outranks the verb's alternatives: open a bin = its pedal.
+    std::map<Affordance, double> prior_map;
+    AddWeights(prior_map, prior.affordances);
+    for (auto& [a, w] : weights)
+      if (!prior_map.count(a)) w *= 0.7;
+    AddWeights(weights, prior.affordances);
   }
   std::vector<AffordanceWeight> out;
   for (const auto& [a, w] : weights)
@@ -487,6 +495,10 @@ ParsedTask ParseTask(const std::string& text) {
       NounRef noun = MakeNoun(tokens, i, cm);
       if (kind == ConceptKind::kRoom || kind == ConceptKind::kFiller) {
         // carries no grounding information
+      } else if (state == State::kReference && kind == ConceptKind::kElement && !t.element &&
+                 noun.concept_name != "socket") {
+        // "the number pad of the keyboard": an element noun names what to act on.
+        t.element = noun;
       } else if (state == State::kReference) {
         auto& ref = t.references.back();
         const size_t max_nouns = ref.relation == Relation::kBetween ? 2 : (with_relation ? 4 : 1);
@@ -604,6 +616,7 @@ ParsedTask ParseTask(const std::string& text) {
   // "Open the door": the part is what is acted on.
   if (!t.target && t.part && t.part->concept_name != "part") {
     t.target = t.part;
+    t.target_from_part = true;
   }
   t.affordances = ExpectedAffordances(t, verb_weights);
   return t;

@@ -53,10 +53,11 @@ struct ParsedTask {
   std::string verb;                           // canonical verb ("open", "turn on"), "" if none
   std::vector<AffordanceWeight> affordances;  // sorted by weight, then class id; may be empty
   std::optional<NounRef> target;              // the object acted on (or the instrument, below)
-  std::optional<NounRef> goal;                // "Turn on the TV using the remote": the TV
-  std::optional<NounRef> part;                // drawer, door, lid
-  std::optional<NounRef> element;             // handle, knob, switch, button, pedal, socket, dial
-  std::vector<std::string> attributes;        // colour/material words: "white", "wooden"
+  bool target_from_part = false;        // "Open the door": the part noun stands in for the object
+  std::optional<NounRef> goal;          // "Turn on the TV using the remote": the TV
+  std::optional<NounRef> part;          // drawer, door, lid
+  std::optional<NounRef> element;       // handle, knob, switch, button, pedal, socket, dial
+  std::vector<std::string> attributes;  // colour/material words: "white", "wooden"
   Vertical vertical = Vertical::kNone;
   Horizontal horizontal = Horizontal::kNone;
   int ordinal = 0;  // 1-based; -1 = last; 0 = none

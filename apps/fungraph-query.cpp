@@ -1,0 +1,50 @@
+// fungraph-query: answers task queries ("Open the freezer") on a FunGraph scene graph with the
+// functional-element nodes that ground them (docs/cli/query.md).
+
+#include "app_common.h"
+#include "fungraph/query/grounding.h"
+#include "fungraph/query/run_queries.h"
+
+int main(int argc, char** argv) {
+  using namespace fungraph;
+  CLI::App app{"Ground task descriptions on a FunGraph scene graph", "fungraph-query"};
+  app::CommonFlags flags;
+  app::AddCommonFlags(app, flags);
+  query::QueryJob job;
+  std::string graph_path, descriptions_path, out_path, grounder, llm_url, llm_model;
+  app.add_option("--graph", graph_path, "graph.json (or its folder) written by fungraph-build")
+      ->required();
+  auto* task =
+      app.add_option("--task", job.task, "one task description, e.g. \"Open the freezer\"");
+  auto* desc = app.add_option("--descriptions", descriptions_path,
+                              "SceneFun3D <visit>_descriptions.json (release or pre-release)");
+  task->excludes(desc);
+  desc->excludes(task);
+  app.add_option("--out", out_path, "answers JSON to write")->required();
+  app.add_option("--grounder", grounder,
+                 "rules (default, offline) or llm (overrides query.grounder)");
+  app.add_option("--llm-url", llm_url, "OpenAI-compatible server, http only (query.llm_url)");
+  app.add_option("--llm-model", llm_model, "model name (query.llm_model)");
+  return app::Run(app, argc, argv, [&] {
+    Config config = app::LoadConfig(flags);
+    if (!grounder.empty()) config.AddOverrides({"query.grounder=" + grounder});
+    if (!llm_url.empty()) config.AddOverrides({"query.llm_url=" + llm_url});
+    if (!llm_model.empty()) config.AddOverrides({"query.llm_model=" + llm_model});
+    const auto options = config.Get(query::QueryOptions::Table());
+    config.CheckOverridesConsumed();
+    job.graph_json = graph_path;
+    job.descriptions = descriptions_path;
+    job.out = out_path;
+    if (job.task.empty() && job.descriptions.empty())
+      throw Error(ErrorKind::kUsage, {}, "give --task or --descriptions");
+    const auto guard = app::LimitThreads(flags.threads);
+    query::RunQueryJob(job, options);
+    const auto out_dir =
+        job.out.has_parent_path() ? job.out.parent_path() : std::filesystem::path(".");
+    app::WriteConfigUsed(out_dir / "config_used.json", config, argc, argv,
+                         {{"graph", graph_path},
+                          {"descriptions", descriptions_path},
+                          {"task", job.task},
+                          {"out", out_path}});
+  });
+}

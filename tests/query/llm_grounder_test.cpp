@@ -1,0 +1,246 @@
+// The HTTP client and the LLM grounder against a fake OpenAI-compatible server on 127.0.0.1.
+
+#include "fungraph/query/llm_grounder.h"
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+#include "fake_http_server.h"
+#include "fungraph/core/error.h"
+#include "fungraph/query/http_client.h"
+#include "support/test_support.h"
+
+namespace fungraph::query {
+namespace {
+
+using testing::FakeHttpServer;
+using Ids = std::vector<std::string>;
+
+SceneGraph SmallGraph() {
+  SceneGraph g;
+  g.scene_id = "420683";
+  GraphNode fridge;
+  fridge.id = "O1";
+  fridge.label = "refrigerator";
+  fridge.center_m = {1, 2, 0.9};
+  fridge.bbox_m = Eigen::AlignedBox3d(Eigen::Vector3d(0.6, 1.6, 0), Eigen::Vector3d(1.4, 2.4, 1.8));
+  g.AddNode(fridge);
+  GraphNode handle;
+  handle.id = "F1";
+  handle.kind = NodeKind::kElement;
+  handle.label = "freezer handle";
+  handle.affordance = Affordance::kHookPull;
+  handle.parent_id = "O1";
+  handle.center_m = {0.8, 1.58, 1.5};
+  handle.bbox_m =
+      Eigen::AlignedBox3d(Eigen::Vector3d(0.75, 1.56, 1.4), Eigen::Vector3d(0.85, 1.6, 1.6));
+  g.AddNode(handle);
+  g.AddEdge({"O1", "F1", "has_part", Affordance::kHookPull, 1.0});
+  return g;
+}
+
+QueryOptions OptionsFor(const FakeHttpServer& server) {
+  QueryOptions o;
+  o.grounder = "llm";
+  o.llm_url = server.url();
+  o.llm_model = "test-model";
+  o.llm_api_key_env = "FUNGRAPH_TEST_LLM_KEY";
+  o.llm_timeout_s = 5;
+  return o;
+}
+
+template <class F>
+Error CatchError(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected a fungraph::Error";
+  return Error(ErrorKind::kBadInput, "", "none");
+}
+
+TEST(HttpUrl, ParsesHostPortAndPath) {
+  const auto u = ParseHttpUrl("http://127.0.0.1:8000/v1/chat/completions");
+  EXPECT_EQ(u.host, "127.0.0.1");
+  EXPECT_EQ(u.port, 8000);
+  EXPECT_EQ(u.path, "/v1/chat/completions");
+  const auto d = ParseHttpUrl("http://localhost");
+  EXPECT_EQ(d.port, 80);
+  EXPECT_EQ(d.path, "/");
+  const auto https = CatchError([] { ParseHttpUrl("https://api.openai.com/v1"); });
+  EXPECT_NE(std::string(https.what()).find("https://api.openai.com/v1"), std::string::npos);
+  EXPECT_EQ(https.exit_code(), ExitCode::kBadConfig);
+  EXPECT_EQ(CatchError([] { ParseHttpUrl("http://host:99999/"); }).exit_code(),
+            ExitCode::kBadConfig);
+  EXPECT_EQ(CatchError([] { ParseHttpUrl("http://:80/"); }).exit_code(), ExitCode::kBadConfig);
+}
+
+TEST(HttpResponse, ParsesContentLengthChunkedAndRejectsGarbage) {
+  const auto r = ParseHttpResponse(FakeHttpServer::JsonReply(201, "{\"a\":1}"), "src");
+  EXPECT_EQ(r.status, 201);
+  EXPECT_EQ(r.headers.at("content-type"), "application/json");
+  EXPECT_EQ(r.body, "{\"a\":1}");
+  const auto c = ParseHttpResponse(FakeHttpServer::ChunkedReply(200, "hello chunked world"), "src");
+  EXPECT_EQ(c.body, "hello chunked world");
+  const auto bad = CatchError([] { ParseHttpResponse("SMTP ready\r\n\r\n", "http://x:1/"); });
+  EXPECT_NE(std::string(bad.what()).find("http://x:1/"), std::string::npos);
+  EXPECT_EQ(bad.exit_code(), ExitCode::kBadInput);
+  EXPECT_EQ(CatchError([] {
+              ParseHttpResponse("HTTP/1.1 200 OK\r\nContent-Length: 10\r\n\r\nshort", "s");
+            }).exit_code(),
+            ExitCode::kBadInput);
+}
+
+TEST(LlmGrounder, SendsAWellFormedChatRequestAndParsesTheAnswer) {
+  FakeHttpServer server({{FakeHttpServer::JsonReply(
+      200, FakeHttpServer::ChatBody("```json\n{\"node_ids\": [\"F1\"], \"explanation\": "
+                                    "\"the freezer handle\", \"confidence\": 0.9}\n```"))}});
+  ::setenv("FUNGRAPH_TEST_LLM_KEY", "sk-test-123", 1);
+  LlmGrounder grounder(OptionsFor(server));
+  const auto graph = SmallGraph();
+  const auto answer = grounder.Ground(graph, {"desc-1", "Open the freezer"});
+  ::unsetenv("FUNGRAPH_TEST_LLM_KEY");
+  EXPECT_EQ(answer.node_ids, Ids{"F1"});
+  EXPECT_EQ(answer.element_ids, Ids{"F1"});
+  EXPECT_EQ(answer.object_ids, Ids{"O1"});
+  EXPECT_DOUBLE_EQ(answer.confidence, 0.9);
+  EXPECT_NE(answer.explanation.find("the freezer handle"), std::string::npos);
+
+  const auto requests = server.requests();
+  ASSERT_EQ(requests.size(), 1u);
+  const std::string& raw = requests[0];
+  EXPECT_EQ(raw.rfind("POST /v1/chat/completions HTTP/1.1\r\n", 0), 0u) << raw.substr(0, 80);
+  EXPECT_NE(raw.find("Authorization: Bearer sk-test-123\r\n"), std::string::npos);
+  EXPECT_NE(raw.find("Content-Type: application/json\r\n"), std::string::npos);
+  const auto body = nlohmann::json::parse(raw.substr(raw.find("\r\n\r\n") + 4));
+  EXPECT_EQ(body["model"], "test-model");
+  EXPECT_EQ(body["temperature"], 0.0);
+  ASSERT_EQ(body["messages"].size(), 2u);
+  EXPECT_EQ(body["messages"][0]["role"], "system");
+  EXPECT_EQ(body["messages"][1]["role"], "user");
+  const std::string user = body["messages"][1]["content"];
+  EXPECT_NE(user.find("Task: Open the freezer"), std::string::npos);
+  // The compact graph rides along: ids, labels and the affordance.
+  EXPECT_NE(user.find("\"F1\""), std::string::npos);
+  EXPECT_NE(user.find("freezer handle"), std::string::npos);
+  EXPECT_NE(user.find("hook_pull"), std::string::npos);
+}
+
+TEST(LlmGrounder, UnknownIdsAreDroppedAndNamed) {
+  FakeHttpServer server(
+      {{FakeHttpServer::ChunkedReply(
+           200,
+           FakeHttpServer::ChatBody("{\"node_ids\": [\"F1\", \"F99\"], \"explanation\": \"x\"}"))},
+       {FakeHttpServer::JsonReply(200, FakeHttpServer::ChatBody("I think F42 would do it."))}});
+  LlmGrounder grounder(OptionsFor(server));
+  const auto graph = SmallGraph();
+  const auto a = grounder.Ground(graph, {"d1", "Open the freezer"});
+  EXPECT_EQ(a.node_ids, Ids{"F1"});
+  EXPECT_DOUBLE_EQ(a.confidence, 0.5);  // 1 of 2 ids valid, no stated confidence
+  EXPECT_NE(a.explanation.find("F99"), std::string::npos) << a.explanation;
+  // Prose answer naming only an unknown id: no answer, not an exception.
+  const auto b = grounder.Ground(graph, {"d2", "Open the freezer"});
+  EXPECT_TRUE(b.node_ids.empty());
+  EXPECT_EQ(b.confidence, 0.0);
+  EXPECT_NE(b.explanation.find("F42"), std::string::npos) << b.explanation;
+}
+
+TEST(LlmGrounder, BadStatusMalformedJsonAndTimeoutAreErrors) {
+  const auto graph = SmallGraph();
+  {
+    FakeHttpServer server({{FakeHttpServer::JsonReply(401, "{\"error\": \"invalid api key\"}")}});
+    LlmGrounder grounder(OptionsFor(server));
+    const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
+    const std::string m = e.what();
+    EXPECT_NE(m.find("HTTP 401"), std::string::npos) << m;
+    EXPECT_NE(m.find(server.url()), std::string::npos) << m;
+    EXPECT_NE(m.find("invalid api key"), std::string::npos) << m;
+    EXPECT_EQ(e.exit_code(), ExitCode::kBadInput);
+  }
+  {
+    FakeHttpServer server({{FakeHttpServer::JsonReply(200, "{not json")}});
+    LlmGrounder grounder(OptionsFor(server));
+    const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
+    EXPECT_NE(std::string(e.what()).find("not JSON"), std::string::npos) << e.what();
+    EXPECT_EQ(e.exit_code(), ExitCode::kBadInput);
+  }
+  {
+    FakeHttpServer server({{FakeHttpServer::JsonReply(200, "{\"choices\": []}")}});
+    LlmGrounder grounder(OptionsFor(server));
+    const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
+    EXPECT_NE(std::string(e.what()).find("choices[0].message.content"), std::string::npos);
+  }
+  {
+    FakeHttpServer server({{FakeHttpServer::JsonReply(200, FakeHttpServer::ChatBody("{}")), 3.0}});
+    auto o = OptionsFor(server);
+    o.llm_timeout_s = 0.3;
+    LlmGrounder grounder(o);
+    const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
+    const std::string m = e.what();
+    EXPECT_NE(m.find("no complete response within"), std::string::npos) << m;
+    EXPECT_EQ(e.exit_code(), ExitCode::kMissingInput);
+  }
+}
+
+TEST(LlmGrounder, UnreachableServerNamesTheUrl) {
+  // A port nobody listens on: bind one, note it, close it.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  socklen_t len = sizeof(addr);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  const int port = ntohs(addr.sin_port);
+  ::close(fd);
+  QueryOptions o;
+  o.llm_url = "http://127.0.0.1:" + std::to_string(port);
+  o.llm_timeout_s = 2;
+  LlmGrounder grounder(o);
+  const auto e = CatchError([&] { grounder.Ground(SmallGraph(), {"d", "Open the freezer"}); });
+  const std::string m = e.what();
+  EXPECT_NE(m.find("127.0.0.1:" + std::to_string(port)), std::string::npos) << m;
+  EXPECT_NE(m.find("cannot connect"), std::string::npos) << m;
+  EXPECT_EQ(e.exit_code(), ExitCode::kMissingInput);
+}
+
+TEST(LlmEndpoint, EnvironmentFallbacksAndUrlForms) {
+  QueryOptions o;
+  o.llm_url = "http://h:1/v1/";
+  EXPECT_EQ(ResolveLlmEndpoint(o).url, "http://h:1/v1/chat/completions");
+  o.llm_url = "http://h:1/v1/chat/completions";
+  EXPECT_EQ(ResolveLlmEndpoint(o).url, "http://h:1/v1/chat/completions");
+  o.llm_url = "";
+  ::setenv("FUNGRAPH_LLM_URL", "http://envhost:9/", 1);
+  ::setenv("FUNGRAPH_LLM_MODEL", "env-model", 1);
+  const auto e = ResolveLlmEndpoint(o);
+  ::unsetenv("FUNGRAPH_LLM_URL");
+  ::unsetenv("FUNGRAPH_LLM_MODEL");
+  EXPECT_EQ(e.url, "http://envhost:9/v1/chat/completions");
+  EXPECT_EQ(e.model, "env-model");
+  EXPECT_EQ(ResolveLlmEndpoint(o).url, "http://127.0.0.1:8000/v1/chat/completions");
+  EXPECT_EQ(ResolveLlmEndpoint(o).model, "gpt-4o");
+  o.llm_url = "https://api.openai.com";
+  EXPECT_EQ(CatchError([&] { LlmGrounder g(o); }).exit_code(), ExitCode::kBadConfig);
+}
+
+TEST(ParseChatResponse, AcceptsIntegerIdsAndProse) {
+  const auto r = ParseChatResponse(
+      FakeHttpServer::ChatBody("Answer: {\"node_ids\": [3, \"F4\", \"F4\"], \"confidence\": 7}"),
+      "s");
+  EXPECT_EQ(r.node_ids, (Ids{"F3", "F4"}));
+  EXPECT_DOUBLE_EQ(r.confidence, 1.0);  // clamped
+  const auto p = ParseChatResponse(FakeHttpServer::ChatBody("Use F2 and then O1."), "s");
+  EXPECT_EQ(p.node_ids, (Ids{"F2", "O1"}));
+  EXPECT_LT(p.confidence, 0);
+}
+
+}  // namespace
+}  // namespace fungraph::query
