@@ -38,7 +38,7 @@ n = sum(1 for x in g["nodes"] if x["kind"] == "element")
 def get(key):
     for k in (key, key.upper()):
         if k in r: return r[k]
-    res = r.get("result", r.get("overall", {}))
+    res = r.get("average", {})
     return res.get(key, float("nan"))
 print(f"| {level} | {miss} | {jitter} | {morph} | {conf} | {fp} | {n} | {get('ap'):.3f} | {get('ap50'):.3f} | {get('ap25'):.3f} |")
 PY
