@@ -94,7 +94,10 @@ void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::
           }
           uint32_t j = i;
           while (j < n && mask[j]) ++j;
-          s += (s.empty() ? "" : " ") + std::to_string(i + 1) + " " + std::to_string(j - i);
+          if (!s.empty()) s += ' ';
+          s += std::to_string(i + 1);
+          s += ' ';
+          s += std::to_string(j - i);
           i = j;
         }
         return s;
@@ -102,8 +105,14 @@ void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::
       char conf[32];
       std::snprintf(conf, sizeof conf, "%.17g",
                     rng.Bernoulli(0.5) ? conf_levels[rng.Index(7)] : rng.Uniform());
-      listing +=
-          rel + (enc == GtEncoding::kTask1 ? " " + std::to_string(cls) : "") + " " + conf + "\n";
+      listing += rel;
+      if (enc == GtEncoding::kTask1) {
+        listing += ' ';
+        listing += std::to_string(cls);
+      }
+      listing += ' ';
+      listing += conf;
+      listing += '\n';
     }
     io::WriteTextAtomically(pred_dir / (name + ".txt"), listing);
   }

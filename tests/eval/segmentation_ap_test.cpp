@@ -217,7 +217,7 @@ TEST(SegmentationAp, SameNumbersWithOneOrManyThreads) {
     auto u = Unit({{1, 0, 10}, {2, 10, 30}, {1, 40, 45}},
                   {Pred(1, 0.3 + 0.1 * s, Range(0, 9 + s % 2)), Pred(2, 0.6, Range(12, 30)),
                    Pred(1, 0.6, Range(38, 45)), Pred(2, 0.2, Range(60, 90))});
-    u.name = "s" + std::to_string(s);
+    u.name = std::to_string(s);
     units.push_back(u);
   }
   SegmentationResult one, many;
