@@ -277,8 +277,10 @@ std::vector<AffordanceWeight> ExpectedAffordances(const ParsedTask& t,
     if (!verb_ok) continue;
     bool concept_ok = false;
     for (const auto& c : prior.concepts)
-      for (const auto* n : {&t.target, &t.element, &t.part})
-        if (*n && !((n == &t.part || (n == &t.target && t.target_from_part)) && t.element) &&
+      // Priors follow the object acted on and the element, not the part: a wardrobe door is
+      // opened by its handle, a room door ("Open the door") by turning its handle.
+      for (const auto* n : {&t.target, &t.element})
+        if (*n && !(n == &t.target && t.target_from_part && t.element) &&
             lexicon::IsA((*n)->concept_name, c))
           concept_ok = true;
     if (!concept_ok) continue;
