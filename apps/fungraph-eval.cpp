@@ -62,8 +62,10 @@ int main(int argc, char** argv) {
   e_cmd->add_option("--graphs", exp.graphs_dir, "scene graphs <DIR>/<visit>/graph.json")
       ->required();
   e_cmd->add_option("--scenes", exp.scenes_root, "SceneFun3D root (laser scans)")->required();
-  e_cmd->add_option("--grounding", exp.grounding_json,
-                    "Task 2: JSON {visit: {desc_id: [node ids]}}; omit for Task 1");
+  e_cmd->add_option(
+      "--grounding", exp.grounding_json,
+      "Task 2: fungraph-query answers file or folder, or JSON {visit: {desc_id: [node ids]}}; "
+      "omit for Task 1");
   e_cmd->add_option("--visits", exp.visits, "only these visit ids");
   e_cmd->add_option("--out", exp.out_dir, "submission folder")->required();
   e_cmd->add_flag("--overwrite", exp.overwrite, "replace a non-empty output folder");

@@ -182,6 +182,19 @@ TEST(EvalCli, ExportFromSceneGraphScoresLikeTheGraph) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(fungraph::testing::ReadText(tmp / "sub2" / "420683_d1.txt"),
             "predicted_masks/420683_d1_000.txt 0.6\n");
+  // The same from fungraph-query's answers file.
+  WriteText(tmp / "answers.json",
+            R"({"format": "fungraph-grounding", "version": 1, "scene_id": "420683",
+                "grounder": "rules", "answers": [{"desc_id": "d1", "description": "open",
+                "node_ids": ["F1"], "element_ids": ["F1"], "object_ids": ["O1"],
+                "confidence": 0.9, "explanation": ""}]})");
+  r = RunEval("export --graphs " + (tmp / "graphs").string() + " --scenes " +
+                  (tmp / "scenes").string() + " --grounding " + (tmp / "answers.json").string() +
+                  " --out " + (tmp / "sub3").string(),
+              tmp / "log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(fungraph::testing::ReadText(tmp / "sub3" / "420683_d1.txt"),
+            "predicted_masks/420683_d1_000.txt 0.6\n");
 }
 
 TEST(EvalCli, CocoAndExitCodes) {

@@ -16,6 +16,7 @@
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
 #include "fungraph/io/ply.h"
+#include "fungraph/query/grounding_io.h"
 
 namespace fs = std::filesystem;
 
@@ -208,7 +209,33 @@ nlohmann::json RunExportJob(const ExportJob& job) {
   job.association.Table().Validate(job.association, "scan_association");
   const auto visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
   nlohmann::json grounding;
-  if (!job.grounding_json.empty()) grounding = io::ReadJsonFile(job.grounding_json);
+  if (!job.grounding_json.empty()) {
+    // Either fungraph-query's answers files (a file, or a folder of *.json, one per scene: the
+    // answer's element_ids form the mask) or a plain {"<visit>": {"<desc_id>": [node ids]}}.
+    std::vector<fs::path> files;
+    if (fs::is_directory(job.grounding_json)) {
+      for (const auto& e : fs::directory_iterator(job.grounding_json))
+        if (e.path().extension() == ".json") files.push_back(e.path());
+      std::sort(files.begin(), files.end());
+    } else {
+      files.push_back(job.grounding_json);
+    }
+    grounding = nlohmann::json::object();
+    for (const auto& f : files) {
+      const auto j = io::ReadJsonFile(f);
+      if (j.is_object() && j.value("format", "") == query::kGroundingFormat) {
+        const auto result = query::GroundingFromJson(j, f.string());
+        auto& per_desc = grounding[result.scene_id];
+        if (per_desc.is_null()) per_desc = nlohmann::json::object();
+        for (const auto& a : result.answers) per_desc[a.desc_id] = a.element_ids;
+      } else if (j.is_object()) {
+        for (const auto& [visit, per_desc] : j.items()) grounding[visit] = per_desc;
+      } else {
+        ThrowBadInput(
+            f, "expected a fungraph-grounding file or {\"<visit>\": {\"<desc_id>\": [node ids]}}");
+      }
+    }
+  }
   io::PrepareOutputDir(job.out_dir, job.overwrite);
   size_t units = 0, masks = 0;
   for (const auto& visit : visits) {

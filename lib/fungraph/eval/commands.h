@@ -49,8 +49,8 @@ struct ExportJob {
   std::filesystem::path graphs_dir;   // <graphs_dir>/<visit>/graph.json
   std::filesystem::path scenes_root;  // laser scans
   std::vector<std::string> visits;    // empty: every graph folder
-  // Task 2: JSON {"<visit>": {"<desc_id>": ["F3", ...]}} naming the element nodes grounded for
-  // each task; empty path: Task 1 export.
+  // Task 2: a fungraph-query answers file (or a folder of them; element_ids form the mask), or
+  // JSON {"<visit>": {"<desc_id>": ["F3", ...]}}; empty path: Task 1 export.
   std::filesystem::path grounding_json;
   std::filesystem::path out_dir;
   bool overwrite = false;
