@@ -81,13 +81,15 @@ TEST(Tasks, StackedAndSideBySideFrontsAreDisambiguated) {
                {0.4, synth::FurnitureKit::Front::kDoorPair}};
   kit.AddCabinet(kit.room().PieceFrame(0, 1.0, spec.depth_m), spec);
   kit.AddLightSwitch(0, 2.2, 1.1);
+  kit.AddDoor(2, 1.0, true);
   synth::DescribeTasks(m);
-  ASSERT_EQ(m.tasks.size(), 5u);
+  ASSERT_EQ(m.tasks.size(), 6u);
   EXPECT_EQ(m.tasks[0].text, "Open the top drawer of the dresser");
   EXPECT_EQ(m.tasks[1].text, "Open the bottom drawer of the dresser");
   EXPECT_EQ(m.tasks[2].text, "Open the left door of the dresser");
   EXPECT_EQ(m.tasks[3].text, "Open the right door of the dresser");
   EXPECT_EQ(m.tasks[4].text, "Turn on the light by the dresser");
+  EXPECT_EQ(m.tasks[5].text, "Open the door of the room");
   EXPECT_EQ(m.elements[0].name, "top drawer handle of the dresser");
 }
 

@@ -89,8 +89,13 @@ std::string NearestObjectName(const SceneModel& m, const ElementSpec& e) {
   return name;
 }
 
+// "top" + "drawer" -> "top drawer"; "second from the left" + "burner" ->
+// "second burner from the left".
 std::string Join(const std::string& q, const std::string& noun) {
-  return q.empty() ? noun : q + " " + noun;
+  if (q.empty()) return noun;
+  const size_t from = q.find(" from the ");
+  if (from != std::string::npos) return q.substr(0, from) + " " + noun + q.substr(from);
+  return q + " " + noun;
 }
 
 }  // namespace
@@ -110,12 +115,12 @@ void DescribeTasks(SceneModel& m) {
       e.name = Join(q, e.kind) + " of the " + parent;
     }
     const std::string& k = e.kind;
-    if (k == "drawer handle" || k == "drawer knob") {
+    if (e.part == "room door") {
+      text = "Open the door of the room";
+    } else if (k == "drawer handle" || k == "drawer knob") {
       text = "Open the " + Join(q, "drawer") + " of the " + parent;
     } else if (k == "door handle" || k == "door knob") {
       text = "Open the " + Join(q, "door") + " of the " + parent;
-    } else if (e.part == "room door") {
-      text = "Open the door of the room";
     } else if (k == "light switch") {
       text = "Turn on the light by the " + near;
     } else if (k == "socket") {
