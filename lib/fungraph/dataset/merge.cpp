@@ -79,11 +79,15 @@ std::string StatsMarkdown(const SceneStats& total,
   const Histogram vf = Histogram::VisibleFraction(), ba = Histogram::BoxArea();
   md += "\n## Visible fraction of candidates (bin lower edges)\n\n| class |";
   for (double e : vf.edges) md += " " + std::to_string(e).substr(0, 3) + " |";
-  md += "\n|---|" + std::string(vf.edges.size() * 4, '-') + "\n";
+  md += "\n|---|";
+  for (size_t i = 0; i < vf.edges.size(); ++i) md += "---|";
+  md += "\n";
   for (const auto& [name, c] : total.per_class) md += HistRow(name, c.visible_fraction);
   md += "\n## Box area of kept annotations, px^2 (bin lower edges)\n\n| class |";
   for (double e : ba.edges) md += " " + std::to_string(static_cast<long long>(e)) + " |";
-  md += "\n|---|" + std::string(ba.edges.size() * 4, '-') + "\n";
+  md += "\n|---|";
+  for (size_t i = 0; i < ba.edges.size(); ++i) md += "---|";
+  md += "\n";
   for (const auto& [name, c] : total.per_class) md += HistRow(name, c.box_area_px2);
   md +=
       "\n## Per scene\n\n| visit | frames | projected | with labels | background candidates | "
