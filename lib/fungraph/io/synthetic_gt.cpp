@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fungraph/core/error.h"
+#include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
 
 namespace fungraph::io {
@@ -15,28 +16,12 @@ namespace {
 constexpr const char* kFormat = "fungraph-synthetic-gt";
 constexpr int kVersion = 1;
 
-const char* SkyName(SkyDirection s) {
-  switch (s) {
-    case SkyDirection::kUp:
-      return "Up";
-    case SkyDirection::kDown:
-      return "Down";
-    case SkyDirection::kLeft:
-      return "Left";
-    case SkyDirection::kRight:
-      return "Right";
-    default:
-      return "Unknown";
-  }
-}
-
+// Strict: ground truth we wrote ourselves spells the name exactly as SkyDirectionName does.
 SkyDirection ParseSky(const std::string& s, const fs::path& file) {
-  if (s == "Up") return SkyDirection::kUp;
-  if (s == "Down") return SkyDirection::kDown;
-  if (s == "Left") return SkyDirection::kLeft;
-  if (s == "Right") return SkyDirection::kRight;
-  if (s == "Unknown") return SkyDirection::kUnknown;
-  ThrowBadInput(file, "unknown sky_direction", s, "expected Up, Down, Left, Right or Unknown");
+  const SkyDirection d = ParseSkyDirection(s);
+  if (SkyDirectionName(d) != s)
+    ThrowBadInput(file, "unknown sky_direction", s, "expected Up, Down, Left, Right or Unknown");
+  return d;
 }
 
 json IsometryToJson(const Eigen::Isometry3d& t) {
@@ -91,7 +76,7 @@ void WriteSyntheticGroundTruth(const fs::path& visit_dir, const SyntheticGroundT
   json videos = json::array();
   for (const auto& v : gt.videos)
     videos.push_back({{"video_id", v.video_id},
-                      {"sky_direction", SkyName(v.sky_direction)},
+                      {"sky_direction", SkyDirectionName(v.sky_direction)},
                       {"hires_frames", v.hires_frames},
                       {"lowres_frames", v.lowres_frames}});
   const json j = {
