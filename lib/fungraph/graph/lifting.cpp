@@ -41,27 +41,50 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
     result.outcome = depth_m.empty() ? LiftOutcome::kNoValidDepth : LiftOutcome::kEmptyMask;
     return result;
   }
-  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  const bool is_object = detection.kind == DetectionKind::kObject;
+  const int stride = is_object ? options.object_pixel_stride : options.element_pixel_stride;
   const cv::Rect box_rect(c0, r0, c1 - c0, r1 - r0);
   cv::Mat source_mask = detection.mask;
   if (source_mask.empty() && segmenter && options.segment_without_mask)
     source_mask = segmenter(detection, depth_m, w, h);
-  if (source_mask.empty()) {
-    mask(box_rect).setTo(255);
-  } else if (source_mask.rows == h && source_mask.cols == w && source_mask.type() == CV_8UC1) {
-    source_mask(box_rect).copyTo(mask(box_rect));
-  } else {
+  if (!source_mask.empty() &&
+      (source_mask.rows != h || source_mask.cols != w || source_mask.type() != CV_8UC1)) {
     result.outcome = LiftOutcome::kEmptyMask;  // a mask of another size cannot be placed
     return result;
   }
-  if (cv::countNonZero(mask(box_rect)) == 0) {
+  if (!source_mask.empty() && cv::countNonZero(source_mask(box_rect)) == 0) {
     result.outcome = LiftOutcome::kEmptyMask;
     return result;
   }
-  // Depth may come at another resolution: bring the mask to it and scale the camera.
-  PinholeIntrinsics depth_intrinsics = intrinsics;
-  if (depth_m.cols != w || depth_m.rows != h) {
+  Points points;
+  if (depth_m.cols == w && depth_m.rows == h) {
+    // Work on the box only (a hires frame has 2.8 M pixels and ~30 detections). The region
+    // starts on the stride grid so the sampled pixels are those of a full-frame pass.
+    const int rc0 = c0 - c0 % stride, rr0 = r0 - r0 % stride;
+    const cv::Rect region(rc0, rr0, c1 - rc0, r1 - rr0);
+    const cv::Rect box_in_region(c0 - rc0, r0 - rr0, c1 - c0, r1 - r0);
+    cv::Mat mask(region.size(), CV_8UC1, cv::Scalar(0));
+    if (source_mask.empty())
+      mask(box_in_region).setTo(255);
+    else
+      source_mask(box_rect).copyTo(mask(box_in_region));
+    const cv::Mat depth_region = depth_m(region);
+    mask.setTo(0, depth_region > options.max_depth_m);
+    PinholeIntrinsics region_intrinsics = intrinsics;
+    region_intrinsics.width = region.width;
+    region_intrinsics.height = region.height;
+    region_intrinsics.cx -= rc0;
+    region_intrinsics.cy -= rr0;
+    points = DepthToWorldPoints(depth_region, region_intrinsics, world_from_cam, mask, stride);
+  } else {
+    // Depth at another resolution: bring the full-frame mask to it and scale the camera.
+    cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+    if (source_mask.empty())
+      mask(box_rect).setTo(255);
+    else
+      source_mask(box_rect).copyTo(mask(box_rect));
     cv::resize(mask, mask, depth_m.size(), 0, 0, cv::INTER_NEAREST);
+    PinholeIntrinsics depth_intrinsics = intrinsics;
     depth_intrinsics.width = depth_m.cols;
     depth_intrinsics.height = depth_m.rows;
     const double sx = static_cast<double>(depth_m.cols) / w,
@@ -70,13 +93,10 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
     depth_intrinsics.cx = (intrinsics.cx + 0.5) * sx - 0.5;
     depth_intrinsics.fy *= sy;
     depth_intrinsics.cy = (intrinsics.cy + 0.5) * sy - 0.5;
+    // Too-far readings are masked out here; DepthToWorldPoints skips non-finite and <= 0 depth.
+    mask.setTo(0, depth_m > options.max_depth_m);
+    points = DepthToWorldPoints(depth_m, depth_intrinsics, world_from_cam, mask, stride);
   }
-  // Too-far readings are masked out here; DepthToWorldPoints skips non-finite and <= 0 depth.
-  cv::Mat far = depth_m > options.max_depth_m;
-  mask.setTo(0, far);
-  const bool is_object = detection.kind == DetectionKind::kObject;
-  const int stride = is_object ? options.object_pixel_stride : options.element_pixel_stride;
-  Points points = DepthToWorldPoints(depth_m, depth_intrinsics, world_from_cam, mask, stride);
   if (points.empty()) {
     result.outcome = LiftOutcome::kNoValidDepth;
     return result;

@@ -73,14 +73,19 @@ bool PointGrid::HasNeighbor(const Eigen::Vector3d& p, double radius_m) const {
   return found;
 }
 
-void PointGrid::Neighbors(const Eigen::Vector3d& p, double radius_m,
-                          std::vector<uint32_t>& out) const {
+void PointGrid::NeighborsUnordered(const Eigen::Vector3d& p, double radius_m,
+                                   std::vector<uint32_t>& out) const {
   out.clear();
   const double r2 = radius_m * radius_m;
   ForEachNear(p, [&](uint32_t i) {
     if (((*points_)[i] - p).squaredNorm() <= r2) out.push_back(i);
     return true;
   });
+}
+
+void PointGrid::Neighbors(const Eigen::Vector3d& p, double radius_m,
+                          std::vector<uint32_t>& out) const {
+  NeighborsUnordered(p, radius_m, out);
   std::sort(out.begin(), out.end());
 }
 
@@ -116,25 +121,31 @@ std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_poi
   std::vector<int> labels(points.size(), kUnvisited);
   const PointGrid grid(points, eps_m);
   std::vector<uint32_t> neighbors, queue;
+  // Claims the neighbours of a core point for `cluster`: noise becomes a border point, unvisited
+  // points are labelled when queued (so each is queued once) and expanded later. Clusters are
+  // grown one at a time, so labels do not depend on the order neighbours are visited in.
+  const auto claim = [&](int cluster) {
+    for (uint32_t k : neighbors) {
+      if (labels[k] == kNoise) labels[k] = cluster;
+      if (labels[k] != kUnvisited) continue;
+      labels[k] = cluster;
+      queue.push_back(k);
+    }
+  };
   int cluster = 0;
   for (size_t i = 0; i < points.size(); ++i) {
     if (labels[i] != kUnvisited) continue;
-    grid.Neighbors(points[i], eps_m, neighbors);
+    grid.NeighborsUnordered(points[i], eps_m, neighbors);
     if (neighbors.size() < min_points) {
       labels[i] = kNoise;
       continue;
     }
     labels[i] = cluster;
-    queue.assign(neighbors.begin(), neighbors.end());
+    queue.clear();
+    claim(cluster);
     for (size_t q = 0; q < queue.size(); ++q) {
-      const uint32_t j = queue[q];
-      if (labels[j] == kNoise) labels[j] = cluster;  // border point
-      if (labels[j] != kUnvisited) continue;
-      labels[j] = cluster;
-      grid.Neighbors(points[j], eps_m, neighbors);
-      if (neighbors.size() >= min_points)
-        for (uint32_t k : neighbors)
-          if (labels[k] == kUnvisited || labels[k] == kNoise) queue.push_back(k);
+      grid.NeighborsUnordered(points[queue[q]], eps_m, neighbors);
+      if (neighbors.size() >= min_points) claim(cluster);
     }
     ++cluster;
   }

@@ -27,6 +27,10 @@ class PointGrid {
   bool HasNeighbor(const Eigen::Vector3d& p, double radius_m) const;
   // Indices of indexed points within `radius_m` (<= cell_m) of `p`, ascending.
   void Neighbors(const Eigen::Vector3d& p, double radius_m, std::vector<uint32_t>& out) const;
+  // The same set in grid-visit order (deterministic, unsorted): for callers whose result does not
+  // depend on the order, such as DBSCAN's cluster expansion.
+  void NeighborsUnordered(const Eigen::Vector3d& p, double radius_m,
+                          std::vector<uint32_t>& out) const;
   // Number of indexed points within `radius_m`, stopping early once `stop_at` is reached.
   size_t CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at) const;
 
