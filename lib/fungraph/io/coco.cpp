@@ -5,23 +5,18 @@
 
 #include "fungraph/core/error.h"
 #include "fungraph/io/files.h"
+#include "fungraph/io/json_util.h"
 
 namespace fungraph::io {
 namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
-std::string Brief(const json& j) {
-  std::string s = j.dump();
-  return s.size() > 80 ? s.substr(0, 80) + "..." : s;
-}
+using detail::Brief;
 
 const json& Need(const json& obj, const char* key, const std::string& source,
                  const std::string& where) {
-  if (!obj.is_object()) ThrowBadInput(source, where + " is not a JSON object", Brief(obj));
-  const auto it = obj.find(key);
-  if (it == obj.end()) ThrowBadInput(source, where + " has no \"" + key + "\"", Brief(obj));
-  return *it;
+  return detail::RequireField(obj, key, source, where);
 }
 
 int64_t IntField(const json& obj, const char* key, const std::string& source,
