@@ -8,3 +8,6 @@ fungraph_module(detect DEPS fungraph::dataset opencv_dnn)
 fungraph_module(graph DEPS fungraph::detect PRIVATE_DEPS Open3D::Open3D)
 fungraph_module(query DEPS fungraph::graph)
 fungraph_module(eval DEPS fungraph::query PRIVATE_DEPS Open3D::Open3D)
+# The renderer's per-pixel loops only vectorise when sqrt need not set errno and FP ops may be
+# evaluated unconditionally; neither flag changes any result (no fast-math reassociation).
+target_compile_options(fungraph_synth PRIVATE -fno-math-errno -fno-trapping-math)

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "fungraph/synth/shading.h"
 
@@ -19,9 +18,10 @@ struct ScreenVertex {
   float x, y, w;  // pixel coordinates and 1 / z
 };
 
-// Fills one screen-space triangle into the z-buffer (span per row).
+// Fills one screen-space triangle into the depth buffer (span per row). The buffer holds 1/z,
+// which is affine in screen space, so the depth test needs no division per pixel.
 void FillTriangle(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c,
-                  int32_t tri_id, int width, int height, float* zbuf, int32_t* ids) {
+                  int32_t tri_id, int width, int height, float* inv_depth, int32_t* ids) {
   // Edge functions E_i(x, y) = A x + B y + C, oriented so the interior is >= 0.
   const float area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
   if (std::abs(area) < 1e-12f) return;
@@ -59,14 +59,13 @@ void FillTriangle(const ScreenVertex& a, const ScreenVertex& b, const ScreenVert
     const int x0 = std::max(0, static_cast<int>(std::ceil(xl - 1e-4)));
     const int x1 = std::min(width - 1, static_cast<int>(std::floor(xr + 1e-4)));
     if (x0 > x1) continue;
-    float* zrow = zbuf + static_cast<size_t>(y) * width;
+    float* wrow = inv_depth + static_cast<size_t>(y) * width;
     int32_t* idrow = ids + static_cast<size_t>(y) * width;
     double w = wa * x0 + wb * y + wc;
     for (int x = x0; x <= x1; ++x, w += wa) {
-      if (w <= 0) continue;
-      const float z = static_cast<float>(1.0 / w);
-      if (z < zrow[x]) {
-        zrow[x] = z;
+      const float wf = static_cast<float>(w);
+      if (wf > wrow[x]) {  // closer; the buffer starts at 0, so w <= 0 never wins
+        wrow[x] = wf;
         idrow[x] = tri_id;
       }
     }
@@ -78,6 +77,144 @@ uint32_t PixelHash(uint64_t seed, uint32_t idx) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return static_cast<uint32_t>(z ^ (z >> 31));
+}
+
+// What the shader needs of one frame and one row.
+struct ShadeFrame {
+  const RenderScene* scene;
+  const RenderRequest* request;
+  Eigen::Vector3f cam_pos;  // room frame
+  Eigen::Vector3f step;     // ray direction change per pixel in x, room frame
+  int width;
+  float half_w, inv_diag2;
+};
+struct ShadeRow {
+  int y;
+  const int32_t* tri;
+  const float* z;
+  uint8_t* bgr;
+  Eigen::Vector3f origin;  // ray direction (z = 1) at x = 0, room frame
+  float dy2;               // squared distance to the image centre row
+};
+
+// Per-pixel values of one run, one array per quantity so each loop below is a plain float
+// loop the compiler vectorises (the per-pixel struct-of-Eigen version was 2x slower).
+struct ShadeScratch {
+  std::vector<float> px, py, pz, factor, light, specular, noise;
+  explicit ShadeScratch(int width)
+      : px(width),
+        py(width),
+        pz(width),
+        factor(width),
+        light(width),
+        specular(width),
+        noise(width) {}
+};
+
+template <class Factor>
+void FillFactor(const ShadeScratch& s, int n, float* out, Factor factor) {
+  for (int i = 0; i < n; ++i) out[i] = factor(s.px[i], s.py[i], s.pz[i]);
+}
+
+// Shades pixels [x0, x1) of one row, all on one triangle: pattern brightness x albedo, lit by
+// Lambert + distance falloff from the ceiling light and an ambient term, a Blinn-Phong
+// highlight on metal and glass, lens vignetting and sensor noise.
+void ShadeRun(const ShadeFrame& f, const ShadeRow& row, int x0, int x1, ShadeScratch& s) {
+  const int32_t tri = row.tri[x0];
+  const RenderScene& scene = *f.scene;
+  const Material& m = scene.materials[scene.material_idx[tri]];
+  const int n_px = x1 - x0;
+  const float* z = row.z + x0;
+  float *px = s.px.data(), *py = s.py.data(), *pz = s.pz.data();
+  const float cx = f.cam_pos.x(), cy = f.cam_pos.y(), cz = f.cam_pos.z();
+  for (int i = 0; i < n_px; ++i) {
+    const float xf = static_cast<float>(x0 + i);
+    px[i] = cx + z[i] * (row.origin.x() + xf * f.step.x());
+    py[i] = cy + z[i] * (row.origin.y() + xf * f.step.y());
+    pz[i] = cz + z[i] * (row.origin.z() + xf * f.step.z());
+  }
+  // A plane's points are all on one side of it as seen from the camera: flip the normal once.
+  Eigen::Vector3f n = scene.normals[tri];
+  if (n.dot(f.cam_pos - Eigen::Vector3f(px[0], py[0], pz[0])) < 0) n = -n;
+
+  float* k = s.factor.data();
+  const float sc = m.pattern_scale_m;
+  switch (m.pattern) {
+    case Pattern::kPlain:
+      std::fill(k, k + n_px, 1.0f);
+      break;
+    case Pattern::kWood: {
+      const bool vertical = WoodIsVertical(n);
+      FillFactor(s, n_px, k,
+                 [&](float x, float y, float zz) { return WoodFactor(x, y, zz, sc, vertical); });
+      break;
+    }
+    case Pattern::kTiles: {
+      const bool on_floor = TilesOnFloor(n);
+      FillFactor(s, n_px, k,
+                 [&](float x, float y, float zz) { return TilesFactor(x, y, zz, sc, on_floor); });
+      break;
+    }
+    case Pattern::kPlaster:
+      FillFactor(s, n_px, k,
+                 [&](float x, float y, float zz) { return PlasterFactor(x, y, zz, sc); });
+      break;
+    case Pattern::kMetal:
+      FillFactor(s, n_px, k, [&](float x, float y, float zz) { return MetalFactor(x, y, zz, sc); });
+      break;
+    case Pattern::kGlass:
+      FillFactor(s, n_px, k, [](float, float, float zz) { return GlassFactor(zz); });
+      break;
+    case Pattern::kFabric:
+      FillFactor(s, n_px, k,
+                 [&](float x, float y, float zz) { return FabricFactor(x, y, zz, sc); });
+      break;
+  }
+
+  const float lx = scene.light_room.x(), ly = scene.light_room.y(), lz = scene.light_room.z();
+  const float nx = n.x(), ny = n.y(), nz = n.z();
+  float* light = s.light.data();
+  for (int i = 0; i < n_px; ++i) {
+    const float tx = lx - px[i], ty = ly - py[i], tz = lz - pz[i];
+    const float dist2 = std::max(0.05f, tx * tx + ty * ty + tz * tz);
+    const float lambert = std::max(0.0f, (nx * tx + ny * ty + nz * tz) / std::sqrt(dist2));
+    const float dx = static_cast<float>(x0 + i) - f.half_w;
+    light[i] = (0.38f + 0.85f * lambert * std::min(1.0f, 2.5f / dist2)) *
+               (1.0f - 0.22f * (dx * dx + row.dy2) * f.inv_diag2);  // lens vignetting
+  }
+  float* specular = s.specular.data();
+  const bool shiny = m.pattern == Pattern::kMetal || m.pattern == Pattern::kGlass;
+  if (shiny) {
+    for (int i = 0; i < n_px; ++i) {
+      const float tx = lx - px[i], ty = ly - py[i], tz = lz - pz[i];
+      const float vx = cx - px[i], vy = cy - py[i], vz = cz - pz[i];
+      const float il = 1.0f / std::sqrt(tx * tx + ty * ty + tz * tz);
+      const float iv = 1.0f / std::sqrt(vx * vx + vy * vy + vz * vz);
+      const float hx = tx * il + vx * iv, hy = ty * il + vy * iv, hz = tz * il + vz * iv;
+      const float c =
+          std::max(0.0f, (nx * hx + ny * hy + nz * hz) / std::sqrt(hx * hx + hy * hy + hz * hz));
+      const float c2 = c * c, c4 = c2 * c2, c8 = c4 * c4, c16 = c8 * c8, c32 = c16 * c16;
+      specular[i] = 0.6f * c8 * c32;  // c^40
+    }
+  }
+  const float noise_scale = f.request->sensor_noise / 147.0f;
+  const uint32_t pixel0 = static_cast<uint32_t>(static_cast<size_t>(row.y) * f.width + x0);
+  const float albedo[3] = {m.albedo_rgb[2], m.albedo_rgb[1], m.albedo_rgb[0]};  // BGR
+  float* noise = s.noise.data();
+  for (int i = 0; i < n_px; ++i) {
+    const uint32_t h = PixelHash(f.request->noise_seed, pixel0 + static_cast<uint32_t>(i));
+    noise[i] = noise_scale * static_cast<float>(static_cast<int>(h & 0xff) +
+                                                static_cast<int>((h >> 8) & 0xff) - 255);
+  }
+  if (!shiny) std::fill(specular, specular + n_px, 0.0f);
+  uint8_t* out = row.bgr + 3 * x0;
+  for (int i = 0; i < n_px; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const float value =
+          255.0f * (std::min(1.0f, albedo[c] * k[i]) * light[i] + specular[i]) + noise[i];
+      out[3 * i + c] = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
+    }
+  }
 }
 
 }  // namespace
@@ -111,7 +248,7 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
                  RenderBuffers& buf, RenderOutput& out) {
   const int W = k.width, H = k.height;
   const size_t n_px = static_cast<size_t>(W) * H;
-  buf.z_buffer.assign(n_px, std::numeric_limits<float>::infinity());
+  buf.inv_depth.assign(n_px, 0.0f);
   buf.triangle_ids.assign(n_px, -1);
   const Eigen::Matrix3f R = cam_from_room.linear().cast<float>();
   const Eigen::Vector3f t = cam_from_room.translation().cast<float>();
@@ -136,7 +273,7 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
           (a.x > W - 0.5f && b.x > W - 0.5f && c.x > W - 0.5f) ||
           (a.y > H - 0.5f && b.y > H - 0.5f && c.y > H - 0.5f))
         continue;
-      FillTriangle(a, b, c, static_cast<int32_t>(ti), W, H, buf.z_buffer.data(),
+      FillTriangle(a, b, c, static_cast<int32_t>(ti), W, H, buf.inv_depth.data(),
                    buf.triangle_ids.data());
       continue;
     }
@@ -155,7 +292,7 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
     }
     for (int i = 1; i + 1 < n; ++i)
       FillTriangle(project(poly[0]), project(poly[i]), project(poly[i + 1]),
-                   static_cast<int32_t>(ti), W, H, buf.z_buffer.data(), buf.triangle_ids.data());
+                   static_cast<int32_t>(ti), W, H, buf.inv_depth.data(), buf.triangle_ids.data());
   }
 
   out.depth_m.create(H, W, CV_32FC1);
@@ -163,61 +300,47 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
   if (request.color) out.bgr.create(H, W, CV_8UC3);
   const Eigen::Isometry3f room_from_cam = cam_from_room.inverse().cast<float>();
   const Eigen::Matrix3f Rrc = room_from_cam.linear();
-  const Eigen::Vector3f cam_pos = room_from_cam.translation();
   const float inv_fx = 1.0f / fx, inv_fy = 1.0f / fy;
-  const float inv_diag2 = 4.0f / (static_cast<float>(W) * W + static_cast<float>(H) * H);
-  // Ray direction in the room frame, per pixel: row_origin + x * step (no matrix per pixel).
-  const Eigen::Vector3f step = Rrc.col(0) * inv_fx;
+  ShadeFrame shade;
+  shade.scene = &scene;
+  shade.request = &request;
+  shade.cam_pos = room_from_cam.translation();
+  shade.step = Rrc.col(0) * inv_fx;
+  shade.width = W;
+  shade.half_w = 0.5f * W;
+  shade.inv_diag2 = 4.0f / (static_cast<float>(W) * W + static_cast<float>(H) * H);
   // Shading is per pixel and independent: split rows across threads (nested inside the frame
   // loop, TBB balances both levels; results do not depend on the split).
   tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& rows) {
+    ShadeScratch scratch(request.color ? W : 0);
     for (int y = rows.begin(); y < rows.end(); ++y) {
+      const size_t row_start = static_cast<size_t>(y) * W;
+      const int32_t* tri_row = buf.triangle_ids.data() + row_start;
+      const float* w_row = buf.inv_depth.data() + row_start;
       float* drow = out.depth_m.ptr<float>(y);
-      uint16_t* irow = request.instance ? out.instance.ptr<uint16_t>(y) : nullptr;
-      uint8_t* crow = request.color ? out.bgr.ptr<uint8_t>(y) : nullptr;
-      const Eigen::Vector3f row_origin =
-          Rrc * Eigen::Vector3f(-cx * inv_fx, (y - cy) * inv_fy, 1.0f);
-      const float dy2 = (y - 0.5f * H) * (y - 0.5f * H);
-      for (int x = 0; x < W; ++x) {
-        const size_t i = static_cast<size_t>(y) * W + x;
-        const int32_t tri = buf.triangle_ids[i];
-        if (tri < 0) {
-          drow[x] = 0;
-          if (irow) irow[x] = 0;
-          if (crow) crow[3 * x] = crow[3 * x + 1] = crow[3 * x + 2] = 0;
-          continue;
-        }
-        const float z = buf.z_buffer[i];
-        drow[x] = z;
-        if (irow) irow[x] = scene.instance_id[tri];
-        if (!crow) continue;
-        const Eigen::Vector3f p_room = cam_pos + z * (row_origin + static_cast<float>(x) * step);
-        Eigen::Vector3f n = scene.normals[tri];
-        const Eigen::Vector3f to_cam = cam_pos - p_room;
-        if (n.dot(to_cam) < 0) n = -n;
-        const Material& m = scene.materials[scene.material_idx[tri]];
-        const Eigen::Vector3f albedo = SurfaceAlbedo(m, p_room, n);
-        const Eigen::Vector3f to_light = scene.light_room - p_room;
-        const float dist2 = std::max(0.05f, to_light.squaredNorm());
-        const float lambert = std::max(0.0f, n.dot(to_light) / std::sqrt(dist2));
-        float light = 0.38f + 0.85f * lambert * std::min(1.0f, 2.5f / dist2);
-        float specular = 0;
-        if (m.pattern == Pattern::kMetal || m.pattern == Pattern::kGlass) {
-          const Eigen::Vector3f h = (to_light.normalized() + to_cam.normalized()).normalized();
-          float c = std::max(0.0f, n.dot(h));  // c^40 by squaring: c^8 * c^32
-          const float c2 = c * c, c4 = c2 * c2, c8 = c4 * c4, c16 = c8 * c8, c32 = c16 * c16;
-          c = c8 * c32;
-          specular = 0.6f * c;
-        }
-        const float r2 = ((x - 0.5f * W) * (x - 0.5f * W) + dy2) * inv_diag2;
-        light *= 1.0f - 0.22f * r2;  // lens vignetting
-        const uint32_t h = PixelHash(request.noise_seed, static_cast<uint32_t>(i));
-        const float noise =
-            request.sensor_noise * ((h & 0xff) + ((h >> 8) & 0xff) - 255.0f) / 147.0f;
-        for (int c = 0; c < 3; ++c) {
-          const float value = 255.0f * (albedo[2 - c] * light + specular) + noise;
-          crow[3 * x + c] = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
-        }
+      for (int x = 0; x < W; ++x) drow[x] = tri_row[x] < 0 ? 0.0f : 1.0f / w_row[x];
+      if (request.instance) {
+        uint16_t* irow = out.instance.ptr<uint16_t>(y);
+        for (int x = 0; x < W; ++x) irow[x] = tri_row[x] < 0 ? 0 : scene.instance_id[tri_row[x]];
+      }
+      if (!request.color) continue;
+      ShadeRow row;
+      row.y = y;
+      row.tri = tri_row;
+      row.z = drow;
+      row.bgr = out.bgr.ptr<uint8_t>(y);
+      row.origin = Rrc * Eigen::Vector3f(-cx * inv_fx, (y - cy) * inv_fy, 1.0f);
+      row.dy2 = (y - 0.5f * H) * (y - 0.5f * H);
+      // Pixels of one triangle come in runs: the material, the pattern and the normal's side
+      // are decided once per run.
+      for (int x = 0; x < W;) {
+        int end = x + 1;
+        while (end < W && tri_row[end] == tri_row[x]) ++end;
+        if (tri_row[x] < 0)
+          std::fill(row.bgr + 3 * x, row.bgr + 3 * end, uint8_t{0});
+        else
+          ShadeRun(shade, row, x, end, scratch);
+        x = end;
       }
     }
   });

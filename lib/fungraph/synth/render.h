@@ -42,7 +42,7 @@ struct RenderRequest {
 
 // Reusable per-thread buffers, so rendering many frames does not reallocate.
 struct RenderBuffers {
-  std::vector<float> z_buffer;
+  std::vector<float> inv_depth;  // 1 / z per pixel, 0 = nothing hit
   std::vector<int32_t> triangle_ids;
   std::vector<Eigen::Vector3f> cam_vertices;
 };
