@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "fungraph/detect/file_source.h"
 #include "fungraph/detect/oracle.h"
 #include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/io/synthetic_gt.h"
 #include "fungraph/synth/generate.h"
 #include "support/test_support.h"
 
@@ -94,6 +96,50 @@ TEST_F(SyntheticOracle, DetectsObjectsAndElementsWithValidMasks) {
               frames_->size(), objects, elements);
   EXPECT_GT(objects, 0u);
   EXPECT_GT(elements, 0u);
+}
+
+TEST_F(SyntheticOracle, ObjectMasksIncludeTheirElements) {
+  // A detector's mask of a cabinet covers its knobs: the oracle's object ground truth holds the
+  // object's own vertices and its elements' (parts stick out of the bare body).
+  const OracleGroundTruth gt = LoadOracleGroundTruth(*visit_, *video_);
+  size_t objects_with_parts = 0;
+  for (const auto& obj : gt.scan_objects) {
+    if (obj.part_instance_ids.empty()) continue;
+    ++objects_with_parts;
+    EXPECT_TRUE(std::is_sorted(obj.scan_indices.begin(), obj.scan_indices.end()));
+    for (uint16_t part : obj.part_instance_ids) {
+      const auto it =
+          std::find(gt.element_instance_ids.begin(), gt.element_instance_ids.end(), part);
+      ASSERT_NE(it, gt.element_instance_ids.end());
+      for (uint32_t v : gt.annotations.annotations[it - gt.element_instance_ids.begin()].indices)
+        EXPECT_TRUE(std::binary_search(obj.scan_indices.begin(), obj.scan_indices.end(), v));
+    }
+  }
+  EXPECT_GT(objects_with_parts, 0u);
+  // In the frames, an element's mask pixels lie inside the mask of the object it belongs to.
+  const auto oracle = Oracle();
+  size_t checked = 0;
+  for (size_t i = 0; i < frames_->size(); ++i) {
+    const cv::Mat ids =
+        ReadInstanceImage(io::SyntheticInstancePath(*visit_, *video_, (*frames_)[i].info.frame_id));
+    if (ids.empty()) continue;
+    const auto truth = GroundTruthInFrame(gt, (*frames_)[i].info, (*frames_)[i].depth_m, ids,
+                                          dataset::ProjectionOptions{}, OracleOptions{});
+    for (const auto& obj : gt.scan_objects)
+      for (uint16_t part : obj.part_instance_ids) {
+        const cv::Mat part_px = ids == part;
+        if (cv::countNonZero(part_px) == 0) continue;
+        for (const auto& t : truth) {
+          if (t.kind != DetectionKind::kObject || t.label != obj.label) continue;
+          cv::Mat outside;
+          cv::bitwise_and(part_px, ~t.mask, outside);
+          if (cv::countNonZero(t.mask & (ids == obj.instance_id)) == 0) continue;  // another one
+          EXPECT_EQ(cv::countNonZero(outside), 0) << obj.label << " frame " << i;
+          ++checked;
+        }
+      }
+  }
+  EXPECT_GT(checked, 0u);
 }
 
 TEST_F(SyntheticOracle, NoisyOutputIsIdenticalWithOneOrManyThreads) {

@@ -182,6 +182,14 @@ std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
         continue;
       GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
       g.mask = InstanceMask(instance_ids, obj.instance_id);
+      for (uint16_t part : obj.part_instance_ids) {
+        const cv::Mat part_mask = InstanceMask(instance_ids, part);
+        if (part_mask.empty()) continue;
+        if (g.mask.empty())
+          g.mask = part_mask;
+        else
+          g.mask |= part_mask;
+      }
       if (g.mask.empty())
         g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
       else

@@ -7,8 +7,9 @@
 //   elements - the scene's functional-element annotations (laser-scan vertex indices) projected
 //              into the frame exactly as fungraph-dataset does (dataset::ProjectAnnotations with
 //              the "projection" thresholds: depth agreement, box area, visible fraction);
-//   objects  - synthetic scenes: the objects' scan indices projected the same way (with the
-//              object thresholds below, since large objects are rarely seen whole); real scenes:
+//   objects  - synthetic scenes: the objects' scan indices, with those of their elements (parts
+//              belong to the object's box and mask), projected the same way (with the object
+//              thresholds below, since large objects are rarely seen whole); real scenes:
 //              the video's 3dod boxes (8 projected corners give the box, depth pixels that
 //              back-project inside the 3D box give the mask).
 //   masks    - the synthetic instance-id image when the scene has one (exact), else the visible
@@ -45,9 +46,12 @@ struct OracleOptions {
   bool elements = true;  // emit element detections
   bool masks = true;     // false: box-only detections (the builder then segments from depth)
   int feature_dim = 64;  // 0: no features (semantic similarity falls back to labels)
-  double object_min_visible_fraction = 0.2;  // objects' visible fraction threshold
-  double object_min_mask_px = 800;           // objects need this many mask pixels
-  double point_spacing_m = 0.005;  // scan point spacing (SceneFun3D: 5 mm); see DensifiedMask
+  // Objects: share of their scan vertices visible. The scan samples every face, also those against
+  // walls and neighbours no camera sees, so a built-in oven or drawer unit never shows much more
+  // than its front (about 20 %); 0.05 detects them whenever their front is in view.
+  double object_min_visible_fraction = 0.05;
+  double object_min_mask_px = 800;  // objects need this many mask pixels
+  double point_spacing_m = 0.005;   // scan point spacing (SceneFun3D: 5 mm); see DensifiedMask
   // Noise model.
   double miss_rate = 0;
   double label_confusion = 0;
@@ -78,8 +82,11 @@ struct OracleGroundTruth {
   SceneAnnotations annotations;  // elements
   struct ScanObject {
     std::string label;
+    // The object's vertices and those of its functional elements: a detector's box and mask of
+    // a sink include its tap, a fridge's its handles (parts stick out of the bare body).
     std::vector<uint32_t> scan_indices;
-    uint16_t instance_id = 0;  // in the synthetic instance images (0: none)
+    uint16_t instance_id = 0;                 // in the synthetic instance images (0: none)
+    std::vector<uint16_t> part_instance_ids;  // its elements' instance ids
   };
   std::vector<ScanObject> scan_objects;  // synthetic ground truth
   std::vector<ObjectBox> box_objects;    // 3dod boxes (real scenes), laser frame

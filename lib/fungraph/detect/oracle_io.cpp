@@ -1,5 +1,6 @@
 // File side of the oracle: reads the ground truth once (kept apart from the algorithms in
 // oracle.cpp).
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -50,13 +51,26 @@ OracleGroundTruth LoadOracleGroundTruth(const fs::path& visit_dir, const std::st
               "the scan has " + std::to_string(gt.scan_points_world.size()) + " vertices");
       gt.scan_objects.push_back({o.label, o.scan_indices, static_cast<uint16_t>(1 + i)});
     }
-    std::map<std::string, size_t> annotation_idx;
+    std::map<std::string, size_t> annotation_idx, object_idx;
     for (size_t i = 0; i < gt.annotations.annotations.size(); ++i)
       annotation_idx[gt.annotations.annotations[i].annot_id] = i;
+    for (size_t i = 0; i < sgt.objects.size(); ++i) object_idx[sgt.objects[i].object_id] = i;
     for (size_t e = 0; e < sgt.elements.size(); ++e) {
       const auto it = annotation_idx.find(sgt.elements[e].annot_id);
-      if (it != annotation_idx.end())
-        gt.element_instance_ids[it->second] = static_cast<uint16_t>(1 + sgt.objects.size() + e);
+      if (it == annotation_idx.end()) continue;
+      const auto element_instance = static_cast<uint16_t>(1 + sgt.objects.size() + e);
+      gt.element_instance_ids[it->second] = element_instance;
+      const auto parent = object_idx.find(sgt.elements[e].parent_object_id);
+      if (parent == object_idx.end()) continue;
+      auto& obj = gt.scan_objects[parent->second];
+      const auto& part = gt.annotations.annotations[it->second].indices;
+      obj.scan_indices.insert(obj.scan_indices.end(), part.begin(), part.end());
+      obj.part_instance_ids.push_back(element_instance);
+    }
+    for (auto& obj : gt.scan_objects) {  // a vertex may be both (shared annotations)
+      std::sort(obj.scan_indices.begin(), obj.scan_indices.end());
+      obj.scan_indices.erase(std::unique(obj.scan_indices.begin(), obj.scan_indices.end()),
+                             obj.scan_indices.end());
     }
     const fs::path instances_dir = visit_dir / "synthetic_gt" / video_id / "instances";
     std::error_code ec;
