@@ -6,6 +6,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -165,6 +166,35 @@ TEST(Builder, BatchMergeFusesNodesThatGrewTogether) {
   EXPECT_GE(b.counts().batch_object_merges, 1u);
 }
 
+TEST(Builder, BatchMergeJoinsOneElementSplitOverTwoParents) {
+  // One knob associated with the cabinet in three frames and with the wall in one (overlapping
+  // boxes): two element nodes under different parents, fused by the batch merge under the parent
+  // most detections chose.
+  BuilderOptions o = LooseOptions();
+  o.node_filter.min_detections = 1;
+  SceneGraphBuilder b(o);
+  for (int f = 0; f < 4; ++f) {
+    FrameSegments frame;
+    frame.segments.push_back(Seg(DetectionKind::kObject, "wall", Patch(V(0, 0, 0.3), 2.0, 0.05)));
+    frame.segments.push_back(Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    frame.segments.push_back(Seg(DetectionKind::kElement, "pinch_pull",
+                                 Patch(V(0.3, 0.3, 0.01), 0.05, 0.005), f == 0 ? 0 : 1));
+    b.AddFrame(frame);
+  }
+  EXPECT_EQ(b.counts().element_new, 2u);
+  const SceneGraph g = b.Finish("s");
+  std::vector<const GraphNode*> knobs;
+  std::string cabinet_id;
+  for (const auto& n : g.nodes()) {
+    if (n.kind == NodeKind::kElement) knobs.push_back(&n);
+    if (n.label == "cabinet") cabinet_id = n.id;
+  }
+  ASSERT_EQ(knobs.size(), 1u);
+  EXPECT_EQ(knobs[0]->parent_id, cabinet_id);
+  EXPECT_EQ(knobs[0]->num_detections, 4);
+  EXPECT_TRUE(CheckHierarchy(g).empty());
+}
+
 TEST(Builder, ProcessFrameRejectsDetectionsOfAnotherFrame) {
   Frame frame;
   frame.info.frame_id = "1.000";
@@ -316,6 +346,11 @@ ElementScores ScoreElements(const SceneGraph& g, const fs::path& visit) {
   for (const auto& e : gt.elements) {
     if (e.parent_object_id.empty() || !object_node.count(e.parent_object_id) ||
         !matched_node_of_gt.count(e.annot_id))
+      continue;
+    // Walls (wall_<n>) are exempt: theta_rarea drops a wall's box in the frames that show its
+    // switch or socket (it covers > 70 % of the image), so those stay orphans, as in the paper.
+    const std::string& parent = e.parent_object_id;
+    if (parent.rfind("wall_", 0) == 0 && std::isdigit(static_cast<unsigned char>(parent[5])))
       continue;
     ++s.parent_checks;
     if (g.get(matched_node_of_gt[e.annot_id]).parent_id != object_node[e.parent_object_id])

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "fungraph/graph/association.h"
 #include "fungraph/graph/detection_filter.h"
 #include "fungraph/graph/lifting.h"
 #include "fungraph/graph/merge.h"
@@ -61,6 +62,36 @@ TEST(Association, ElementGoesToTheSmallestObjectContainingItFully) {
   EXPECT_EQ(AssociateElements(d, o), (std::vector<int>{-1, -1, 1, 0, -1}));
   o.min_fraction_inside = 0.5;  // now half inside is enough
   EXPECT_EQ(AssociateElements(d, o)[4], 0);
+}
+
+TEST(Association, CandidatesBestFirstAndTheTouchingOneWins) {
+  AssociationOptions o;
+  const std::vector<Detection> d = {
+      Det(DetectionKind::kObject, "kitchen unit", 0.9, {0, 0, 100, 100}),
+      Det(DetectionKind::kObject, "oven", 0.9, {10, 10, 50, 50}),
+      Det(DetectionKind::kObject, "stove", 0.9, {10, 0, 60, 40}),
+      Det(DetectionKind::kElement, "rotate", 0.9, {20, 20, 30, 30}),
+  };
+  // All three hold the knob fully: smallest box first (oven 1600 < stove 2000 < unit).
+  const auto c = ElementParentCandidates(d, o);
+  EXPECT_EQ(c[3], (std::vector<int>{1, 2, 0}));
+  EXPECT_TRUE(c[0].empty());
+  // In 3D the knob sits on the stove's strip, 5 cm above the oven: the stove wins at 3 cm.
+  Points knob, oven, stove;
+  for (int i = 0; i < 10; ++i) {
+    knob.push_back(V(0.01 * i, 0.81, 0.02));
+    oven.push_back(V(0.01 * i, 0.70, 0.0));
+    stove.push_back(V(0.01 * i, 0.81, 0.0));
+  }
+  const PointGrid oven_grid(oven, 0.03), stove_grid(stove, 0.03), unit_grid(oven, 0.03);
+  EXPECT_EQ(ChooseParentByContact(knob, {&oven_grid, &stove_grid, &unit_grid}, 0.03), 1);
+  // Touching nothing: no parent (the floor below a socket); contact off: the 2D order decides.
+  EXPECT_EQ(ChooseParentByContact(knob, {&oven_grid, &unit_grid}, 0.03), -1);
+  EXPECT_EQ(ChooseParentByContact(knob, {&oven_grid}, 0.03), -1);
+  EXPECT_EQ(ChooseParentByContact(knob, {&oven_grid, &stove_grid}, 0.0), 0);
+  // Equal contact: the earlier candidate.
+  EXPECT_EQ(ChooseParentByContact(knob, {&stove_grid, &stove_grid}, 0.03), 0);
+  EXPECT_EQ(ChooseParentByContact(knob, {}, 0.03), -1);
 }
 
 // A fronto-parallel plane at 2 m seen by a 100x80 camera at the world origin.

@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/core/progress.h"
 #include "fungraph/detect/similarity.h"
+#include "fungraph/graph/association.h"
 #include "fungraph/graph/merge.h"
 
 namespace fungraph::graph {
@@ -41,7 +43,8 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
   std::vector<Detection>& kept = filtered.kept;
   for (Detection& d : kept)
     if (d.kind == DetectionKind::kElement && !d.affordance) d.affordance = FindAffordance(d.label);
-  const std::vector<int> parent = AssociateElements(kept, options.association);
+  const std::vector<std::vector<int>> candidates =
+      ElementParentCandidates(kept, options.association);
   // Lift, remembering where each detection's segment landed.
   std::vector<int> segment_of(kept.size(), -1);
   for (size_t i = 0; i < kept.size(); ++i) {
@@ -54,13 +57,35 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
     segment_of[i] = static_cast<int>(out.segments.size());
     out.segments.push_back(std::move(r.segment));
   }
+  // Parent: the lifted candidate the element touches (association.h); an element none of whose
+  // candidate objects lifted becomes an orphan of this frame. Grids are built once per object.
+  const double contact_m = options.association.contact_radius_m;
+  std::vector<std::unique_ptr<PointGrid>> grids(out.segments.size());
   for (size_t i = 0; i < kept.size(); ++i) {
     if (kept[i].kind != DetectionKind::kElement || segment_of[i] < 0) continue;
-    // An element whose object did not lift becomes an orphan of this frame.
-    const int p = parent[i] >= 0 ? segment_of[static_cast<size_t>(parent[i])] : -1;
+    std::vector<int> lifted;  // segment indices of the lifted candidates, best 2D first
+    for (int o : candidates[i])
+      if (segment_of[static_cast<size_t>(o)] >= 0)
+        lifted.push_back(segment_of[static_cast<size_t>(o)]);
+    int p = lifted.empty() ? -1 : lifted.front();
+    if (!lifted.empty() && contact_m > 0) {
+      std::vector<const PointGrid*> lifted_grids;
+      for (int seg : lifted) {
+        auto& grid = grids[static_cast<size_t>(seg)];
+        if (!grid)
+          grid = std::make_unique<PointGrid>(
+              out.segments[static_cast<size_t>(seg)].contact_points_m, contact_m);
+        lifted_grids.push_back(grid.get());
+      }
+      const int pick = ChooseParentByContact(
+          out.segments[static_cast<size_t>(segment_of[i])].points_m, lifted_grids, contact_m);
+      p = pick >= 0 ? lifted[static_cast<size_t>(pick)] : -1;
+    }
     out.segments[static_cast<size_t>(segment_of[i])].parent_idx = p;
     (p >= 0 ? out.elements_associated : out.elements_orphan)++;
   }
+  grids.clear();
+  for (Segment& s : out.segments) Points().swap(s.contact_points_m);  // not needed past here
   return out;
 }
 
@@ -286,7 +311,10 @@ void SceneGraphBuilder::BatchMerge() {
       into.Touch();
     }
   }
-  // Then elements: same parent, or one side an orphan.
+  // Then elements. One physical element can end up in nodes under different parents when its
+  // frames disagreed on the parent (overlapping object boxes, an object missed in some frames);
+  // such nodes merge too, and the survivor is under the parent most of their detections chose:
+  // an element has a single parent.
   {
     const double r = options_.element_merge.overlap_radius_m;
     std::vector<int> index;
@@ -296,40 +324,27 @@ void SceneGraphBuilder::BatchMerge() {
         index.push_back(static_cast<int>(i));
         views.push_back(nodes_[i]->View(r));
       }
-    // Pairs with two different parents never merge: blank their views' points for that pair by
-    // deciding per parent group (orphans join every group).
-    std::map<int, std::vector<size_t>> by_parent;
-    for (size_t k = 0; k < index.size(); ++k)
-      by_parent[nodes_[static_cast<size_t>(index[k])]->parent].push_back(k);
-    const std::vector<size_t> orphans = by_parent.count(-1) ? by_parent[-1] : std::vector<size_t>{};
-    for (auto& [parent, members] : by_parent) {
-      std::vector<size_t> group_members = members;
-      if (parent >= 0) {
-        group_members.insert(group_members.end(), orphans.begin(), orphans.end());
-        std::sort(group_members.begin(), group_members.end());
+    for (const auto& g : DecideElementBatchMerge(views, options_.element_merge)) {
+      std::map<int, int> detections_per_parent;
+      for (int m : g) {
+        const Node& n = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
+        if (n.parent >= 0) detections_per_parent[n.parent] += n.num_detections;
       }
-      std::vector<MergeView> group_views;
-      for (size_t k : group_members) {
-        const Node& n = *nodes_[static_cast<size_t>(index[k])];
-        group_views.push_back(n.alive ? n.View(r) : MergeView{});
-      }
-      for (const auto& g : DecideElementBatchMerge(group_views, options_.element_merge)) {
-        // The survivor is the member with a parent when there is one (lowest index otherwise).
-        size_t survivor = group_members[static_cast<size_t>(g[0])];
-        for (int m : g)
-          if (nodes_[static_cast<size_t>(index[group_members[static_cast<size_t>(m)]])]->parent >=
-              0) {
-            survivor = group_members[static_cast<size_t>(m)];
-            break;
-          }
-        Node& into = *nodes_[static_cast<size_t>(index[survivor])];
-        for (int m : g) {
-          const size_t k = group_members[static_cast<size_t>(m)];
-          Node& from = *nodes_[static_cast<size_t>(index[k])];
-          if (k == survivor || !from.alive) continue;
-          MergeNodeInto(into, from);
-          ++counts_.batch_element_merges;
+      int parent = -1, best = 0;
+      for (const auto& [p, count] : detections_per_parent)
+        if (count > best) parent = p, best = count;  // ties: the older parent node
+      size_t survivor = static_cast<size_t>(g[0]);   // lowest index under that parent
+      for (int m : g)
+        if (nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])]->parent == parent) {
+          survivor = static_cast<size_t>(m);
+          break;
         }
+      Node& into = *nodes_[static_cast<size_t>(index[survivor])];
+      for (int m : g) {
+        Node& from = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
+        if (static_cast<size_t>(m) == survivor || !from.alive) continue;
+        MergeNodeInto(into, from);
+        ++counts_.batch_element_merges;
       }
     }
   }

@@ -1,5 +1,6 @@
 #include "fungraph/graph/detection_filter.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace fungraph::graph {
@@ -39,27 +40,35 @@ FilteredDetections FilterDetections(const std::vector<Detection>& detections, in
   return out;
 }
 
-std::vector<int> AssociateElements(const std::vector<Detection>& detections,
-                                   const AssociationOptions& options) {
-  std::vector<int> parent(detections.size(), -1);
+std::vector<std::vector<int>> ElementParentCandidates(const std::vector<Detection>& detections,
+                                                      const AssociationOptions& options) {
+  std::vector<std::vector<int>> candidates(detections.size());
   // A fraction computed in floating point can miss 1.0 by an ulp for a box exactly inside.
   constexpr double kSlack = 1e-9;
   for (size_t e = 0; e < detections.size(); ++e) {
     if (detections[e].kind != DetectionKind::kElement) continue;
-    double best_fraction = -1, best_area = 0;
+    std::vector<std::pair<double, int>> scored;  // (fraction, object index)
     for (size_t o = 0; o < detections.size(); ++o) {
       if (detections[o].kind != DetectionKind::kObject) continue;
       const double fraction = FractionInside(detections[e].box_px, detections[o].box_px);
       if (fraction + kSlack < options.min_fraction_inside || fraction <= 0) continue;
-      const double area = detections[o].box_px.area();
-      if (fraction > best_fraction + kSlack ||
-          (std::abs(fraction - best_fraction) <= kSlack && area < best_area)) {
-        best_fraction = fraction;
-        best_area = area;
-        parent[e] = static_cast<int>(o);
-      }
+      scored.emplace_back(fraction, static_cast<int>(o));
     }
+    std::stable_sort(scored.begin(), scored.end(), [&](const auto& a, const auto& b) {
+      if (std::abs(a.first - b.first) > kSlack) return a.first > b.first;
+      return detections[a.second].box_px.area() < detections[b.second].box_px.area();
+    });
+    for (const auto& [fraction, o] : scored) candidates[e].push_back(o);
   }
+  return candidates;
+}
+
+std::vector<int> AssociateElements(const std::vector<Detection>& detections,
+                                   const AssociationOptions& options) {
+  std::vector<int> parent(detections.size(), -1);
+  const auto candidates = ElementParentCandidates(detections, options);
+  for (size_t i = 0; i < detections.size(); ++i)
+    if (!candidates[i].empty()) parent[i] = candidates[i].front();
   return parent;
 }
 

@@ -37,5 +37,9 @@ FilteredDetections FilterDetections(const std::vector<Detection>& detections, in
 // (the most specific object: an oven inside a kitchen unit), then the lower index.
 std::vector<int> AssociateElements(const std::vector<Detection>& detections,
                                    const AssociationOptions& options);
+// All object detections whose box holds an element's box by at least min_fraction_inside, best
+// first by the rule above (empty for objects and unattached elements).
+std::vector<std::vector<int>> ElementParentCandidates(const std::vector<Detection>& detections,
+                                                      const AssociationOptions& options);
 
 }  // namespace fungraph::graph

@@ -105,6 +105,7 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
   if (is_object && options.object_voxel_m > 0)
     points = VoxelDownsample(points, options.object_voxel_m);
   const double eps = is_object ? options.object_dbscan_eps_m : options.element_dbscan_eps_m;
+  Points all_points = is_object ? points : Points{};  // Segment::contact_points_m
   points = LargestCluster(points, eps, static_cast<size_t>(options.dbscan_min_points));
   if (points.size() < static_cast<size_t>(options.min_points)) {
     result.outcome = LiftOutcome::kTooFewPoints;
@@ -118,6 +119,7 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
   s.feature = detection.feature;
   s.box_px = detection.box_px;
   s.points_m = std::move(points);
+  s.contact_points_m = std::move(all_points);
   return result;
 }
 

@@ -27,6 +27,10 @@ struct Segment {
   Box2d box_px;
   Points points_m;      // world frame
   int parent_idx = -1;  // elements: index of the object segment of the same frame, or -1
+  // Objects: every lifted (voxelised) point, before DBSCAN keeps the largest cluster. An object
+  // seen as several pieces (a stove's cooktop and its knob strip) still touches the elements on
+  // every piece; the builder uses it to choose element parents, then drops it.
+  Points contact_points_m;
 };
 
 // Makes a CV_8UC1 mask of the image size for a detection that has none (the detect module's

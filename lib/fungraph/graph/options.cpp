@@ -18,7 +18,11 @@ const OptionTable<AssociationOptions>& AssociationOptions::Table() {
   static const OptionTable<O> t(
       "association",
       {Opt("min_fraction_inside", &O::min_fraction_inside, "",
-           "theta_rel: fraction of an element box inside its object's box", InRange(0, 1))});
+           "theta_rel: fraction of an element box inside its object's box", InRange(0, 1)),
+       Opt("contact_radius_m", &O::contact_radius_m, "m",
+           "among several containing objects, the one whose points touch the element within "
+           "this distance (0 = off)",
+           AtLeast(0.0))});
   return t;
 }
 

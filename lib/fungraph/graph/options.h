@@ -18,6 +18,12 @@ struct DetectionFilterOptions {
 // theta_rel: element -> object association by box containment.
 struct AssociationOptions {
   double min_fraction_inside = 1.0;  // fraction of the element box inside the object box
+  // Several object boxes can hold an element box (a stove knob in the boxes of the stove, the
+  // oven and the cabinet run). The paper leaves the choice open; after lifting, fungraph takes
+  // the candidate touching the element: the largest share of element points within this
+  // distance of the object's points; a candidate it does not touch at all is no parent (0: the
+  // 2D rule only: largest fraction, then smallest box).
+  double contact_radius_m = 0.03;
   static const OptionTable<AssociationOptions>& Table();
 };
 
