@@ -70,6 +70,24 @@ int main(int argc, char** argv) {
   e_cmd->add_option("--out", exp.out_dir, "submission folder")->required();
   e_cmd->add_flag("--overwrite", exp.overwrite, "replace a non-empty output folder");
 
+  fe::LinksJob links;
+  auto* l_cmd = app.add_subcommand(
+      "links", "parent links of built graphs against synthetic ground truth (build check)");
+  l_cmd->add_option("--scenes", links.scenes_root, "data root of synthetic scenes")->required();
+  l_cmd->add_option("--graphs", links.graphs_dir, "scene graphs <DIR>/<visit>/graph.json")
+      ->required();
+  l_cmd->add_option("--visits", links.visits, "only these visit ids");
+  l_cmd
+      ->add_option("--min-element-iou", links.links.min_element_iou,
+                   "IoU an element node needs to match a GT element")
+      ->capture_default_str();
+  l_cmd
+      ->add_option("--min-object-share", links.links.min_object_share,
+                   "share of an object node's vertices its GT object must own")
+      ->capture_default_str();
+  l_cmd->add_option("--out", links.out_json, "result JSON (.md beside it)")->required();
+  l_cmd->add_flag("--overwrite", links.overwrite, "replace existing outputs");
+
   return fungraph::app::Run(app, argc, argv, [&] {
     fungraph::Config config = fungraph::app::LoadConfig(common);
     const auto threads = fungraph::app::LimitThreads(common.threads);
@@ -91,6 +109,15 @@ int main(int argc, char** argv) {
       inputs = j["inputs"];
       std::cout << "queries " << j["total"]["queries"] << "  ap25 " << j["total"]["ap25"]
                 << "  ap>0 " << j["total"]["ap_gt0"] << "\n";
+    } else if (l_cmd->parsed()) {
+      links.association = association;
+      const auto j = fe::RunLinksJob(links);
+      out = links.out_json;
+      inputs = j["inputs"];
+      const auto& t = j["total"];
+      std::cout << "elements " << t["elements_total"] << "  matched " << t["elements_matched"]
+                << "  parent detected " << t["parent_detected"] << "  linked "
+                << t["linked_with_parent_detected"] << "\n";
     } else if (c_cmd->parsed()) {
       const auto j = fe::RunCocoJob(coco);
       out = coco.out_json;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -71,6 +72,27 @@ TEST(Pipeline, SyntheticKitchenFromSceneToScores) {
             << " AP25 " << ap25 << "\n";
   EXPECT_GE(ap25, 0.8);
 
+  // Parent links (issue 6: every element whose parent was detected is linked to it). Walls are
+  // the exception the paper's theta_rarea makes: a wall box covers > 70 % of the frames where its
+  // switch or socket is visible, so those stay orphans even when the wall passes elsewhere.
+  ASSERT_EQ(RunTool(bin.string() + "/fungraph-eval links --scenes " + scenes.string() +
+                    " --graphs " + graphs.string() + " --out " + (dir / "links.json").string()),
+            0);
+  const auto links = ReadJson(dir / "links.json");
+  std::cout << testing::ReadText(dir / "links.md");
+  int parent_detected = 0, linked = 0;
+  for (const auto& e : links["visits"]["900001"]["elements"]) {
+    if (!e["gt_parent_detected"].get<bool>() || e["status"] == "element_missed") continue;
+    const std::string parent = e["gt_parent"];  // walls are wall_<n>, not wall_cabinet_<n>
+    if (parent.rfind("wall_", 0) == 0 && std::isdigit(static_cast<unsigned char>(parent[5])))
+      continue;
+    ++parent_detected;
+    EXPECT_EQ(e["status"], "linked") << e.dump();
+    linked += e["status"] == "linked";
+  }
+  EXPECT_GE(parent_detected, 20);  // of 29 elements, 6 on walls
+  EXPECT_EQ(linked, parent_detected);
+
   const auto answers = ReadJson(dir / "answers.json");
   EXPECT_EQ(answers["answers"].size(), 33u);
   const std::string queries = testing::ReadText(dir / "queries.md");
@@ -88,6 +110,13 @@ TEST(Pipeline, ToolsMapBadInputToDocumentedExitCodes) {
                     " --preset castle 2>/dev/null"),
             6);
   EXPECT_EQ(RunTool(bin.string() + "/fungraph-eval seg --bogus 2>/dev/null"), 2);
+  // Parent links need synthetic ground truth: a scene without it is missing input (4).
+  fs::create_directories(dir / "g/123456");
+  testing::WriteText(dir / "g/123456/graph.json", "{}");
+  EXPECT_EQ(RunTool(bin.string() + "/fungraph-eval links --scenes " + (dir / "s").string() +
+                    " --graphs " + (dir / "g").string() + " --out " + (dir / "l.json").string() +
+                    " 2>/dev/null"),
+            4);
 }
 
 }  // namespace

@@ -16,6 +16,8 @@
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
 #include "fungraph/io/ply.h"
+#include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/io/synthetic_gt.h"
 #include "fungraph/query/grounding_io.h"
 
 namespace fs = std::filesystem;
@@ -281,6 +283,127 @@ nlohmann::json RunExportJob(const ExportJob& job) {
     }
   }
   return {{"units_written", units}, {"masks_written", masks}, {"out_dir", job.out_dir.string()}};
+}
+
+namespace {
+
+nlohmann::json LinkResultJson(const ParentLinkResult& r) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& e : r.elements)
+    rows.push_back({{"annot_id", e.annot_id},
+                    {"name", e.name},
+                    {"gt_parent", e.gt_parent},
+                    {"gt_parent_detected", e.gt_parent_detected},
+                    {"element_node", e.element_node},
+                    {"element_iou", e.element_iou},
+                    {"parent_node", e.parent_node},
+                    {"parent_node_gt", e.parent_node_gt},
+                    {"status", LinkStatusName(e.status)}});
+  return {{"elements_total", r.elements_total},
+          {"elements_matched", r.elements_matched},
+          {"parent_detected", r.parent_detected},
+          {"linked_with_parent_detected", r.linked_with_parent_detected},
+          {"orphan_with_parent_detected", r.orphan_with_parent_detected},
+          {"wrong_with_parent_detected", r.wrong_with_parent_detected},
+          {"elements", rows}};
+}
+
+std::string LinksMarkdown(const nlohmann::json& per_visit) {
+  std::string md =
+      "| visit | GT elements | matched | parent detected | linked | orphan | wrong parent |\n"
+      "|---|---|---|---|---|---|---|\n";
+  for (const auto& [visit, r] : per_visit.items())
+    md += "| " + visit + " | " + std::to_string(r["elements_total"].get<int>()) + " | " +
+          std::to_string(r["elements_matched"].get<int>()) + " | " +
+          std::to_string(r["parent_detected"].get<int>()) + " | " +
+          std::to_string(r["linked_with_parent_detected"].get<int>()) + " | " +
+          std::to_string(r["orphan_with_parent_detected"].get<int>()) + " | " +
+          std::to_string(r["wrong_with_parent_detected"].get<int>()) + " |\n";
+  md += "\n(linked / orphan / wrong parent: among matched elements whose parent was detected)\n";
+  for (const auto& [visit, r] : per_visit.items()) {
+    md += "\n## " + visit +
+          "\n\n| element | GT parent | node | IoU | parent node (GT) | status |\n"
+          "|---|---|---|---|---|---|\n";
+    for (const auto& e : r["elements"]) {
+      char iou[16];
+      std::snprintf(iou, sizeof iou, "%.2f", e["element_iou"].get<double>());
+      md += "| " + e["name"].get<std::string>() + " | " + e["gt_parent"].get<std::string>() +
+            (e["gt_parent_detected"].get<bool>() ? "" : " (not detected)") + " | " +
+            e["element_node"].get<std::string>() + " | " + iou + " | " +
+            e["parent_node"].get<std::string>() + " (" + e["parent_node_gt"].get<std::string>() +
+            ") | " + e["status"].get<std::string>() + " |\n";
+    }
+  }
+  return md;
+}
+
+}  // namespace
+
+nlohmann::json RunLinksJob(const LinksJob& job) {
+  if (job.scenes_root.empty() || job.graphs_dir.empty())
+    Usage("--scenes and --graphs are required");
+  CheckOutput(job.out_json, job.overwrite);
+  job.association.Table().Validate(job.association, "scan_association");
+  const auto visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
+  nlohmann::json per_visit = nlohmann::json::object();
+  int total = 0, matched = 0, parent_detected = 0, linked = 0;
+  for (const auto& visit : visits) {
+    const fs::path visit_dir = job.scenes_root / visit;
+    if (!io::HasSyntheticGroundTruth(visit_dir))
+      ThrowMissingInput(io::SyntheticGroundTruthPath(visit_dir),
+                        "parent links need synthetic ground truth (each element's parent object)");
+    const io::SceneFun3DScene scene(visit_dir);
+    const PointCloud scan = scene.ReadLaserScan();
+    const SceneAnnotations annotations = scene.ReadAnnotations(scan.size());
+    const io::SyntheticGroundTruth sgt = io::ReadSyntheticGroundTruth(visit_dir);
+    std::map<std::string, const Annotation*> by_id;
+    for (const auto& a : annotations.annotations) by_id[a.annot_id] = &a;
+    std::vector<LinkGtObject> objects;
+    for (const auto& o : sgt.objects) objects.push_back({o.object_id, o.scan_indices});
+    std::vector<LinkGtElement> elements;
+    for (const auto& e : sgt.elements) {
+      const auto it = by_id.find(e.annot_id);
+      if (it == by_id.end())
+        ThrowBadInput(io::SyntheticGroundTruthPath(visit_dir),
+                      "element has no annotation in " + scene.annotations_path().string(),
+                      e.annot_id);
+      elements.push_back({e.annot_id, e.name, e.parent_object_id, it->second->indices});
+    }
+    const SceneGraph graph = io::ReadSceneGraph(job.graphs_dir / visit / io::kGraphJsonName);
+    const ScanIndex index(scan.positions, job.association.max_distance_m);
+    std::vector<LinkNode> nodes(graph.nodes().size());
+    tbb::parallel_for(size_t{0}, nodes.size(), [&](size_t i) {
+      const GraphNode& n = graph.nodes()[i];
+      nodes[i] = {n.id, n.kind == NodeKind::kElement, n.parent_id,
+                  AssociatePoints(index, n.points_m, job.association)};
+    });
+    const auto r = ScoreParentLinks(objects, elements, nodes, scan.size(), job.links);
+    per_visit[visit] = LinkResultJson(r);
+    total += r.elements_total;
+    matched += r.elements_matched;
+    parent_detected += r.parent_detected;
+    linked += r.linked_with_parent_detected;
+  }
+  nlohmann::json j = {{"format", "fungraph-eval"},
+                      {"version", 1},
+                      {"kind", "parent_links"},
+                      {"inputs",
+                       {{"scenes_root", job.scenes_root.string()},
+                        {"graphs_dir", job.graphs_dir.string()},
+                        {"visits", visits}}},
+                      {"options",
+                       {{"scan_association", job.association.Table().ToJson(job.association)},
+                        {"min_element_iou", job.links.min_element_iou},
+                        {"min_object_share", job.links.min_object_share}}},
+                      {"total",
+                       {{"elements_total", total},
+                        {"elements_matched", matched},
+                        {"parent_detected", parent_detected},
+                        {"linked_with_parent_detected", linked}}},
+                      {"visits", per_visit}};
+  io::WriteJsonAtomically(job.out_json, j);
+  io::WriteTextAtomically(WithExt(job.out_json, ".md"), LinksMarkdown(per_visit));
+  return j;
 }
 
 }  // namespace fungraph::eval

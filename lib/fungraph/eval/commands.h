@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "fungraph/eval/parent_links.h"
 #include "fungraph/eval/scan_association.h"
 #include "fungraph/eval/segmentation_ap.h"
 
@@ -58,5 +59,18 @@ struct ExportJob {
 };
 // Returns a summary (units and masks written).
 nlohmann::json RunExportJob(const ExportJob& job);
+
+// Parent links of built graphs against synthetic ground truth (eval/parent_links.h); scenes
+// without <visit>/synthetic_gt/ are an error (real data has no parent ground truth).
+struct LinksJob {
+  std::filesystem::path scenes_root;
+  std::filesystem::path graphs_dir;  // <graphs_dir>/<visit>/graph.json
+  std::vector<std::string> visits;   // empty: every graph folder
+  std::filesystem::path out_json;
+  bool overwrite = false;
+  ScanAssociationOptions association;
+  ParentLinkOptions links;
+};
+nlohmann::json RunLinksJob(const LinksJob& job);
 
 }  // namespace fungraph::eval
