@@ -105,6 +105,7 @@ TEST(Presets, RealisticPresetsWriteConsistentScenes) {
     o.videos = 1;
     o.lowres = false;
     o.scan_spacing_m = 0.04;
+    o.scan_noise_m = 0;  // the check is "with noise off"
     const auto visit = synth::GenerateScene(o, dir.path());
     io::SceneFun3DScene scene(visit);
     const PointCloud scan = scene.ReadLaserScan();

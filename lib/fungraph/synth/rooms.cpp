@@ -293,9 +293,11 @@ void BuildBedroom(Kit& kit) {
     kit.AddCabinet(f, ns);
     AddLamp(kit, f, {0.22, 0.2, 0.55}, "lamp on the " + ns.name);
   }
-  // Lamp plugged into the socket by the left nightstand.
-  kit.AddSocket(2, bed_x - 0.2, 0.3, true, "lamp");
-  kit.AddSocket(2, bed_x + bed_w + 0.6, 0.3, false, "");
+  // Lamp plugged into the socket by the left nightstand; both sockets clear of the nightstands
+  // (the left nightstand spans bed_x - 0.5 .. bed_x - 0.05, the right one bed_x + bed_w + 0.05 ..
+  // + 0.5), so a camera in the room can see them.
+  kit.AddSocket(2, bed_x - 0.62, 0.3, true, "lamp");
+  kit.AddSocket(2, bed_x + bed_w + 0.65, 0.3, false, "");
   // Dresser on wall 0 with 3 x 2 drawers (knobs).
   {
     Kit::CabinetSpec dr;
@@ -490,7 +492,7 @@ void BuildOffice(Kit& kit) {
     fc.rows = {{0.32, Front::kDrawer, 1}, {0.32, Front::kDrawer, 1}, {0.3, Front::kDrawer, 1}};
     kit.AddCabinet(room.PieceFrame(3, 0.6, fc.depth_m), fc);
   }
-  kit.AddSocket(0, desk_x + 0.25, 0.3, true, "monitor");
+  kit.AddSocket(0, desk_x + 0.25, 1.0, true, "monitor");  // above the desk top, not behind it
   kit.AddSocket(0, desk_x + desk_w + 0.4, 0.3, false, "");
   const double door_x = 0.4;
   kit.AddDoor(2, door_x, false);
