@@ -47,6 +47,60 @@ TEST(PointOps, GridNeighborsMatchBruteForceFarFromOrigin) {
   }
 }
 
+// Textbook DBSCAN (Ester et al. 1996), brute-force neighbours, points visited in index order: the
+// reference the cell-based implementation must match label for label.
+std::vector<int> ReferenceDbscan(const Points& p, double eps, size_t min_points) {
+  const int kUnvisited = -2, kNoise = -1;
+  std::vector<int> label(p.size(), kUnvisited);
+  const auto neighbours = [&](size_t i) {
+    std::vector<size_t> out;
+    for (size_t j = 0; j < p.size(); ++j)
+      if ((p[i] - p[j]).norm() <= eps) out.push_back(j);
+    return out;
+  };
+  int cluster = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (label[i] != kUnvisited) continue;
+    auto seeds = neighbours(i);
+    if (seeds.size() < min_points) {
+      label[i] = kNoise;
+      continue;
+    }
+    label[i] = cluster;
+    for (size_t q = 0; q < seeds.size(); ++q) {
+      const size_t k = seeds[q];
+      if (label[k] == kNoise) label[k] = cluster;
+      if (label[k] != kUnvisited) continue;
+      label[k] = cluster;
+      const auto more = neighbours(k);
+      if (more.size() >= min_points) seeds.insert(seeds.end(), more.begin(), more.end());
+    }
+    ++cluster;
+  }
+  return label;
+}
+
+TEST(PointOps, DbscanMatchesTheTextbookAlgorithmOnRandomClouds) {
+  Rng rng(5, 0);
+  for (int trial = 0; trial < 40; ++trial) {
+    Points pts;
+    const int blobs = 1 + static_cast<int>(rng.Index(4));
+    for (int b = 0; b < blobs; ++b) {  // dense blobs, some touching, plus sparse noise
+      const V c(rng.Uniform(0, 0.2), rng.Uniform(0, 0.2), rng.Uniform(0, 0.05));
+      const double spread = rng.Uniform(0.005, 0.04);
+      const int count = 20 + static_cast<int>(rng.Index(200));
+      for (int i = 0; i < count; ++i)
+        pts.push_back(c + spread * V(rng.Normal(), rng.Normal(), rng.Normal()));
+    }
+    for (int i = 0; i < 30; ++i)
+      pts.push_back(V(rng.Uniform(-0.1, 0.3), rng.Uniform(-0.1, 0.3), rng.Uniform(-0.1, 0.1)));
+    const double eps = rng.Uniform(0.005, 0.03);
+    const size_t min_points = 2 + rng.Index(12);
+    ASSERT_EQ(DbscanLabels(pts, eps, min_points), ReferenceDbscan(pts, eps, min_points))
+        << "trial " << trial << " eps " << eps << " min_points " << min_points;
+  }
+}
+
 TEST(PointOps, DbscanFindsClustersAndNoiseInIndexOrder) {
   Points pts;
   // Cluster B (indices 0..4) along x at 10 m, cluster A (5..10) at the origin, one noise point.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <unordered_map>
 
 namespace fungraph::graph {
 namespace {
@@ -116,38 +117,107 @@ double GeometricSimilarity(const Points& u, const PointGrid& u_grid, const Point
   return std::max(Overlap(u, v_grid, radius_m), Overlap(v, u_grid, radius_m));
 }
 
+// Exact DBSCAN by cells (Gunawan's grid algorithm): in cells of side eps / sqrt(3) any two points
+// are within eps, so the core points of one cell belong to one cluster, and clusters are the
+// connected components of cells holding core points, two cells joined when some pair of their core
+// points is within eps (cells up to 2 apart per axis). Each point's core test stops at min_points
+// neighbours, so dense element segments (a close-up handle: tens of thousands of points, thousands
+// within eps of each) cost about N * min_points instead of N * neighbours. Labels are those of the
+// textbook algorithm run in index order: clusters numbered by their lowest core point, a border
+// point in the lowest-numbered cluster with a core point within eps.
 std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_points) {
-  constexpr int kUnvisited = -2, kNoise = -1;
-  std::vector<int> labels(points.size(), kUnvisited);
+  constexpr int kNoise = -1;
+  const size_t n = points.size();
+  std::vector<int> labels(n, kNoise);
+  if (n == 0) return labels;
   const PointGrid grid(points, eps_m);
-  std::vector<uint32_t> neighbors, queue;
-  // Claims the neighbours of a core point for `cluster`: noise becomes a border point, unvisited
-  // points are labelled when queued (so each is queued once) and expanded later. Clusters are
-  // grown one at a time, so labels do not depend on the order neighbours are visited in.
-  const auto claim = [&](int cluster) {
-    for (uint32_t k : neighbors) {
-      if (labels[k] == kNoise) labels[k] = cluster;
-      if (labels[k] != kUnvisited) continue;
-      labels[k] = cluster;
-      queue.push_back(k);
-    }
+  std::vector<uint8_t> core(n, 0);
+  for (size_t i = 0; i < n; ++i)
+    core[i] = grid.CountNeighbors(points[i], eps_m, min_points) >= min_points;
+
+  // Cells of the core points, keyed like PointGrid's (relative to the first point).
+  const double side = eps_m / std::sqrt(3.0) * (1 - 1e-9);  // cell diagonal strictly < eps
+  const Eigen::Vector3d origin = points.front();
+  const auto cell_of = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d q = (p - origin) / side;
+    return Eigen::Array3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                          static_cast<int>(std::floor(q.z())));
   };
-  int cluster = 0;
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (labels[i] != kUnvisited) continue;
+  const auto key = [](int64_t x, int64_t y, int64_t z) {
+    auto part = [](int64_t v) {
+      return static_cast<uint64_t>(std::clamp<int64_t>(v + kCellBias, 0, (int64_t{1} << 21) - 1));
+    };
+    return (part(x) << 42) | (part(y) << 21) | part(z);
+  };
+  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  for (size_t i = 0; i < n; ++i)
+    if (core[i]) {
+      const Eigen::Array3i c = cell_of(points[i]);
+      keyed.emplace_back(key(c.x(), c.y(), c.z()), static_cast<uint32_t>(i));
+    }
+  std::sort(keyed.begin(), keyed.end());
+  struct Cell {
+    uint32_t begin, end;  // into keyed
+    Eigen::Array3i ijk;
+  };
+  std::vector<Cell> cells;
+  std::unordered_map<uint64_t, uint32_t> cell_index;
+  for (size_t i = 0; i < keyed.size();) {
+    size_t j = i;
+    while (j < keyed.size() && keyed[j].first == keyed[i].first) ++j;
+    cell_index[keyed[i].first] = static_cast<uint32_t>(cells.size());
+    cells.push_back(
+        {static_cast<uint32_t>(i), static_cast<uint32_t>(j), cell_of(points[keyed[i].second])});
+    i = j;
+  }
+  std::vector<uint32_t> parent(cells.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  const auto find = [&](uint32_t c) {
+    while (parent[c] != c) c = parent[c] = parent[parent[c]];
+    return c;
+  };
+  const double eps2 = eps_m * eps_m;
+  for (uint32_t a = 0; a < cells.size(); ++a) {
+    for (int dx = -2; dx <= 2; ++dx)
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dz = -2; dz <= 2; ++dz) {
+          const Eigen::Array3i o = cells[a].ijk + Eigen::Array3i(dx, dy, dz);
+          const auto it = cell_index.find(key(o.x(), o.y(), o.z()));
+          if (it == cell_index.end() || it->second <= a) continue;  // each pair once
+          const uint32_t b = it->second;
+          if (find(a) == find(b)) continue;
+          const Eigen::Array3d gap =
+              (Eigen::Array3d(std::abs(dx), std::abs(dy), std::abs(dz)) - 1).max(0.0) * side;
+          if ((gap * gap).sum() > eps2) continue;
+          bool joined = false;
+          for (uint32_t i = cells[a].begin; i < cells[a].end && !joined; ++i)
+            for (uint32_t j = cells[b].begin; j < cells[b].end && !joined; ++j)
+              joined = (points[keyed[i].second] - points[keyed[j].second]).squaredNorm() <= eps2;
+          if (joined) parent[find(a)] = find(b);
+        }
+  }
+  // Number the components by their lowest core point.
+  std::vector<uint32_t> lowest(cells.size(), UINT32_MAX);
+  for (const auto& [k, i] : keyed) {
+    const uint32_t r = find(cell_index[k]);
+    lowest[r] = std::min(lowest[r], i);
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> roots;  // (lowest core point, root)
+  for (uint32_t c = 0; c < cells.size(); ++c)
+    if (find(c) == c) roots.emplace_back(lowest[c], c);
+  std::sort(roots.begin(), roots.end());
+  std::vector<int> cluster_of_root(cells.size(), kNoise);
+  for (size_t k = 0; k < roots.size(); ++k) cluster_of_root[roots[k].second] = static_cast<int>(k);
+  for (const auto& [k, i] : keyed) labels[i] = cluster_of_root[find(cell_index[k])];
+  // Border points: the lowest cluster among their core neighbours.
+  std::vector<uint32_t> neighbors;
+  for (size_t i = 0; i < n; ++i) {
+    if (core[i]) continue;
     grid.NeighborsUnordered(points[i], eps_m, neighbors);
-    if (neighbors.size() < min_points) {
-      labels[i] = kNoise;
-      continue;
-    }
-    labels[i] = cluster;
-    queue.clear();
-    claim(cluster);
-    for (size_t q = 0; q < queue.size(); ++q) {
-      grid.NeighborsUnordered(points[queue[q]], eps_m, neighbors);
-      if (neighbors.size() >= min_points) claim(cluster);
-    }
-    ++cluster;
+    int best = kNoise;
+    for (uint32_t k : neighbors)
+      if (core[k] && (best == kNoise || labels[k] < best)) best = labels[k];
+    labels[i] = best;
   }
   return labels;
 }
