@@ -39,4 +39,5 @@ echo "== 5. scores against the scan ground truth =="
   --grounding "$OUT/answers/$VISIT.json" --out "$OUT/submission"
 "$BIN/fungraph-eval" queries --scenes "$OUT/scenes" --pred "$OUT/submission" \
   --out "$OUT/eval/queries.json"
-echo "== done: results in $OUT/eval (seg.md, queries.md) =="
+"$BIN/fungraph-eval" links --scenes "$OUT/scenes" --graphs "$OUT/graphs" --out "$OUT/eval/links.json"
+echo "== done: results in $OUT/eval (seg.md, queries.md, links.md) =="
