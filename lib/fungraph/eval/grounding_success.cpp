@@ -6,14 +6,10 @@
 #include <limits>
 #include <map>
 
+#include "fungraph/eval/index_sets.h"
+
 namespace fungraph::eval {
 namespace {
-
-std::vector<uint32_t> SortedUnique(std::vector<uint32_t> v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
-}
 
 std::vector<uint32_t> Minus(const std::vector<uint32_t>& a, const std::vector<uint32_t>& b) {
   std::vector<uint32_t> out;

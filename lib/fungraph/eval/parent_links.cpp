@@ -4,30 +4,12 @@
 #include <limits>
 #include <map>
 
+#include "fungraph/eval/index_sets.h"
+
 namespace fungraph::eval {
 namespace {
 
 constexpr uint32_t kNoOwner = std::numeric_limits<uint32_t>::max();
-
-size_t IntersectionSize(const std::vector<uint32_t>& a, const std::vector<uint32_t>& b) {
-  size_t n = 0;
-  for (size_t i = 0, j = 0; i < a.size() && j < b.size();) {
-    if (a[i] < b[j]) {
-      ++i;
-    } else if (b[j] < a[i]) {
-      ++j;
-    } else {
-      ++n, ++i, ++j;
-    }
-  }
-  return n;
-}
-
-std::vector<uint32_t> SortedUnique(std::vector<uint32_t> v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
-}
 
 }  // namespace
 
