@@ -85,7 +85,6 @@ ParentLinkResult ScoreParentLinks(const std::vector<LinkGtObject>& objects,
     }
     ++r.elements_total;
     if (best == nullptr || link.element_iou < options.min_element_iou) {
-      link.element_iou = best ? link.element_iou : 0;
       r.elements.push_back(std::move(link));
       continue;
     }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 namespace fungraph::graph {
 
@@ -105,8 +106,9 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
   if (is_object && options.object_voxel_m > 0)
     points = VoxelDownsample(points, options.object_voxel_m);
   const double eps = is_object ? options.object_dbscan_eps_m : options.element_dbscan_eps_m;
-  Points all_points = is_object ? points : Points{};  // Segment::contact_points_m
-  points = LargestCluster(points, eps, static_cast<size_t>(options.dbscan_min_points));
+  Points all_points = std::move(points);  // objects keep them: Segment::contact_points_m
+  points = LargestCluster(all_points, eps, static_cast<size_t>(options.dbscan_min_points));
+  if (!is_object) all_points.clear();
   if (points.size() < static_cast<size_t>(options.min_points)) {
     result.outcome = LiftOutcome::kTooFewPoints;
     return result;

@@ -13,6 +13,14 @@ namespace {
 // Cells are offset from the cloud's first point so coordinates ~90 m from the origin stay small.
 constexpr int64_t kCellBias = int64_t{1} << 20;
 
+// 21 bits per axis around the bias.
+uint64_t CellKey(int64_t x, int64_t y, int64_t z) {
+  auto part = [](int64_t v) {
+    return static_cast<uint64_t>(std::clamp<int64_t>(v + kCellBias, 0, (int64_t{1} << 21) - 1));
+  };
+  return (part(x) << 42) | (part(y) << 21) | part(z);
+}
+
 }  // namespace
 
 PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), cell_m_(cell_m) {
@@ -37,12 +45,7 @@ PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), ce
   }
 }
 
-uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) const {
-  auto part = [](int64_t v) {
-    return static_cast<uint64_t>(std::clamp<int64_t>(v + kCellBias, 0, (int64_t{1} << 21) - 1));
-  };
-  return (part(x) << 42) | (part(y) << 21) | part(z);
-}
+uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) const { return CellKey(x, y, z); }
 
 Eigen::Array3i PointGrid::CellOf(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d q = (p - origin_m_) / cell_m_;
@@ -143,17 +146,11 @@ std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_poi
     return Eigen::Array3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
                           static_cast<int>(std::floor(q.z())));
   };
-  const auto key = [](int64_t x, int64_t y, int64_t z) {
-    auto part = [](int64_t v) {
-      return static_cast<uint64_t>(std::clamp<int64_t>(v + kCellBias, 0, (int64_t{1} << 21) - 1));
-    };
-    return (part(x) << 42) | (part(y) << 21) | part(z);
-  };
   std::vector<std::pair<uint64_t, uint32_t>> keyed;
   for (size_t i = 0; i < n; ++i)
     if (core[i]) {
       const Eigen::Array3i c = cell_of(points[i]);
-      keyed.emplace_back(key(c.x(), c.y(), c.z()), static_cast<uint32_t>(i));
+      keyed.emplace_back(CellKey(c.x(), c.y(), c.z()), static_cast<uint32_t>(i));
     }
   std::sort(keyed.begin(), keyed.end());
   struct Cell {
@@ -182,7 +179,7 @@ std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_poi
       for (int dy = -2; dy <= 2; ++dy)
         for (int dz = -2; dz <= 2; ++dz) {
           const Eigen::Array3i o = cells[a].ijk + Eigen::Array3i(dx, dy, dz);
-          const auto it = cell_index.find(key(o.x(), o.y(), o.z()));
+          const auto it = cell_index.find(CellKey(o.x(), o.y(), o.z()));
           if (it == cell_index.end() || it->second <= a) continue;  // each pair once
           const uint32_t b = it->second;
           if (find(a) == find(b)) continue;

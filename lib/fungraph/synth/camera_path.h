@@ -25,13 +25,11 @@ class CameraPath {
   // room_from_cam of an upright camera (x right, y down = gravity-ish, z forward) at time t_s.
   Eigen::Isometry3d RoomFromCam(double t_s) const;
 
+ private:
   struct Stop {
     Eigen::Vector3d eye_m;     // camera position, room frame
     Eigen::Vector3d target_m;  // what it looks at
   };
-  const std::vector<Stop>& stops() const { return stops_; }
-
- private:
   Eigen::Isometry3d EllipsePose(double u) const;
 
   std::vector<Stop> stops_;  // empty: the ellipse walk
