@@ -133,12 +133,12 @@ TEST(Builder, MajorityLabelAndOrphansAndElementMultiMerge) {
   EXPECT_TRUE(by_label["light switch"]->parent_id.empty());
   // The covering segment joined both knob nodes (2 targets); each then holds both patches, so
   // the final batch merge fuses them (the paper's reason for joining every passing node: partial
-  // views later merge). 1 + 1 detections each, plus the shared one counted in both.
+  // views later merge). Three distinct detections: the shared one counts once.
   size_t knobs = 0;
   for (const auto& n : g.nodes())
     if (n.label == "cabinet knob") {
       ++knobs;
-      EXPECT_EQ(n.num_detections, 4);
+      EXPECT_EQ(n.num_detections, 3);
       EXPECT_EQ(n.parent_id, by_label["cabinet"]->id);
     }
   EXPECT_EQ(knobs, 1u);
@@ -193,6 +193,247 @@ TEST(Builder, BatchMergeJoinsOneElementSplitOverTwoParents) {
   EXPECT_EQ(knobs[0]->parent_id, cabinet_id);
   EXPECT_EQ(knobs[0]->num_detections, 4);
   EXPECT_TRUE(CheckHierarchy(g).empty());
+}
+
+TEST(Builder, ThetaNumCountsASegmentSharedByTwoMergedNodesOnce) {
+  // Frame 1: a knob at x = 0.2 (score 0.6); frame 2: a knob at x = 0.5 (score 0.8); frame 3: one
+  // segment covering both (score 1.0) joins both nodes, which then hold the same points and merge
+  // in the final batch merge. Distinct detections: {1, 3} + {2, 3} = {1, 2, 3}: 3 (not 4), the
+  // confidence (0.6 + 0.8 + 1.0) / 3 = 0.8 (not 3.4 / 4 = 0.85), one vote per detection.
+  auto build = [](int min_detections) {
+    BuilderOptions o = LooseOptions();
+    o.node_filter.min_detections = min_detections;
+    SceneGraphBuilder b(o);
+    const double scores[] = {0.6, 0.8, 1.0};
+    for (int f = 0; f < 4; ++f) {  // the cabinet is seen 4 times: it always passes theta_num
+      FrameSegments frame;
+      frame.segments.push_back(
+          Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+      Points knob;
+      if (f == 0 || f == 2) knob = Patch(V(0.2, 0.2, 0), 0.05, 0.005);
+      if (f == 1 || f == 2) {
+        const Points right = Patch(V(0.5, 0.2, 0), 0.05, 0.005);
+        knob.insert(knob.end(), right.begin(), right.end());
+      }
+      if (!knob.empty()) {
+        frame.segments.push_back(Seg(DetectionKind::kElement, "rotate", knob, 0));
+        frame.segments.back().score = scores[f];
+      }
+      b.AddFrame(frame);
+    }
+    EXPECT_EQ(b.counts().element_merge_targets, 2u);
+    SceneGraph g = b.Finish("s");
+    EXPECT_EQ(b.counts().batch_element_merges, 1u);
+    return g;
+  };
+  const SceneGraph g3 = build(3);
+  std::vector<const GraphNode*> knobs;
+  for (const auto& n : g3.nodes())
+    if (n.kind == NodeKind::kElement) knobs.push_back(&n);
+  ASSERT_EQ(knobs.size(), 1u);
+  EXPECT_EQ(knobs[0]->num_detections, 3);
+  EXPECT_NEAR(knobs[0]->confidence, 0.8, 1e-12);
+  EXPECT_EQ(knobs[0]->label_votes, (std::map<std::string, int>{{"rotate", 3}}));
+  // theta_num 4: three distinct detections are too few (the per-segment count, 4, passed).
+  const SceneGraph g4 = build(4);
+  for (const auto& n : g4.nodes()) EXPECT_NE(n.kind, NodeKind::kElement) << n.id;
+  EXPECT_EQ(g4.nodes().size(), 1u);
+}
+
+TEST(Builder, ExplicitDetectionIdsIdentifyTheSameDetection) {
+  // Two frames whose segments carry the same detection id (the same detection fed twice) count
+  // once; unset ids are numbered by AddFrame (frame order, segment index).
+  BuilderOptions o = LooseOptions();
+  o.node_filter.min_detections = 1;
+  SceneGraphBuilder b(o);
+  for (int f = 0; f < 2; ++f) {
+    FrameSegments frame;
+    frame.segments.push_back(Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    frame.segments.back().detection_id = {7, 2};
+    frame.segments.push_back(Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+    b.AddFrame(frame);
+  }
+  const SceneGraph g = b.Finish("s");
+  ASSERT_EQ(g.nodes().size(), 1u);
+  EXPECT_EQ(g.nodes()[0].num_detections, 3);  // {7, 2}, {0, 1}, {1, 1}
+}
+
+TEST(Builder, BatchMergeAcrossParentsIsAnOption) {
+  // The knob of BatchMergeJoinsOneElementSplitOverTwoParents: under the wall in frame 0, under
+  // the cabinet in frames 1-3. The paper merges element nodes of the same parent only: two nodes.
+  for (bool across : {true, false}) {
+    BuilderOptions o = LooseOptions();
+    o.node_filter.min_detections = 1;
+    o.element_merge.batch_merge_across_parents = across;
+    SceneGraphBuilder b(o);
+    for (int f = 0; f < 4; ++f) {
+      FrameSegments frame;
+      frame.segments.push_back(Seg(DetectionKind::kObject, "wall", Patch(V(0, 0, 0.3), 2.0, 0.05)));
+      frame.segments.push_back(
+          Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+      frame.segments.push_back(Seg(DetectionKind::kElement, "pinch_pull",
+                                   Patch(V(0.3, 0.3, 0.01), 0.05, 0.005), f == 0 ? 0 : 1));
+      b.AddFrame(frame);
+    }
+    const SceneGraph g = b.Finish("s");
+    std::map<std::string, std::string> label_of;
+    for (const auto& n : g.nodes()) label_of[n.id] = n.label;
+    std::map<std::string, int> detections_by_parent;
+    for (const auto& n : g.nodes())
+      if (n.kind == NodeKind::kElement)
+        detections_by_parent[label_of[n.parent_id]] += n.num_detections;
+    if (across)
+      EXPECT_EQ(detections_by_parent, (std::map<std::string, int>{{"cabinet", 4}}));
+    else
+      EXPECT_EQ(detections_by_parent, (std::map<std::string, int>{{"cabinet", 3}, {"wall", 1}}));
+    EXPECT_EQ(b.counts().batch_element_merges, across ? 1u : 0u);
+    // (Without it, the wall's knob node lies 29 cm in front of the wall: not local.)
+    if (across) EXPECT_TRUE(CheckHierarchy(g).empty());
+  }
+}
+
+TEST(Builder, OrphanSegmentsJoinAnyParentsElementsOnlyWhenAsked) {
+  // Frames 0-1: the cabinet and its knob; frame 2: the same knob without a parent (its object was
+  // missed). Joining any parent: the knob node takes it (1 element node, 3 detections). Orphan
+  // nodes only: a new orphan node, which (same-parent batch merging) stays apart.
+  for (bool any : {true, false}) {
+    BuilderOptions o = LooseOptions();
+    o.node_filter.min_detections = 1;
+    o.element_merge.orphans_join_any_parent = any;
+    o.element_merge.batch_merge_across_parents = false;
+    SceneGraphBuilder b(o);
+    for (int f = 0; f < 3; ++f) {
+      FrameSegments frame;
+      if (f < 2)
+        frame.segments.push_back(
+            Seg(DetectionKind::kObject, "cabinet", Patch(V(0, 0, 0), 1.0, 0.02)));
+      frame.segments.push_back(Seg(DetectionKind::kElement, "pinch_pull",
+                                   Patch(V(0.3, 0.3, 0.01), 0.05, 0.005), f < 2 ? 0 : -1));
+      b.AddFrame(frame);
+    }
+    EXPECT_EQ(b.counts().element_new, any ? 1u : 2u);
+    const SceneGraph g = b.Finish("s");
+    std::vector<std::pair<bool, int>> elements;  // (has parent, detections)
+    for (const auto& n : g.nodes())
+      if (n.kind == NodeKind::kElement)
+        elements.emplace_back(!n.parent_id.empty(), n.num_detections);
+    if (any)
+      EXPECT_EQ(elements, (std::vector<std::pair<bool, int>>{{true, 3}}));
+    else
+      EXPECT_EQ(elements, (std::vector<std::pair<bool, int>>{{true, 2}, {false, 1}}));
+  }
+}
+
+TEST(Builder, DenoiseEveryMergeKeepsTheLargestCluster) {
+  // An element node (100 points) merges a segment holding the same patch plus a 16-point blob
+  // 0.5 m away: S = overlap(node, segment) = 1. Without denoising the node keeps the blob
+  // (100 + 16 points); with it, DBSCAN (eps 2 cm, 10 points) keeps the patch: 100 points.
+  // Likewise an object (2500 points) with a 25-point blob 3 m away: 2525 or 2500.
+  for (bool denoise : {false, true}) {
+    BuilderOptions o = LooseOptions();
+    o.node_filter.min_detections = 1;
+    o.element_merge.denoise_every_merge = denoise;
+    o.object_merge.denoise_every_merge = denoise;
+    SceneGraphBuilder b(o);
+    const Points cabinet = Patch(V(0, 0, 0), 1.0, 0.02), knob = Patch(V(0.2, 0.2, 0), 0.05, 0.005);
+    FrameSegments f1, f2;
+    f1.segments.push_back(Seg(DetectionKind::kObject, "cabinet", cabinet));
+    f1.segments.push_back(Seg(DetectionKind::kElement, "rotate", knob, 0));
+    Points cabinet_blob = cabinet, knob_blob = knob;
+    for (const V& p : Patch(V(3, 0, 0), 0.1, 0.02)) cabinet_blob.push_back(p);
+    for (const V& p : Patch(V(0.7, 0.2, 0), 0.02, 0.005)) knob_blob.push_back(p);
+    f2.segments.push_back(Seg(DetectionKind::kObject, "cabinet", cabinet_blob));
+    f2.segments.push_back(Seg(DetectionKind::kElement, "rotate", knob_blob, 0));
+    b.AddFrame(f1);
+    b.AddFrame(f2);
+    const SceneGraph g = b.Finish("s");
+    ASSERT_EQ(g.nodes().size(), 2u);
+    EXPECT_EQ(g.nodes()[0].points_m.size(), denoise ? 2500u : 2525u);
+    EXPECT_EQ(g.nodes()[1].points_m.size(), denoise ? 100u : 116u);
+    EXPECT_EQ(g.nodes()[1].num_detections, 2);
+  }
+}
+
+// A 100 x 80 camera at the origin looking at a plane 2 m away (pixels 4 cm apart), for
+// ProcessFrame.
+Frame PlaneFrame() {
+  Frame f;
+  f.info.frame_id = "1.000";
+  f.info.intrinsics = {100, 80, 50, 50, 49.5, 39.5};
+  f.info.world_from_cam = Eigen::Isometry3d::Identity();
+  f.depth_m = cv::Mat(80, 100, CV_32FC1, cv::Scalar(2.0f));
+  return f;
+}
+
+Detection Det(DetectionKind kind, const std::string& label, double score, Box2d box) {
+  Detection d;
+  d.kind = kind;
+  d.label = label;
+  d.score = score;
+  d.box_px = box;
+  return d;
+}
+
+BuilderOptions PlaneOptions() {
+  BuilderOptions o;
+  o.lifting.object_voxel_m = 0;
+  o.lifting.object_pixel_stride = 1;
+  o.lifting.min_points = 1;
+  o.lifting.dbscan_min_points = 1;
+  o.lifting.object_dbscan_eps_m = o.lifting.element_dbscan_eps_m = 0.1;
+  return o;
+}
+
+TEST(Builder, ProcessFrameIdsSegmentsAndDiscardsOrphansWhenAsked) {
+  FrameDetections d;
+  d.frame_id = "1.000";
+  d.detections = {
+      Det(DetectionKind::kObject, "cabinet", 0.2, {0, 0, 50, 40}),    // 0: below theta_bbox
+      Det(DetectionKind::kElement, "rotate", 0.9, {80, 60, 90, 70}),  // 1: in no object box
+      Det(DetectionKind::kObject, "cabinet", 0.9, {0, 0, 50, 40}),    // 2
+      Det(DetectionKind::kElement, "rotate", 0.9, {10, 10, 20, 20}),  // 3: inside 2
+  };
+  BuilderOptions o = PlaneOptions();
+  FrameSegments kept = ProcessFrame(PlaneFrame(), d, o, {}, 7);
+  ASSERT_EQ(kept.segments.size(), 3u);
+  EXPECT_EQ(kept.segments[0].detection_id, (DetectionId{7, 1}));
+  EXPECT_EQ(kept.segments[0].parent_idx, -1);
+  EXPECT_EQ(kept.segments[1].detection_id, (DetectionId{7, 2}));
+  EXPECT_EQ(kept.segments[2].detection_id, (DetectionId{7, 3}));
+  EXPECT_EQ(kept.segments[2].parent_idx, 1);
+  EXPECT_EQ(kept.elements_orphan, 1u);
+  EXPECT_EQ(kept.elements_orphan_discarded, 0u);
+  o.association.keep_orphan_elements = false;  // the paper
+  const FrameSegments paper = ProcessFrame(PlaneFrame(), d, o, {}, 7);
+  ASSERT_EQ(paper.segments.size(), 2u);
+  EXPECT_EQ(paper.segments[0].detection_id, (DetectionId{7, 2}));
+  EXPECT_EQ(paper.segments[1].detection_id, (DetectionId{7, 3}));
+  EXPECT_EQ(paper.segments[1].parent_idx, 0);  // re-indexed after the orphan went
+  EXPECT_EQ(paper.elements_orphan, 1u);
+  EXPECT_EQ(paper.elements_orphan_discarded, 1u);
+  EXPECT_EQ(paper.elements_associated, 1u);
+}
+
+TEST(Builder, ProcessFrameContactRadiusZeroIsThePure2dRule) {
+  // The knob's box (pixels 20..29) lies in the oven's box (40 x 40, the smaller: first by the 2D
+  // rule) and the unit's (70 x 60). The oven's mask covers only columns 0..9, 40 cm from the
+  // knob; the unit's (whole box) covers the knob. Contact (3 cm) picks the unit; 0 the oven.
+  FrameDetections d;
+  d.frame_id = "1.000";
+  Detection oven = Det(DetectionKind::kObject, "oven", 0.9, {0, 0, 40, 40});
+  oven.mask = cv::Mat(80, 100, CV_8UC1, cv::Scalar(0));
+  oven.mask(cv::Rect(0, 0, 10, 40)).setTo(255);
+  d.detections = {oven, Det(DetectionKind::kObject, "kitchen_unit", 0.9, {0, 0, 70, 60}),
+                  Det(DetectionKind::kElement, "rotate", 0.9, {20, 20, 30, 30})};
+  BuilderOptions o = PlaneOptions();
+  const FrameSegments contact = ProcessFrame(PlaneFrame(), d, o);
+  ASSERT_EQ(contact.segments.size(), 3u);
+  EXPECT_EQ(contact.segments[2].parent_idx, 1);
+  o.association.contact_radius_m = 0;
+  const FrameSegments plain = ProcessFrame(PlaneFrame(), d, o);
+  ASSERT_EQ(plain.segments.size(), 3u);
+  EXPECT_EQ(plain.segments[2].parent_idx, 0);
+  EXPECT_EQ(plain.elements_orphan, 0u);
 }
 
 TEST(Builder, ProcessFrameRejectsDetectionsOfAnotherFrame) {
@@ -434,6 +675,35 @@ TEST_F(SyntheticBuild, ByteIdenticalWithOneAndTwoThreads) {
     EXPECT_EQ(testing::ReadText(out.path() / "a" / f), testing::ReadText(out.path() / "b" / f))
         << f;
   EXPECT_EQ(a.report.threads, 1);
+}
+
+TEST_F(SyntheticBuild, PaperConfigIsByteIdenticalWithOneAndTwoThreads) {
+  testing::TempDir out;
+  detect::OracleOptions noisy;
+  noisy.seed = 3;
+  noisy.box_jitter = 0.05;
+  noisy.miss_rate = 0.1;
+  Config config = Config::FromFile(testing::SourceDir() / "configs" / "paper.json");
+  const BuilderOptions paper = BuilderOptions::FromConfig(config);
+  const BuildResult a = Build(noisy, paper, 1), b = Build(noisy, paper, 2);
+  io::WriteSceneGraph(out.path() / "a", a.graph);
+  io::WriteSceneGraph(out.path() / "b", b.graph);
+  for (const char* f : {io::kGraphJsonName, io::kGraphPointsName, io::kGraphLlmJsonName})
+    EXPECT_EQ(testing::ReadText(out.path() / "a" / f), testing::ReadText(out.path() / "b" / f))
+        << f;
+  EXPECT_TRUE(CheckHierarchy(a.graph).empty());
+}
+
+TEST_F(SyntheticBuild, ObjectOnlyGraphsForTheConceptGraphsBaseline) {
+  BuilderOptions o;
+  o.filter.keep_elements = false;
+  const BuildResult r = Build({}, o);
+  EXPECT_GT(r.report.detections.elements_dropped, 0u);
+  EXPECT_EQ(r.report.counts.segments_elements, 0u);
+  EXPECT_GT(r.report.counts.objects_final, 0u);
+  for (const auto& n : r.graph.nodes()) EXPECT_EQ(n.kind, NodeKind::kObject) << n.id;
+  EXPECT_EQ(r.report.ToJson()["detections"]["elements_dropped"],
+            r.report.detections.elements_dropped);
 }
 
 TEST_F(SyntheticBuild, NoiseDegradesScoresWithoutBreakingTheHierarchy) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "fungraph/graph/association.h"
@@ -48,6 +49,44 @@ TEST(DetectionFilter, AppliesThetaBboxAndThetaRareaAndClipsBoxes) {
   EXPECT_EQ(out.counts.too_large, 1u);
   EXPECT_EQ(out.counts.outside_image, 2u);
   EXPECT_EQ(out.counts.kept, 3u);
+}
+
+TEST(DetectionFilter, ThetaBboxPerKindAndObjectOnlyGraphs) {
+  DetectionFilterOptions o;
+  o.min_object_confidence = 0.5;
+  o.min_element_confidence = 0.3;
+  const std::vector<Detection> in = {
+      Det(DetectionKind::kObject, "a", 0.45, {0, 0, 10, 10}),        // object below 0.5
+      Det(DetectionKind::kObject, "b", 0.5, {0, 0, 10, 10}),         // kept
+      Det(DetectionKind::kElement, "c", 0.35, {1, 1, 5, 5}),         // element above 0.3: kept
+      Det(DetectionKind::kElement, "d", 0.25, {1, 1, 5, 5}),         // element below 0.3
+      Det(DetectionKind::kElement, "e", 0.9, {200, 200, 300, 300}),  // outside the image
+  };
+  FilteredDetections out = FilterDetections(in, 100, 100, o);
+  ASSERT_EQ(out.kept.size(), 2u);
+  EXPECT_EQ(out.kept[0].label, "b");
+  EXPECT_EQ(out.kept[1].label, "c");
+  EXPECT_EQ(out.kept_index, (std::vector<size_t>{1, 2}));
+  EXPECT_EQ(out.counts.low_confidence, 2u);
+  EXPECT_EQ(out.counts.low_confidence_objects, 1u);
+  EXPECT_EQ(out.counts.low_confidence_elements, 1u);
+  EXPECT_EQ(out.counts.elements_dropped, 0u);
+  EXPECT_EQ(out.counts.outside_image, 1u);
+  // keep_elements = false: every element inside the image is dropped (whatever its score) and
+  // counted apart; the one outside the image still counts as outside.
+  o.keep_elements = false;
+  out = FilterDetections(in, 100, 100, o);
+  ASSERT_EQ(out.kept.size(), 1u);
+  EXPECT_EQ(out.kept[0].label, "b");
+  EXPECT_EQ(out.counts.elements_dropped, 2u);
+  EXPECT_EQ(out.counts.low_confidence, 1u);
+  EXPECT_EQ(out.counts.low_confidence_elements, 0u);
+  EXPECT_EQ(out.counts.outside_image, 1u);
+  EXPECT_EQ(out.counts.in, 5u);
+  FilterCounts sum = out.counts;
+  sum += out.counts;
+  EXPECT_EQ(sum.elements_dropped, 4u);
+  EXPECT_EQ(sum.low_confidence_objects, 2u);
 }
 
 TEST(Association, ElementGoesToTheSmallestObjectContainingItFully) {
@@ -274,16 +313,69 @@ TEST(MergeDecisions, VotesAndRunningMean) {
   EXPECT_EQ(zero, (std::vector<float>{2, 4}));
 }
 
-TEST(Options, PaperConfigGivesThePaperThresholds) {
+TEST(Options, PaperConfigGivesThePaperThresholdsAndBehaviour) {
   Config config = Config::FromFile(testing::SourceDir() / "configs" / "paper.json");
   const BuilderOptions o = BuilderOptions::FromConfig(config);
-  EXPECT_DOUBLE_EQ(o.filter.min_confidence, 0.4);
+  EXPECT_DOUBLE_EQ(o.filter.min_object_confidence, 0.4);
+  EXPECT_DOUBLE_EQ(o.filter.min_element_confidence, 0.4);
   EXPECT_DOUBLE_EQ(o.filter.max_box_area_ratio, 0.7);
+  EXPECT_TRUE(o.filter.keep_elements);
   EXPECT_DOUBLE_EQ(o.association.min_fraction_inside, 1.0);
   EXPECT_DOUBLE_EQ(o.object_merge.min_geometric_similarity, 0.5);
   EXPECT_DOUBLE_EQ(o.object_merge.min_semantic_similarity, 0.6);
   EXPECT_DOUBLE_EQ(o.element_merge.min_overlap, 0.6);
   EXPECT_EQ(o.node_filter.min_detections, 3);
+  // The paper's behaviour where fungraph added steps (docs/pipeline.md).
+  EXPECT_DOUBLE_EQ(o.association.contact_radius_m, 0.0);
+  EXPECT_FALSE(o.association.keep_orphan_elements);
+  EXPECT_FALSE(o.element_merge.orphans_join_any_parent);
+  EXPECT_FALSE(o.element_merge.batch_merge_across_parents);
+  EXPECT_TRUE(o.object_merge.denoise_every_merge);
+  EXPECT_TRUE(o.element_merge.denoise_every_merge);
+}
+
+TEST(Options, FungraphConfigIsTheTunedDefaultsWithPaperJsonsKeys) {
+  Config config = Config::FromFile(testing::SourceDir() / "configs" / "fungraph.json");
+  const BuilderOptions o = BuilderOptions::FromConfig(config);
+  const BuilderOptions d;  // in-class defaults: the tuned behaviour
+  EXPECT_EQ(DetectionFilterOptions::Table().ToJson(o.filter),
+            DetectionFilterOptions::Table().ToJson(d.filter));
+  EXPECT_EQ(AssociationOptions::Table().ToJson(o.association),
+            AssociationOptions::Table().ToJson(d.association));
+  EXPECT_EQ(ObjectMergeOptions::Table().ToJson(o.object_merge),
+            ObjectMergeOptions::Table().ToJson(d.object_merge));
+  EXPECT_EQ(ElementMergeOptions::Table().ToJson(o.element_merge),
+            ElementMergeOptions::Table().ToJson(d.element_merge));
+  EXPECT_EQ(NodeFilterOptions::Table().ToJson(o.node_filter),
+            NodeFilterOptions::Table().ToJson(d.node_filter));
+  EXPECT_DOUBLE_EQ(o.association.contact_radius_m, 0.03);
+  // Same groups and keys in both files.
+  auto keys = [](const std::string& name) {
+    std::ifstream in(testing::SourceDir() / "configs" / name);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    std::vector<std::string> out;
+    for (const auto& [group, value] : j.items()) {
+      out.push_back(group);
+      if (value.is_object())
+        for (const auto& [key, v] : value.items()) out.push_back(group + "." + key);
+    }
+    return out;
+  };
+  EXPECT_EQ(keys("paper.json"), keys("fungraph.json"));
+}
+
+TEST(Options, TheOldSingleConfidenceKeyIsRejected) {
+  Config config =
+      Config::FromJson(nlohmann::json{{"detection_filter", {{"min_confidence", 0.3}}}}, "old.json");
+  try {
+    BuilderOptions::FromConfig(config);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("detection_filter.min_confidence: unknown key"), std::string::npos) << what;
+    EXPECT_NE(what.find("min_object_confidence"), std::string::npos) << what;
+    EXPECT_NE(what.find("min_element_confidence"), std::string::npos) << what;
+  }
 }
 
 TEST(Options, BadValuesNameTheKey) {

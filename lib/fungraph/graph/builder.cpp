@@ -31,7 +31,8 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 // Per frame
 
 FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
-                           const BuilderOptions& options, const BoxSegmenter& segmenter) {
+                           const BuilderOptions& options, const BoxSegmenter& segmenter,
+                           int frame_position) {
   FrameSegments out;
   out.frame_id = frame.info.frame_id;
   if (detections.frame_id != frame.info.frame_id)
@@ -54,6 +55,7 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
       ++out.lift_failures[LiftOutcomeName(r.outcome)];
       continue;
     }
+    r.segment.detection_id = {frame_position, static_cast<int>(filtered.kept_index[i])};
     segment_of[i] = static_cast<int>(out.segments.size());
     out.segments.push_back(std::move(r.segment));
   }
@@ -86,6 +88,23 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
   }
   grids.clear();
   for (Segment& s : out.segments) Points().swap(s.contact_points_m);  // not needed past here
+  // The paper discards elements without a parent; fungraph keeps them as orphans by default.
+  if (!options.association.keep_orphan_elements && out.elements_orphan > 0) {
+    std::vector<int> new_idx(out.segments.size(), -1);
+    std::vector<Segment> kept_segments;
+    for (size_t i = 0; i < out.segments.size(); ++i) {
+      const Segment& s = out.segments[i];
+      if (s.kind == DetectionKind::kElement && s.parent_idx < 0) {
+        ++out.elements_orphan_discarded;
+        continue;
+      }
+      new_idx[i] = static_cast<int>(kept_segments.size());
+      kept_segments.push_back(std::move(out.segments[i]));
+    }
+    for (Segment& s : kept_segments)
+      if (s.parent_idx >= 0) s.parent_idx = new_idx[static_cast<size_t>(s.parent_idx)];
+    out.segments = std::move(kept_segments);
+  }
   return out;
 }
 
@@ -100,8 +119,27 @@ struct SceneGraphBuilder::Node {
   Eigen::AlignedBox3d bbox;
   std::vector<float> feature;
   std::map<std::string, int> votes;  // objects: class labels; elements: affordance names
-  int num_detections = 0;
-  double score_sum = 0;
+  // The distinct detections merged into the node, sorted by id (theta_num counts them; a
+  // detection that reached the node twice, through two nodes that merged, counts once).
+  struct Record {
+    DetectionId id;
+    double score = 0;
+    std::string vote;
+  };
+  std::vector<Record> detections;
+  double score_sum = 0;  // over `detections`
+
+  int num_detections() const { return static_cast<int>(detections.size()); }
+  // Adds a detection unless the node has it already; returns whether it was new.
+  bool AddDetection(const Record& r) {
+    auto it = std::lower_bound(detections.begin(), detections.end(), r.id,
+                               [](const Record& a, const DetectionId& id) { return a.id < id; });
+    if (it != detections.end() && it->id == r.id) return false;
+    detections.insert(it, r);
+    ++votes[r.vote];
+    score_sum += r.score;
+    return true;
+  }
   mutable std::unique_ptr<PointGrid> grid;
   double grid_cell = 0;
 
@@ -135,24 +173,20 @@ static std::string VoteKey(const Segment& s) {
   return s.label;
 }
 
-SceneGraphBuilder::Node& SceneGraphBuilder::NewNode(const Segment& s, const std::string&) {
+SceneGraphBuilder::Node& SceneGraphBuilder::NewNode(const Segment& s, DetectionId id) {
   auto n = std::make_unique<Node>();
   n->is_object = s.kind == DetectionKind::kObject;
   n->points = s.points_m;
   n->feature = s.feature;
-  n->votes[VoteKey(s)] = 1;
-  n->num_detections = 1;
-  n->score_sum = s.score;
+  n->AddDetection({id, s.score, VoteKey(s)});
   n->Touch();
   nodes_.push_back(std::move(n));
   return *nodes_.back();
 }
 
-void SceneGraphBuilder::MergeSegmentInto(Node& n, const Segment& s) {
-  UpdateRunningMean(n.feature, n.num_detections, s.feature);
-  ++n.votes[VoteKey(s)];
-  ++n.num_detections;
-  n.score_sum += s.score;
+void SceneGraphBuilder::MergeSegmentInto(Node& n, const Segment& s, DetectionId id) {
+  const int before = n.num_detections();
+  if (n.AddDetection({id, s.score, VoteKey(s)})) UpdateRunningMean(n.feature, before, s.feature);
   if (n.is_object) {
     // Downsampling by construction: only points of new voxel-sized space are added.
     const double r = options_.lifting.object_voxel_m;
@@ -167,6 +201,18 @@ void SceneGraphBuilder::MergeSegmentInto(Node& n, const Segment& s) {
     else
       AppendNonRedundant(n.points, s.points_m, r);
   }
+  if (n.is_object ? options_.object_merge.denoise_every_merge
+                  : options_.element_merge.denoise_every_merge)
+    Denoise(n);
+  n.Touch();
+}
+
+void SceneGraphBuilder::Denoise(Node& n) const {
+  const double eps =
+      n.is_object ? options_.lifting.object_dbscan_eps_m : options_.lifting.element_dbscan_eps_m;
+  Points denoised =
+      LargestCluster(n.points, eps, static_cast<size_t>(options_.lifting.dbscan_min_points));
+  if (!denoised.empty()) n.points = std::move(denoised);
   n.Touch();
 }
 
@@ -176,27 +222,28 @@ void SceneGraphBuilder::MergeNodeInto(Node& into, Node& from) {
     if (into.feature.empty()) {
       into.feature = from.feature;
     } else if (into.feature.size() == from.feature.size()) {
-      const double a = into.num_detections, b = from.num_detections;
+      const double a = into.num_detections(), b = from.num_detections();
       for (size_t i = 0; i < into.feature.size(); ++i)
         into.feature[i] =
             static_cast<float>((into.feature[i] * a + from.feature[i] * b) / std::max(1.0, a + b));
     }
   }
-  for (const auto& [label, count] : from.votes) into.votes[label] += count;
-  into.num_detections += from.num_detections;
-  into.score_sum += from.score_sum;
+  for (const Node::Record& r : from.detections) into.AddDetection(r);
   const double r =
       into.is_object ? options_.lifting.object_voxel_m : options_.element_merge.redundant_radius_m;
   AppendNonRedundant(into.points, from.points, r);
+  if (!into.is_object && options_.element_merge.denoise_every_merge) Denoise(into);
   into.Touch();
   if (into.parent < 0) into.parent = from.parent;
   from.alive = false;
+  from.detections.clear();
+  from.votes.clear();
   from.points.clear();
   from.points.shrink_to_fit();
   from.Touch();
 }
 
-int SceneGraphBuilder::AddObjectSegment(const Segment& s) {
+int SceneGraphBuilder::AddObjectSegment(const Segment& s, DetectionId id) {
   ++counts_.segments_objects;
   const double r = options_.object_merge.overlap_radius_m;
   const PointGrid grid(s.points_m, r);
@@ -221,16 +268,16 @@ int SceneGraphBuilder::AddObjectSegment(const Segment& s) {
   const ObjectMergeDecision d = DecideObjectMerge(view, candidates, options_.object_merge);
   if (d.candidate_idx < 0) {
     ++counts_.object_new;
-    NewNode(s, "");
+    NewNode(s, id);
     return static_cast<int>(nodes_.size() - 1);
   }
   ++counts_.object_merged;
   const int target = index[static_cast<size_t>(d.candidate_idx)];
-  MergeSegmentInto(*nodes_[static_cast<size_t>(target)], s);
+  MergeSegmentInto(*nodes_[static_cast<size_t>(target)], s, id);
   return target;
 }
 
-void SceneGraphBuilder::AddElementSegment(const Segment& s, int parent_node) {
+void SceneGraphBuilder::AddElementSegment(const Segment& s, DetectionId id, int parent_node) {
   ++counts_.segments_elements;
   const double r = options_.element_merge.overlap_radius_m;
   const PointGrid grid(s.points_m, r);
@@ -241,8 +288,11 @@ void SceneGraphBuilder::AddElementSegment(const Segment& s, int parent_node) {
     const Node& n = *nodes_[i];
     if (!n.alive || n.is_object) continue;
     // With a parent: only that object's elements (paper). An orphan segment may join any element
-    // node, so an element seen once without its object does not become a duplicate.
-    if (parent_node >= 0 && n.parent != parent_node) continue;
+    // node (orphans_join_any_parent), so an element seen once without its object does not
+    // become a duplicate; otherwise only orphan nodes.
+    if ((parent_node >= 0 || !options_.element_merge.orphans_join_any_parent) &&
+        n.parent != parent_node)
+      continue;
     Eigen::AlignedBox3d grown = n.bbox;
     grown.min().array() -= r;
     grown.max().array() += r;
@@ -253,25 +303,33 @@ void SceneGraphBuilder::AddElementSegment(const Segment& s, int parent_node) {
   const std::vector<int> targets = DecideElementMerge(view, candidates, options_.element_merge);
   if (targets.empty()) {
     ++counts_.element_new;
-    Node& n = NewNode(s, "");
+    Node& n = NewNode(s, id);
     n.parent = parent_node;
     return;
   }
   ++counts_.element_merged;
   counts_.element_merge_targets += targets.size();
   for (int t : targets)
-    MergeSegmentInto(*nodes_[static_cast<size_t>(index[static_cast<size_t>(t)])], s);
+    MergeSegmentInto(*nodes_[static_cast<size_t>(index[static_cast<size_t>(t)])], s, id);
 }
 
 void SceneGraphBuilder::AddFrame(const FrameSegments& frame) {
+  const int frame_number = frames_added_++;
+  auto id_of = [&](size_t i) {
+    DetectionId id = frame.segments[i].detection_id;
+    if (id.frame < 0) id.frame = frame_number;
+    if (id.detection < 0) id.detection = static_cast<int>(i);
+    return id;
+  };
   std::vector<int> node_of(frame.segments.size(), -1);
   for (size_t i = 0; i < frame.segments.size(); ++i)
     if (frame.segments[i].kind == DetectionKind::kObject)
-      node_of[i] = AddObjectSegment(frame.segments[i]);
+      node_of[i] = AddObjectSegment(frame.segments[i], id_of(i));
   for (size_t i = 0; i < frame.segments.size(); ++i) {
     const Segment& s = frame.segments[i];
     if (s.kind != DetectionKind::kElement) continue;
-    AddElementSegment(s, s.parent_idx >= 0 ? node_of[static_cast<size_t>(s.parent_idx)] : -1);
+    AddElementSegment(s, id_of(i),
+                      s.parent_idx >= 0 ? node_of[static_cast<size_t>(s.parent_idx)] : -1);
   }
   if (options_.object_merge.batch_merge_interval_frames > 0 &&
       ++frames_since_batch_ >=
@@ -305,16 +363,14 @@ void SceneGraphBuilder::BatchMerge() {
             n->parent = index[static_cast<size_t>(g[0])];
       }
       // Denoise the merged cloud (paper: after each merge) with the object DBSCAN.
-      Points denoised = LargestCluster(into.points, options_.lifting.object_dbscan_eps_m,
-                                       static_cast<size_t>(options_.lifting.dbscan_min_points));
-      if (!denoised.empty()) into.points = std::move(denoised);
-      into.Touch();
+      Denoise(into);
     }
   }
   // Then elements. One physical element can end up in nodes under different parents when its
   // frames disagreed on the parent (overlapping object boxes, an object missed in some frames);
-  // such nodes merge too, and the survivor is under the parent most of their detections chose:
-  // an element has a single parent.
+  // with batch_merge_across_parents such nodes merge too, and the survivor is under the parent
+  // most of their detections chose: an element has a single parent. Without it (the paper) only
+  // element nodes of the same parent (orphans with orphans) merge.
   {
     const double r = options_.element_merge.overlap_radius_m;
     std::vector<int> index;
@@ -324,11 +380,28 @@ void SceneGraphBuilder::BatchMerge() {
         index.push_back(static_cast<int>(i));
         views.push_back(nodes_[i]->View(r));
       }
-    for (const auto& g : DecideElementBatchMerge(views, options_.element_merge)) {
+    std::vector<std::vector<int>> groups;  // positions in `index`
+    if (options_.element_merge.batch_merge_across_parents) {
+      groups = DecideElementBatchMerge(views, options_.element_merge);
+    } else {
+      std::map<int, std::vector<int>> by_parent;  // parent node -> positions, ascending
+      for (size_t m = 0; m < index.size(); ++m)
+        by_parent[nodes_[static_cast<size_t>(index[m])]->parent].push_back(static_cast<int>(m));
+      for (const auto& [parent, members] : by_parent) {
+        if (members.size() < 2) continue;
+        std::vector<MergeView> sub;
+        for (int m : members) sub.push_back(views[static_cast<size_t>(m)]);
+        for (auto g : DecideElementBatchMerge(sub, options_.element_merge)) {
+          for (int& m : g) m = members[static_cast<size_t>(m)];
+          groups.push_back(std::move(g));
+        }
+      }
+    }
+    for (const auto& g : groups) {
       std::map<int, int> detections_per_parent;
       for (int m : g) {
         const Node& n = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
-        if (n.parent >= 0) detections_per_parent[n.parent] += n.num_detections;
+        if (n.parent >= 0) detections_per_parent[n.parent] += n.num_detections();
       }
       int parent = -1, best = 0;
       for (const auto& [p, count] : detections_per_parent)
@@ -360,13 +433,13 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
   const int min_det = options_.node_filter.min_detections;
   for (size_t i = 0; i < nodes_.size(); ++i) {
     Node& n = *nodes_[i];
-    if (!n.alive || !n.is_object || n.num_detections >= min_det) continue;
+    if (!n.alive || !n.is_object || n.num_detections() >= min_det) continue;
     n.alive = false;
     for (auto& e : nodes_)
       if (e->parent == static_cast<int>(i)) e->parent = -1;
   }
   for (auto& n : nodes_)
-    if (n->alive && !n->is_object && n->num_detections < min_det) n->alive = false;
+    if (n->alive && !n->is_object && n->num_detections() < min_det) n->alive = false;
   for (const auto& n : nodes_)
     if (n->alive)
       (n->is_object ? counts_.objects_after_min_detections
@@ -411,8 +484,8 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
       }
       g.center_m = Mean(n.points);
       g.bbox_m = Bounds(n.points);
-      g.num_detections = n.num_detections;
-      g.confidence = n.num_detections > 0 ? n.score_sum / n.num_detections : 0.0;
+      g.num_detections = n.num_detections();  // distinct detections
+      g.confidence = n.num_detections() > 0 ? n.score_sum / n.num_detections() : 0.0;
       g.points_m = std::move(n.points);
       g.feature = std::move(n.feature);
       g.label_votes = n.votes;
@@ -500,7 +573,8 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
             const auto t1 = Clock::now();
             const FrameDetections dets = source.Detect(frame, idx);
             const auto t2 = Clock::now();
-            results[k - begin] = ProcessFrame(frame, dets, options, settings.segmenter);
+            results[k - begin] =
+                ProcessFrame(frame, dets, options, settings.segmenter, static_cast<int>(k));
             const auto t3 = Clock::now();
             load_ns += ns(t0, t1);
             detect_ns += ns(t1, t2);
@@ -519,6 +593,7 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
       report.detections += f.filter;
       report.elements_associated += f.elements_associated;
       report.elements_orphan += f.elements_orphan;
+      report.elements_orphan_discarded += f.elements_orphan_discarded;
       for (const auto& [why, n] : f.lift_failures) report.lift_failures[why] += n;
       builder.AddFrame(f);
       ++report.frames_used;
@@ -557,11 +632,15 @@ nlohmann::json BuildReport::ToJson() const {
       {"detections",
        {{"in", detections.in},
         {"outside_image", detections.outside_image},
+        {"elements_dropped", detections.elements_dropped},
         {"low_confidence", detections.low_confidence},
+        {"low_confidence_objects", detections.low_confidence_objects},
+        {"low_confidence_elements", detections.low_confidence_elements},
         {"too_large", detections.too_large},
         {"kept", detections.kept},
         {"elements_associated", elements_associated},
         {"elements_orphan", elements_orphan},
+        {"elements_orphan_discarded", elements_orphan_discarded},
         {"lift_failures", lift_failures}}},
       {"segments", {{"objects", c.segments_objects}, {"elements", c.segments_elements}}},
       {"merging",

@@ -31,13 +31,17 @@ struct FrameSegments {
   std::vector<Segment> segments;  // objects and elements; element parent_idx index this vector
   FilterCounts filter;
   size_t elements_associated = 0, elements_orphan = 0;
+  size_t elements_orphan_discarded = 0;  // orphans dropped (association.keep_orphan_elements off)
   std::map<std::string, size_t> lift_failures;  // LiftOutcomeName -> count
 };
 
 // Filter + associate + lift one frame's detections. `detections` must belong to `frame`
 // (same frame_id, boxes in its rgb pixels); throws kBadInput naming the frame otherwise.
+// `frame_position` (the frame's position in the build) becomes the frame part of every
+// segment's detection_id (-1: left to SceneGraphBuilder::AddFrame).
 FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
-                           const BuilderOptions& options, const BoxSegmenter& segmenter = {});
+                           const BuilderOptions& options, const BoxSegmenter& segmenter = {},
+                           int frame_position = -1);
 
 struct BuildCounts {
   size_t segments_objects = 0, segments_elements = 0;
@@ -74,15 +78,17 @@ class SceneGraphBuilder {
 
  private:
   struct Node;
-  Node& NewNode(const Segment& s, const std::string& parent);
-  void MergeSegmentInto(Node& n, const Segment& s);
+  Node& NewNode(const Segment& s, DetectionId id);
+  void MergeSegmentInto(Node& n, const Segment& s, DetectionId id);
   void MergeNodeInto(Node& into, Node& from);
-  int AddObjectSegment(const Segment& s);
-  void AddElementSegment(const Segment& s, int parent_node);
+  void Denoise(Node& n) const;  // keeps the largest DBSCAN cluster (lifting eps of its kind)
+  int AddObjectSegment(const Segment& s, DetectionId id);
+  void AddElementSegment(const Segment& s, DetectionId id, int parent_node);
 
   BuilderOptions options_;
   std::vector<std::unique_ptr<Node>> nodes_;
   size_t frames_since_batch_ = 0;
+  int frames_added_ = 0;  // numbers frames whose segments carry no frame position
   BuildCounts counts_;
 };
 
@@ -105,7 +111,7 @@ struct BuildReport {
   size_t frames_in_sequence = 0, frames_selected = 0, frames_used = 0;
   std::vector<SkippedFrame> skipped;  // by the reader (no pose/depth) and unreadable at load
   FilterCounts detections;
-  size_t elements_associated = 0, elements_orphan = 0;
+  size_t elements_associated = 0, elements_orphan = 0, elements_orphan_discarded = 0;
   std::map<std::string, size_t> lift_failures;
   BuildCounts counts;
   StageSeconds seconds;  // summed over threads for load/detect/filter_lift

@@ -8,7 +8,10 @@ namespace fungraph::graph {
 FilterCounts& FilterCounts::operator+=(const FilterCounts& o) {
   in += o.in;
   outside_image += o.outside_image;
+  elements_dropped += o.elements_dropped;
   low_confidence += o.low_confidence;
+  low_confidence_objects += o.low_confidence_objects;
+  low_confidence_elements += o.low_confidence_elements;
   too_large += o.too_large;
   kept += o.kept;
   return *this;
@@ -20,20 +23,28 @@ FilteredDetections FilterDetections(const std::vector<Detection>& detections, in
   out.counts.in = detections.size();
   const Box2d image{0, 0, static_cast<double>(image_width), static_cast<double>(image_height)};
   const double image_area = image.area();
-  for (const Detection& d : detections) {
+  for (size_t idx = 0; idx < detections.size(); ++idx) {
+    const Detection& d = detections[idx];
     const bool finite = std::isfinite(d.box_px.x_min) && std::isfinite(d.box_px.x_max) &&
                         std::isfinite(d.box_px.y_min) && std::isfinite(d.box_px.y_max);
     const Box2d clipped = finite ? Intersection(d.box_px, image) : Box2d{};
+    const bool element = d.kind == DetectionKind::kElement;
+    const double min_score =
+        element ? options.min_element_confidence : options.min_object_confidence;
     if (clipped.empty() || image_area <= 0) {
       ++out.counts.outside_image;
-    } else if (!std::isfinite(d.score) || d.score < options.min_confidence) {
+    } else if (element && !options.keep_elements) {
+      ++out.counts.elements_dropped;
+    } else if (!std::isfinite(d.score) || d.score < min_score) {
       ++out.counts.low_confidence;
+      ++(element ? out.counts.low_confidence_elements : out.counts.low_confidence_objects);
     } else if (clipped.area() / image_area > options.max_box_area_ratio) {
       ++out.counts.too_large;
     } else {
       Detection kept = d;
       kept.box_px = clipped;
       out.kept.push_back(std::move(kept));
+      out.kept_index.push_back(idx);
     }
   }
   out.counts.kept = out.kept.size();

@@ -4,6 +4,7 @@
 // voxel-downsampled.
 
 #include <Eigen/Geometry>
+#include <compare>
 #include <functional>
 #include <opencv2/core/mat.hpp>
 #include <optional>
@@ -17,8 +18,21 @@
 
 namespace fungraph::graph {
 
+// Which detection a segment comes from, stable across threads and runs: the frame's position in
+// the build and the detection's index in that frame's detection list (before filtering). A node
+// counts the distinct ids merged into it (theta_num), so a segment that joined several element
+// nodes that merge later still counts once. -1 (unset): SceneGraphBuilder::AddFrame numbers the
+// frame by its call order and the detection by the segment's index in the frame (set both parts
+// in every frame, or neither).
+struct DetectionId {
+  int frame = -1;
+  int detection = -1;
+  friend auto operator<=>(const DetectionId&, const DetectionId&) = default;
+};
+
 // A lifted detection.
 struct Segment {
+  DetectionId detection_id;
   DetectionKind kind = DetectionKind::kObject;
   std::string label;                     // object class, or affordance name for elements
   std::optional<Affordance> affordance;  // elements

@@ -6,10 +6,14 @@ const OptionTable<DetectionFilterOptions>& DetectionFilterOptions::Table() {
   using O = DetectionFilterOptions;
   static const OptionTable<O> t(
       "detection_filter",
-      {Opt("min_confidence", &O::min_confidence, "", "theta_bbox: minimum detection score",
-           InRange(0, 1)),
+      {Opt("min_object_confidence", &O::min_object_confidence, "",
+           "theta_bbox for objects: minimum object detection score", InRange(0, 1)),
+       Opt("min_element_confidence", &O::min_element_confidence, "",
+           "theta_bbox for elements: minimum element detection score", InRange(0, 1)),
        Opt("max_box_area_ratio", &O::max_box_area_ratio, "",
-           "theta_rarea: boxes covering more of the image are dropped", InRange(0, 1))});
+           "theta_rarea: boxes covering more of the image are dropped", InRange(0, 1)),
+       Opt("keep_elements", &O::keep_elements, "",
+           "false: element detections are dropped (object-only graph, ConceptGraphs-style)")});
   return t;
 }
 
@@ -22,7 +26,9 @@ const OptionTable<AssociationOptions>& AssociationOptions::Table() {
        Opt("contact_radius_m", &O::contact_radius_m, "m",
            "among several containing objects, the one whose points touch the element within "
            "this distance (0 = off)",
-           AtLeast(0.0))});
+           AtLeast(0.0)),
+       Opt("keep_orphan_elements", &O::keep_orphan_elements, "",
+           "keep elements without a parent in their frame as orphans (false: discarded, paper)")});
   return t;
 }
 
@@ -60,7 +66,10 @@ const OptionTable<ObjectMergeOptions>& ObjectMergeOptions::Table() {
        Opt("overlap_radius_m", &O::overlap_radius_m, "m", "overlap distance for objects",
            GreaterThan(0)),
        Opt("batch_merge_interval_frames", &O::batch_merge_interval_frames, "",
-           "merge nodes with each other every n frames (0 = only at the end)", AtLeast(0))});
+           "merge nodes with each other every n frames (0 = only at the end)", AtLeast(0)),
+       Opt("denoise_every_merge", &O::denoise_every_merge, "",
+           "DBSCAN (largest cluster) on an object node after every merge (false: after batch "
+           "merges only)")});
   return t;
 }
 
@@ -72,23 +81,30 @@ const OptionTable<ElementMergeOptions>& ElementMergeOptions::Table() {
        Opt("overlap_radius_m", &O::overlap_radius_m, "m", "overlap distance for elements",
            GreaterThan(0)),
        Opt("redundant_radius_m", &O::redundant_radius_m, "m",
-           "merged element points closer than this to existing ones are dropped", AtLeast(0))});
+           "merged element points closer than this to existing ones are dropped", AtLeast(0)),
+       Opt("orphans_join_any_parent", &O::orphans_join_any_parent, "",
+           "an orphan segment may join element nodes of any parent (false: orphan nodes only)"),
+       Opt("batch_merge_across_parents", &O::batch_merge_across_parents, "",
+           "batch merge element nodes of different parents (false: same parent only, paper)"),
+       Opt("denoise_every_merge", &O::denoise_every_merge, "",
+           "DBSCAN (largest cluster) on an element node after every merge (false: never)")});
   return t;
 }
 
 const OptionTable<NodeFilterOptions>& NodeFilterOptions::Table() {
   using O = NodeFilterOptions;
   static const OptionTable<O> t(
-      "node_filter", {Opt("min_detections", &O::min_detections, "",
-                          "theta_num: nodes merged from fewer segments are dropped", AtLeast(1)),
-                      Opt("radius_outlier_radius_m", &O::radius_outlier_radius_m, "m",
-                          "radius filter on element nodes", GreaterThan(0)),
-                      Opt("radius_outlier_min_neighbors", &O::radius_outlier_min_neighbors, "",
-                          "other points required within the radius (0 = filter off)", AtLeast(0)),
-                      Opt("statistical_outlier_neighbors", &O::statistical_outlier_neighbors, "",
-                          "k of the statistical filter (0 = filter off)", AtLeast(0)),
-                      Opt("statistical_outlier_std_ratio", &O::statistical_outlier_std_ratio, "",
-                          "points farther than mean + ratio * std are dropped", GreaterThan(0))});
+      "node_filter",
+      {Opt("min_detections", &O::min_detections, "",
+           "theta_num: nodes merged from fewer distinct detections are dropped", AtLeast(1)),
+       Opt("radius_outlier_radius_m", &O::radius_outlier_radius_m, "m",
+           "radius filter on element nodes", GreaterThan(0)),
+       Opt("radius_outlier_min_neighbors", &O::radius_outlier_min_neighbors, "",
+           "other points required within the radius (0 = filter off)", AtLeast(0)),
+       Opt("statistical_outlier_neighbors", &O::statistical_outlier_neighbors, "",
+           "k of the statistical filter (0 = filter off)", AtLeast(0)),
+       Opt("statistical_outlier_std_ratio", &O::statistical_outlier_std_ratio, "",
+           "points farther than mean + ratio * std are dropped", GreaterThan(0))});
   return t;
 }
 

@@ -8,10 +8,16 @@
 
 namespace fungraph::graph {
 
-// theta_bbox and theta_rarea (paper Sec. III-C).
+// theta_bbox and theta_rarea (paper Sec. III-C). Objects and elements come from two detectors
+// (paper: YOLO-World and RT-DETR), so theta_bbox is set per kind (Table III varies the element
+// detector's only).
 struct DetectionFilterOptions {
-  double min_confidence = 0.4;      // theta_bbox: detections scoring lower are dropped
-  double max_box_area_ratio = 0.7;  // theta_rarea: boxes covering more of the image are dropped
+  double min_object_confidence = 0.4;   // theta_bbox for object detections
+  double min_element_confidence = 0.4;  // theta_bbox for element detections
+  double max_box_area_ratio = 0.7;      // theta_rarea: boxes covering more of the image are dropped
+  // false: every element detection is dropped, so the graph has object nodes only (the
+  // ConceptGraphs-style baseline of the paper's Table IV).
+  bool keep_elements = true;
   static const OptionTable<DetectionFilterOptions>& Table();
 };
 
@@ -24,6 +30,11 @@ struct AssociationOptions {
   // distance of the object's points; a candidate it does not touch at all is no parent (0: the
   // 2D rule only: largest fraction, then smallest box).
   double contact_radius_m = 0.03;
+  // Elements left without a parent in a frame (no object box holds them by theta_rel, or none of
+  // those objects lifted, or the contact rule rejected them all). The paper discards them
+  // ("We further discard functional elements that do not overlap with any object's bounding box
+  // by at least theta_rel"); fungraph keeps them as orphan segments (false: the paper).
+  bool keep_orphan_elements = true;
   static const OptionTable<AssociationOptions>& Table();
 };
 
@@ -48,6 +59,9 @@ struct ObjectMergeOptions {
   double overlap_radius_m = 0.025;        // a point of u overlaps v within this distance
   int batch_merge_interval_frames =
       25;  // merge nodes with each other every n frames (0 = only at the end)
+  // Paper: "after each successful merge, the point cloud of node n is denoised using DBSCAN".
+  // fungraph denoises object nodes after batch merges only (cost); true: after every merge too.
+  bool denoise_every_merge = false;
   static const OptionTable<ObjectMergeOptions>& Table();
 };
 
@@ -56,6 +70,19 @@ struct ElementMergeOptions {
   double min_overlap = 0.6;           // theta_geo2 on S(u, v)
   double overlap_radius_m = 0.01;     // element overlap radius
   double redundant_radius_m = 0.003;  // merged points closer than this to kept ones are dropped
+  // An orphan segment (no parent in its frame) is compared with the element nodes of every
+  // parent, so an element seen once without its object is no duplicate (false: with orphan
+  // element nodes only; the paper compares an element with its parent's elements only).
+  bool orphans_join_any_parent = true;
+  // Batch merging of element nodes whatever their parents (the survivor under the parent most of
+  // their detections chose). false: the paper: only element nodes of the same parent (after the
+  // object nodes merged) merge with each other.
+  bool batch_merge_across_parents = true;
+  // Paper: element segments follow "the same merging process" as objects (DBSCAN after each
+  // merge, without downsampling); fungraph never runs DBSCAN on element nodes, only the final
+  // outlier filters. true: the largest DBSCAN cluster (lifting.element_dbscan_eps_m) is kept
+  // after every merge into an element node.
+  bool denoise_every_merge = false;
   static const OptionTable<ElementMergeOptions>& Table();
 };
 
