@@ -120,7 +120,9 @@ void Export(const fs::path& dir) {
   for (const auto& a : d.annotations.annotations) j["annotation_sizes"].push_back(a.indices.size());
   const dataset::ProjectionOptions p;
   j["depth_tolerance_m"] = p.depth_tolerance_m;
-  j["min_box_area_px2"] = p.min_box_area_px2;
+  // theta_area resolved for the benchmark's frame size (all frames share it).
+  j["min_box_area_px2"] =
+      dataset::MinBoxAreaPx2(p, d.frames.at(0).intrinsics.width, d.frames.at(0).intrinsics.height);
   j["min_visible_fraction"] = p.min_visible_fraction;
   j["frames"] = nlohmann::json::array();
   for (size_t i = 0; i < d.frames.size(); ++i) {

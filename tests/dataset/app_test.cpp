@@ -80,6 +80,10 @@ TEST(DatasetApp, ProjectsASyntheticSceneAndMapsErrorsToExitCodes) {
   EXPECT_TRUE(fs::exists(out / "stats.md"));
   const auto used = io::ReadJsonFile(out / "config_used.json");
   EXPECT_EQ(used["options"]["projection"]["min_box_area_px2"], 30);
+  // The threshold applied is reported per frame size: the absolute 30 px^2 as set.
+  const auto stats = io::ReadJsonFile(out / "stats.json");
+  EXPECT_EQ(stats["total"]["min_box_area_px2_by_frame_size"], (nlohmann::json{{"640x480", 30.0}}));
+  EXPECT_THAT(testing::ReadText(out / "stats.md"), ::testing::HasSubstr("640x480 frames 30.00"));
   // Resuming the same folder works; merge alone works.
   EXPECT_EQ(RunApp(base + " --out " + out.string() +
                        " --set projection.min_box_area_px2=30 "
@@ -88,6 +92,19 @@ TEST(DatasetApp, ProjectsASyntheticSceneAndMapsErrorsToExitCodes) {
             0);
   EXPECT_EQ(RunApp("merge --out " + out.string() + " --set dataset.val_fraction=0", tmp / "log"), 0)
       << testing::ReadText(tmp / "log");
+
+  // Without a setting, theta_area follows the frame size: 800 * (640 * 480) / (1920 * 1440).
+  const fs::path scaled = tmp / "scaled";
+  ASSERT_EQ(
+      RunApp(base + " --out " + scaled.string() + " --set dataset.val_fraction=0", tmp / "log"), 0)
+      << testing::ReadText(tmp / "log");
+  const auto scaled_used = io::ReadJsonFile(scaled / "config_used.json");
+  EXPECT_EQ(scaled_used["options"]["projection"]["min_box_area_px2"], -1);
+  EXPECT_EQ(scaled_used["options"]["projection"]["min_box_area_px2_at_1920x1440"], 800);
+  const auto scaled_stats = io::ReadJsonFile(scaled / "stats.json");
+  EXPECT_DOUBLE_EQ(scaled_stats["total"]["min_box_area_px2_by_frame_size"]["640x480"].get<double>(),
+                   800.0 * 640 * 480 / (1920 * 1440));
+  EXPECT_THAT(testing::ReadText(scaled / "stats.md"), ::testing::HasSubstr("640x480 frames 88.89"));
 
   EXPECT_EQ(RunApp(base + " --out " + (tmp / "o2").string() + " --shard x", tmp / "log"), 2);
   EXPECT_THAT(testing::ReadText(tmp / "log"), ::testing::HasSubstr("--shard"));

@@ -143,7 +143,7 @@ TEST(ProjectPointSet, EmptyAndInvisibleSetsHaveEmptyBoxes) {
   EXPECT_EQ(empty.num_points, 0u);
   EXPECT_DOUBLE_EQ(empty.visible_fraction, 0.0);
   EXPECT_TRUE(empty.box_px.empty());
-  EXPECT_FALSE(PassesThresholds(empty, ProjectionOptions{0, 0, 0}));
+  EXPECT_FALSE(PassesThresholds(empty, ProjectionOptions{0, 0, 0, 0}, 100, 80));
   const auto hidden = ProjectPointSet(pts, Iota(1), info, Depth(1.0f), {});
   EXPECT_EQ(hidden.num_visible, 0u);
   EXPECT_TRUE(hidden.box_px.empty());
@@ -212,13 +212,87 @@ TEST(PassesThresholds, AreaAndFractionBoundsAreInclusive) {
       ProjectPointSet(pts, Iota(static_cast<uint32_t>(pts.size())), info, Depth(2.0f), {});
   EXPECT_DOUBLE_EQ(p.box_px.area(), 800.0);
   EXPECT_NEAR(p.visible_fraction, 800.0 / 1333.0, 1e-12);  // 0.60015
-  EXPECT_TRUE(PassesThresholds(p, {}));
+  // The paper's theta_area at 1920x1440 (default: scaled by the frame area, here the reference).
+  EXPECT_TRUE(PassesThresholds(p, {}, 1920, 1440));
+  EXPECT_TRUE(PassesThresholds(p, {}, 1440, 1920));
+  EXPECT_FALSE(PassesThresholds(p, {}, 1920, 1441));  // theta_area 800.56
   ProjectionOptions o;
+  o.min_box_area_px2 = 800;  // absolute: the frame size no longer matters
+  EXPECT_TRUE(PassesThresholds(p, o, 100, 80));
+  EXPECT_TRUE(PassesThresholds(p, o, 4000, 3000));
   o.min_box_area_px2 = 801;
-  EXPECT_FALSE(PassesThresholds(p, o));
+  EXPECT_FALSE(PassesThresholds(p, o, 1920, 1440));
+  o = {};
+  o.min_box_area_px2_at_1920x1440 = 801;
+  EXPECT_FALSE(PassesThresholds(p, o, 1920, 1440));
   o = {};
   o.min_visible_fraction = 0.61;
-  EXPECT_FALSE(PassesThresholds(p, o));
+  EXPECT_FALSE(PassesThresholds(p, o, 1920, 1440));
+}
+
+TEST(MinBoxAreaPx2, ScalesThePapersValueWithTheFrameArea) {
+  const ProjectionOptions o;  // min_box_area_px2 = -1, min_box_area_px2_at_1920x1440 = 800
+  EXPECT_EQ(o.min_box_area_px2, -1);
+  EXPECT_EQ(o.min_box_area_px2_at_1920x1440, 800);
+  // By hand: 800 * (W * H) / (1920 * 1440) = 800 * W * H / 2764800.
+  EXPECT_EQ(MinBoxAreaPx2(o, 1920, 1440), 800.0);            // the paper's frames
+  EXPECT_EQ(MinBoxAreaPx2(o, 1440, 1920), 800.0);            // portrait: same area
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 960, 720), 200.0);       // 1/4 of the area
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 640, 480), 800.0 / 9);   // 88.89: 1/9 of the area
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 480, 640), 800.0 / 9);   // portrait
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 320, 240), 800.0 / 36);  // 22.22
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 256, 192), 800.0 * 256 * 192 / 2764800);  // lowres: 14.22
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 3840, 2880), 3200.0);                     // 4x the area
+  ProjectionOptions ref = o;
+  ref.min_box_area_px2_at_1920x1440 = 400;
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(ref, 640, 480), 400.0 / 9);
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(ref, 1440, 1920), 400.0);
+}
+
+TEST(MinBoxAreaPx2, AnAbsoluteValueIsUsedAsIsForEveryFrameSize) {
+  ProjectionOptions o;
+  o.min_box_area_px2 = 89;  // what `--set projection.min_box_area_px2=89` always meant
+  for (const auto& [w, h] : {std::pair{640, 480}, {480, 640}, {1920, 1440}, {1440, 1920}, {0, 0}})
+    EXPECT_EQ(MinBoxAreaPx2(o, w, h), 89.0) << w << "x" << h;
+  o.min_box_area_px2_at_1920x1440 = 5;  // ignored when the absolute value is set
+  EXPECT_EQ(MinBoxAreaPx2(o, 1920, 1440), 89.0);
+  o.min_box_area_px2 = 0;  // 0 is absolute too: keep every box
+  EXPECT_EQ(MinBoxAreaPx2(o, 1920, 1440), 0.0);
+  // Scaled without a frame size is a bad input.
+  EXPECT_THROW(MinBoxAreaPx2(ProjectionOptions{}, 0, 480), Error);
+}
+
+TEST(MinBoxAreaPx2, ProjectAnnotationsKeepsByTheFramesThreshold) {
+  // A 10x10 block (100 px^2) in a 100x80 frame: scaled theta_area is 800 * 8000 / 2764800 = 2.3.
+  const FrameInfo info = MakeInfo();
+  std::vector<Eigen::Vector3d> pts;
+  for (int r = 0; r < 10; ++r)
+    for (int c = 0; c < 10; ++c) pts.push_back(At(info, c, r, 2));
+  SceneAnnotations annots;
+  std::vector<uint32_t> idx(100);
+  for (uint32_t i = 0; i < 100; ++i) idx[i] = i;
+  annots.annotations.push_back({"a", idx, Affordance::kRotate});
+  EXPECT_TRUE(ProjectAnnotations(pts, annots, info, Depth(2.0f), {}).at(0).kept);
+  ProjectionOptions absolute;
+  absolute.min_box_area_px2 = 101;
+  EXPECT_FALSE(ProjectAnnotations(pts, annots, info, Depth(2.0f), absolute).at(0).kept);
+  ProjectionOptions scaled;
+  scaled.min_box_area_px2_at_1920x1440 = 100.0 * 2764800 / 8000 + 1;  // scaled: 100.003
+  EXPECT_FALSE(ProjectAnnotations(pts, annots, info, Depth(2.0f), scaled).at(0).kept);
+}
+
+TEST(MinBoxAreaPx2, OptionKeysAndChecks) {
+  Config config = Config::FromJson(
+      nlohmann::json{{"projection", {{"min_box_area_px2_at_1920x1440", 400}}}}, "c.json");
+  EXPECT_EQ(MinBoxAreaPx2(config.Get(ProjectionOptions::Table()), 640, 480), 400.0 / 9);
+  for (const double bad : {-2.0, -0.5}) {
+    Config c =
+        Config::FromJson(nlohmann::json{{"projection", {{"min_box_area_px2", bad}}}}, "bad.json");
+    EXPECT_THROW(c.Get(ProjectionOptions::Table()), Error) << bad;
+  }
+  Config c = Config::FromJson(
+      nlohmann::json{{"projection", {{"min_box_area_px2_at_1920x1440", -1}}}}, "bad.json");
+  EXPECT_THROW(c.Get(ProjectionOptions::Table()), Error);
 }
 
 TEST(ProjectAnnotations, OneEntryPerVisibleAnnotationWithItsLabel) {
@@ -240,7 +314,9 @@ TEST(ProjectAnnotations, OneEntryPerVisibleAnnotationWithItsLabel) {
   annots.annotations.push_back({"c", block(2, 3, 4, 5), Affordance::kTipPush});     // too small
   annots.annotations.push_back({"d", block(0, 0, 30, 30), std::nullopt});           // no label
   annots.annotations.push_back({"e", block(0, 0, 30, 30), Affordance::kExclude});
-  const auto out = ProjectAnnotations(pts, annots, info, Depth(2.0f), {});
+  ProjectionOptions paper;
+  paper.min_box_area_px2 = 800;  // absolute: "c" (20 px^2) is too small, "a" (900) passes
+  const auto out = ProjectAnnotations(pts, annots, info, Depth(2.0f), paper);
   ASSERT_EQ(out.size(), 4u);
   EXPECT_EQ(out[0].annotation_idx, 0u);
   EXPECT_EQ(out[0].label, Affordance::kHookPull);
@@ -262,7 +338,9 @@ TEST(ProjectionOptions, LoadsThePaperConfigAndOverrides) {
   config.AddOverrides({"projection.depth_tolerance_m=0.2"});
   const auto o = config.Get(ProjectionOptions::Table());
   EXPECT_DOUBLE_EQ(o.depth_tolerance_m, 0.2);
-  EXPECT_DOUBLE_EQ(o.min_box_area_px2, 800);
+  // theta_area at 1920x1440 is the paper's 800 px^2 whether paper.json sets it as the absolute
+  // min_box_area_px2 (before the key min_box_area_px2_at_1920x1440 existed) or as the reference.
+  EXPECT_DOUBLE_EQ(MinBoxAreaPx2(o, 1920, 1440), 800);
   EXPECT_DOUBLE_EQ(o.min_visible_fraction, 0.6);
 
   Config bad =

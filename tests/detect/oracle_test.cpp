@@ -74,6 +74,37 @@ TEST(OracleGroundTruth, ProjectsElementsAndScanObjectsByHand) {
   EXPECT_EQ(truth[1].mask.at<uint8_t>(23, 32), 0);
 }
 
+TEST(OracleGroundTruth, AreaThresholdFollowsTheFrameSize) {
+  // theta_area for this 64x48 frame (3072 px) = min_box_area_px2_at_1920x1440 * 3072 / 2764800
+  // = reference / 900. The cabinet's box is 41 x 31 = 1271 px^2, the element's 6 x 6 = 36 px^2.
+  HandScene s;
+  auto labels = [&](const dataset::ProjectionOptions& p) {
+    std::vector<std::string> out;
+    for (const auto& g :
+         GroundTruthInFrame(s.gt, s.frame.info, s.frame.depth_m, cv::Mat(), p, NoMaskClosing()))
+      out.push_back(g.label);
+    return out;
+  };
+  using V = std::vector<std::string>;
+  dataset::ProjectionOptions p;  // scaled (min_box_area_px2 = -1)
+  p.min_box_area_px2_at_1920x1440 = 36 * 900;
+  EXPECT_EQ(dataset::MinBoxAreaPx2(p, 64, 48), 36.0);
+  EXPECT_EQ(labels(p), (V{"cabinet", "hook_pull"}));  // inclusive bound
+  p.min_box_area_px2_at_1920x1440 = 37 * 900;
+  EXPECT_EQ(labels(p), (V{"cabinet"}));
+  p.min_box_area_px2_at_1920x1440 = 1271 * 900;
+  EXPECT_EQ(labels(p), (V{"cabinet"}));
+  p.min_box_area_px2_at_1920x1440 = 1272 * 900;
+  EXPECT_EQ(labels(p), V{});
+  // The paper's 800 px^2 at 1920x1440 is 0.89 px^2 here: both pass.
+  EXPECT_EQ(labels(dataset::ProjectionOptions{}), (V{"cabinet", "hook_pull"}));
+  // An absolute value wins over the reference.
+  p.min_box_area_px2 = 37;
+  EXPECT_EQ(labels(p), (V{"cabinet"}));
+  p.min_box_area_px2 = 36;
+  EXPECT_EQ(labels(p), (V{"cabinet", "hook_pull"}));
+}
+
 TEST(OracleGroundTruth, OccludedElementIsNotDetected) {
   HandScene s;
   // Something at 1 m in front of the element's pixels: the depth test fails for all its points.

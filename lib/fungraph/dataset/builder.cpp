@@ -127,6 +127,7 @@ void SceneStats::Merge(const SceneStats& o) {
   annotations_out_of_range += o.annotations_out_of_range;
   annotations_unlabelled += o.annotations_unlabelled;
   for (const auto& [name, s] : o.per_class) per_class[name].Merge(s);
+  for (const auto& [size, v] : o.min_box_area_px2) min_box_area_px2[size] = v;
 }
 
 SceneContext MakeSceneContext(const std::string& visit_id, const std::vector<Eigen::Vector3d>& scan,
@@ -234,6 +235,10 @@ FrameOutcome ProcessFrame(const SceneContext& ctx, const std::string& video_id,
   out.record.width = info.intrinsics.width;
   out.record.height = info.intrinsics.height;
   const bool want_masks = options.masks != "none";
+  const double min_area_px2 =
+      MinBoxAreaPx2(projection, info.intrinsics.width, info.intrinsics.height);
+  out.stats.min_box_area_px2[std::to_string(info.intrinsics.width) + "x" +
+                             std::to_string(info.intrinsics.height)] = min_area_px2;
   auto projected =
       ProjectAnnotations(ctx.points_world, ctx.annotations, info, depth_m, projection, want_masks);
   out.stats.frames_projected = 1;
@@ -247,7 +252,7 @@ FrameOutcome ProcessFrame(const SceneContext& ctx, const std::string& video_id,
     if (pa.kept) {
       ++cs.kept;
       cs.box_area_px2.Add(pa.box_px.area());
-    } else if (pa.box_px.area() < projection.min_box_area_px2) {
+    } else if (pa.box_px.area() < min_area_px2) {
       ++cs.too_small;
     } else {
       ++cs.too_occluded;

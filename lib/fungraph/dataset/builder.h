@@ -116,6 +116,8 @@ struct SceneStats {
   uint64_t annotations_out_of_range = 0;        // dropped: an index >= the scan's vertex count
   uint64_t annotations_unlabelled = 0;          // pre-release JSON: no label, never a class
   std::map<std::string, ClassStats> per_class;  // by label name (all nine classes + exclude)
+  // theta_area applied (MinBoxAreaPx2), by frame size "<W>x<H>" of the projected frames.
+  std::map<std::string, double> min_box_area_px2;
   void Merge(const SceneStats& o);
 };
 

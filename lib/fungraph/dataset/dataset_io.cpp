@@ -46,7 +46,8 @@ nlohmann::json StatsToJson(const SceneStats& s) {
           {"annotations", s.annotations},
           {"annotations_out_of_range", s.annotations_out_of_range},
           {"annotations_unlabelled", s.annotations_unlabelled},
-          {"per_class", per_class}};
+          {"per_class", per_class},
+          {"min_box_area_px2_by_frame_size", s.min_box_area_px2}};
 }
 
 namespace {
@@ -61,6 +62,8 @@ SceneStats StatsFromJson(const nlohmann::json& j) {
   s.annotations = j.at("annotations");
   s.annotations_out_of_range = j.at("annotations_out_of_range");
   s.annotations_unlabelled = j.at("annotations_unlabelled");
+  if (const auto it = j.find("min_box_area_px2_by_frame_size"); it != j.end())
+    s.min_box_area_px2 = it->get<std::map<std::string, double>>();
   for (const auto& [name, c] : j.at("per_class").items()) {
     ClassStats cs;
     cs.candidates = c.at("candidates");

@@ -76,6 +76,15 @@ std::string StatsMarkdown(const SceneStats& total,
           " | " + std::to_string(c.kept) + " | " + std::to_string(c.too_small) + " | " +
           std::to_string(c.too_occluded) + " |\n";
   }
+  if (!total.min_box_area_px2.empty()) {
+    md += "\ntheta_area (min box area, `projection.min_box_area_px2*`) applied:";
+    for (const auto& [size, v] : total.min_box_area_px2) {
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), " %s frames %.2f px^2;", size.c_str(), v);
+      md += buf;
+    }
+    md.back() = '\n';
+  }
   const Histogram vf = Histogram::VisibleFraction(), ba = Histogram::BoxArea();
   md += "\n## Visible fraction of candidates (bin lower edges)\n\n| class |";
   for (double e : vf.edges) md += " " + std::to_string(e).substr(0, 3) + " |";

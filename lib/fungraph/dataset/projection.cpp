@@ -3,9 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <set>
+#include <tuple>
 
 #include "fungraph/core/camera.h"
 #include "fungraph/core/error.h"
+#include "fungraph/core/logging.h"
 
 namespace fungraph::dataset {
 
@@ -15,7 +19,19 @@ const OptionTable<ProjectionOptions>& ProjectionOptions::Table() {
       {Opt("depth_tolerance_m", &ProjectionOptions::depth_tolerance_m, "m",
            "theta_depth: max |point depth - depth image| for a visible point", AtLeast(0.0)),
        Opt("min_box_area_px2", &ProjectionOptions::min_box_area_px2, "px^2",
-           "theta_area: min area of the box of visible pixels", AtLeast(0.0)),
+           "theta_area as an absolute value for every frame size; -1: scaled from "
+           "min_box_area_px2_at_1920x1440 by the frame area",
+           [](const nlohmann::json& v) -> std::string {
+             return v.is_number() && (v.get<double>() >= 0 || v.get<double>() == -1)
+                        ? ""
+                        : "must be >= 0 (absolute px^2) or -1 (scaled from "
+                          "min_box_area_px2_at_1920x1440)";
+           }),
+       Opt("min_box_area_px2_at_1920x1440", &ProjectionOptions::min_box_area_px2_at_1920x1440,
+           "px^2",
+           "theta_area of a 1920x1440 frame (the paper's 800), scaled by W*H/(1920*1440) for a "
+           "W x H frame when min_box_area_px2 is -1",
+           AtLeast(0.0)),
        Opt("min_visible_fraction", &ProjectionOptions::min_visible_fraction, "",
            "theta_points: min fraction of the annotation's points that are visible",
            InRange(0.0, 1.0)),
@@ -122,9 +138,43 @@ PointSetProjection ProjectPointSet(const std::vector<Eigen::Vector3d>& scan_poin
   return out;
 }
 
-bool PassesThresholds(const PointSetProjection& p, const ProjectionOptions& options) {
-  return p.num_visible > 0 && p.box_px.area() >= options.min_box_area_px2 &&
+double MinBoxAreaPx2(const ProjectionOptions& options, int width_px, int height_px) {
+  if (options.min_box_area_px2 >= 0) return options.min_box_area_px2;
+  if (width_px <= 0 || height_px <= 0)
+    throw Error(ErrorKind::kBadInput, {}, "theta_area needs the frame size",
+                std::to_string(width_px) + "x" + std::to_string(height_px),
+                "expected a positive image width and height");
+  // Computed as value * (W * H) / (1920 * 1440) in this order: exact for the reference size.
+  const double area = static_cast<double>(width_px) * static_cast<double>(height_px);
+  return options.min_box_area_px2_at_1920x1440 * area /
+         (static_cast<double>(kReferenceFrameWidthPx) * kReferenceFrameHeightPx);
+}
+
+bool PassesThresholds(const PointSetProjection& p, const ProjectionOptions& options, int width_px,
+                      int height_px) {
+  return p.num_visible > 0 && p.box_px.area() >= MinBoxAreaPx2(options, width_px, height_px) &&
          p.visible_fraction >= options.min_visible_fraction;
+}
+
+void LogMinBoxAreaOnce(const ProjectionOptions& options, int width_px, int height_px,
+                       const std::string& who) {
+  static std::mutex mutex;
+  static std::set<std::tuple<double, double, int, int>> seen;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (!seen.emplace(options.min_box_area_px2, options.min_box_area_px2_at_1920x1440, width_px,
+                      height_px)
+             .second)
+      return;
+  }
+  const double v = MinBoxAreaPx2(options, width_px, height_px);
+  const std::string size = std::to_string(width_px) + "x" + std::to_string(height_px);
+  if (options.min_box_area_px2 >= 0)
+    LogInfo(who, ": theta_area = ", v, " px^2 (projection.min_box_area_px2, absolute) for ", size,
+            " frames");
+  else
+    LogInfo(who, ": theta_area = ", v, " px^2 for ", size, " frames (",
+            options.min_box_area_px2_at_1920x1440, " px^2 at 1920x1440, scaled by the frame area)");
 }
 
 std::vector<ProjectedAnnotation> ProjectAnnotations(
@@ -146,7 +196,7 @@ std::vector<ProjectedAnnotation> ProjectAnnotations(
     pa.num_visible = p.num_visible;
     pa.num_out_of_range = p.num_out_of_range;
     pa.visible_fraction = p.visible_fraction;
-    pa.kept = PassesThresholds(p, options);
+    pa.kept = PassesThresholds(p, options, info.intrinsics.width, info.intrinsics.height);
     pa.visible_pixels = std::move(p.visible_pixels);
     out.push_back(std::move(pa));
   }

@@ -27,8 +27,9 @@
 // CocoBboxFromBox(box_px) = [min_col, min_row, max_col - min_col + 1, max_row - min_row + 1].
 // An empty result (no visible point) has an empty box_px (all zeros).
 //
-// An annotation is kept when box_px.area() >= min_box_area_px2 AND
-// visible_fraction = num_visible / num_points >= min_visible_fraction (and num_visible > 0).
+// An annotation is kept when box_px.area() >= MinBoxAreaPx2(options, width, height) (theta_area
+// for the frame's image size, see below) AND visible_fraction = num_visible / num_points >=
+// min_visible_fraction (and num_visible > 0).
 
 #include <Eigen/Core>
 #include <array>
@@ -36,6 +37,7 @@
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "fungraph/core/affordance.h"
@@ -46,11 +48,16 @@
 namespace fungraph::dataset {
 
 struct ProjectionOptions {
-  double depth_tolerance_m = 0.10;        // theta_depth: max |point depth - depth image| (m)
-  double min_box_area_px2 = 800;          // theta_area: min box area (px^2)
-  double min_visible_fraction = 0.6;      // theta_points: min fraction of the points visible
-  double min_depth_m = 1e-6;              // points with camera z <= this are behind the camera
-  bool invalid_depth_is_visible = false;  // see the header comment (3.)
+  double depth_tolerance_m = 0.10;  // theta_depth: max |point depth - depth image| (m)
+  // theta_area. The paper's 800 px^2 is for its 1920x1440 frames; by default
+  // (min_box_area_px2 = -1) the threshold follows the frame size: min_box_area_px2_at_1920x1440 *
+  // (W * H) / (1920 * 1440). A value >= 0 in min_box_area_px2 is an absolute px^2 threshold for
+  // every frame size (and min_box_area_px2_at_1920x1440 is ignored). Use MinBoxAreaPx2().
+  double min_box_area_px2 = -1;                // absolute theta_area (px^2), -1: scaled
+  double min_box_area_px2_at_1920x1440 = 800;  // theta_area of a 1920x1440 frame (px^2)
+  double min_visible_fraction = 0.6;           // theta_points: min fraction of the points visible
+  double min_depth_m = 1e-6;                   // points with camera z <= this are behind the camera
+  bool invalid_depth_is_visible = false;       // see the header comment (3.)
 
   static const OptionTable<ProjectionOptions>& Table();  // group "projection"
 };
@@ -77,8 +84,26 @@ PointSetProjection ProjectPointSet(const std::vector<Eigen::Vector3d>& scan_poin
                                    const cv::Mat& depth_m, const ProjectionOptions& options,
                                    bool want_pixels = false);
 
-// Whether a projection passes the area and visibility thresholds.
-bool PassesThresholds(const PointSetProjection& p, const ProjectionOptions& options);
+// Reference frame size of min_box_area_px2_at_1920x1440 (SceneFun3D hires, the paper's).
+inline constexpr int kReferenceFrameWidthPx = 1920;
+inline constexpr int kReferenceFrameHeightPx = 1440;
+
+// theta_area applied to a frame of width_px x height_px pixels: options.min_box_area_px2 when it
+// is >= 0 (absolute), else options.min_box_area_px2_at_1920x1440 * (width_px * height_px) /
+// (1920 * 1440). Portrait 1440x1920 frames have the same area as landscape ones. The ONE place
+// that resolves theta_area: the dataset projection, its statistics and the oracle detector use it.
+double MinBoxAreaPx2(const ProjectionOptions& options, int width_px, int height_px);
+
+// Whether a projection passes the area and visibility thresholds in a frame of width_px x
+// height_px pixels (MinBoxAreaPx2).
+bool PassesThresholds(const PointSetProjection& p, const ProjectionOptions& options, int width_px,
+                      int height_px);
+
+// Logs (info) theta_area for a frame size the first time this process sees that size with these
+// options; later calls with the same (options, size) are silent. Thread-safe. `who` names the
+// stage ("fungraph-dataset", "oracle").
+void LogMinBoxAreaOnce(const ProjectionOptions& options, int width_px, int height_px,
+                       const std::string& who);
 
 struct ProjectedAnnotation {
   size_t annotation_idx = 0;  // position in SceneAnnotations::annotations

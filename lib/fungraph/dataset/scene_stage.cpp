@@ -60,6 +60,9 @@ SceneResult ProcessSceneImpl(const io::SceneFun3DScene& scene, const ProjectionO
       ++result.stats.frames_skipped;
       result.problems.push_back({s.path, "frame " + s.frame_id + " skipped: " + s.reason});
     }
+    if (seq->size() > 0)
+      LogMinBoxAreaOnce(projection, seq->info(0).intrinsics.width, seq->info(0).intrinsics.height,
+                        "fungraph-dataset");
     std::vector<size_t> frame_indices;
     for (size_t i = 0; i < seq->size(); i += static_cast<size_t>(options.frame_stride))
       frame_indices.push_back(i);

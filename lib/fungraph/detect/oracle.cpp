@@ -174,10 +174,12 @@ std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
   std::vector<GroundTruthInstance> out;
 
   if (options.objects) {
+    const double min_area_px2 =
+        gt.scan_objects.empty() ? 0.0 : dataset::MinBoxAreaPx2(projection, w, h);
     for (const auto& obj : gt.scan_objects) {
       const auto p = dataset::ProjectPointSet(gt.scan_points_world, obj.scan_indices, info, depth_m,
                                               projection, /*want_pixels=*/true);
-      if (p.num_visible == 0 || p.box_px.area() < projection.min_box_area_px2 ||
+      if (p.num_visible == 0 || p.box_px.area() < min_area_px2 ||
           p.visible_fraction < options.object_min_visible_fraction)
         continue;
       GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
@@ -387,6 +389,8 @@ FrameDetections OracleDetector::Detect(const Frame& frame, size_t frame_idx) con
   if (gt_.has_instance_images)
     instance_ids = ReadInstanceImage(
         io::SyntheticInstancePath(gt_.visit_dir, gt_.video_id, frame.info.frame_id));
+  dataset::LogMinBoxAreaOnce(projection_, frame.info.intrinsics.width, frame.info.intrinsics.height,
+                             "oracle");
   const auto truth =
       GroundTruthInFrame(gt_, frame.info, frame.depth_m, instance_ids, projection_, options_);
   return ApplyOracleNoise(truth, frame.info.frame_id, frame.info.intrinsics.width,

@@ -132,6 +132,7 @@ class OracleDetector : public DetectionSource {
   // Needs frame.depth_m (the occlusion test); frame.rgb is not read.
   FrameDetections Detect(const Frame& frame, size_t frame_idx) const override;
   const OracleOptions& options() const { return options_; }
+  const dataset::ProjectionOptions& projection() const { return projection_; }
 
  private:
   OracleGroundTruth gt_;
