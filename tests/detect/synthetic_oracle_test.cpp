@@ -15,6 +15,7 @@
 #include "fungraph/detect/detections_io.h"
 #include "fungraph/detect/file_source.h"
 #include "fungraph/detect/oracle.h"
+#include "fungraph/detect/recording_source.h"
 #include "fungraph/io/scenefun3d_scene.h"
 #include "fungraph/io/synthetic_gt.h"
 #include "fungraph/synth/generate.h"
@@ -45,10 +46,9 @@ class SyntheticOracle : public ::testing::Test {
     delete dir_;
   }
   static std::unique_ptr<OracleDetector> Oracle(OracleOptions o = {}) {
-    // The tiny preset's 320x240 frames show elements far smaller than the paper's 800 px^2
-    // (meant for 1920x1440); scale the area threshold with the image area.
-    dataset::ProjectionOptions projection;
-    projection.min_box_area_px2 = 800.0 * (320 * 240) / (1920 * 1440);
+    // The tiny preset's 320x240 frames: theta_area follows the frame size by default (the paper's
+    // 800 px^2 at 1920x1440 is 22.2 px^2 here).
+    const dataset::ProjectionOptions projection;
     return std::make_unique<OracleDetector>(LoadOracleGroundTruth(*visit_, *video_), o, projection);
   }
   static testing::TempDir* dir_;
@@ -170,6 +170,51 @@ TEST_F(SyntheticOracle, NoisyOutputIsIdenticalWithOneOrManyThreads) {
     EXPECT_TRUE(SameDetections(serial[i], source.Detect((*frames_)[i], i))) << i;
 }
 
+// Recorded through RecordingSource (what fungraph-build --save-detections writes), the noisy
+// oracle replays exactly from the file; a file recorded for one stride or video is refused by
+// CheckFrames when the run selects other frames.
+TEST_F(SyntheticOracle, RecordedDetectionsReplayExactlyAndOnlyForTheirFrames) {
+  OracleOptions o;
+  o.box_jitter = 0.05;
+  o.false_positives_per_frame = 1;
+  o.feature_noise = 0.3;
+  o.score_min = 0.3;
+  o.seed = 9;
+  const auto oracle = Oracle(o);
+  const RecordingSource recorder(*oracle);
+  const size_t n = frames_->size();
+  std::vector<FrameDetections> direct(n);
+  tbb::parallel_for(size_t{0}, n, [&](size_t i) { direct[i] = recorder.Detect((*frames_)[i], i); });
+  testing::TempDir out;
+  DetectionsHeader header;
+  header.producer = "fungraph-build";
+  header.extra["video"] = *video_;
+  recorder.Write(out / "d.jsonl", header);
+  const FileDetectionSource source(out / "d.jsonl");
+  EXPECT_EQ(source.header().extra.at("video"), *video_);
+  std::vector<std::string> ids, every_other;
+  for (size_t i = 0; i < n; ++i) {
+    ids.push_back((*frames_)[i].info.frame_id);
+    if (i % 2 == 0) every_other.push_back(ids.back());
+  }
+  source.CheckFrames(ids);
+  for (size_t i = 0; i < n; ++i)
+    EXPECT_TRUE(SameDetections(direct[i], source.Detect((*frames_)[i], i))) << i;
+  auto refused = [&](const std::vector<std::string>& run_ids) {
+    try {
+      source.CheckFrames(run_ids);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kBadInput);
+      return std::string(e.what()).find("not in the sequence") != std::string::npos;
+    }
+    return false;
+  };
+  EXPECT_TRUE(refused(every_other));  // a stride-1 file for a --frame-stride 2 run
+  std::vector<std::string> other_video;
+  for (size_t i = 0; i < n; ++i) other_video.push_back(std::to_string(5000 + i) + ".000");
+  EXPECT_TRUE(refused(other_video));
+}
+
 // The figure: IoU of the depth box segmenter's masks (prompted with the oracle's exact boxes)
 // against the oracle's masks (the synthetic instance images), per kind.
 TEST_F(SyntheticOracle, BoxSegmenterAgainstOracleMasks) {
@@ -204,8 +249,7 @@ TEST_F(SyntheticOracle, BoxSegmenterAgainstOracleMasks) {
 TEST_F(SyntheticOracle, ProjectedMasksAgainstInstanceMasks) {
   OracleOptions o;
   o.point_spacing_m = 0.05;  // the tiny preset's scan spacing (elements are denser)
-  dataset::ProjectionOptions projection;
-  projection.min_box_area_px2 = 800.0 * (320 * 240) / (1920 * 1440);
+  const dataset::ProjectionOptions projection;  // theta_area scaled to 320x240
   OracleGroundTruth exact = LoadOracleGroundTruth(*visit_, *video_);
   ASSERT_TRUE(exact.has_instance_images);
   OracleGroundTruth projected = exact;

@@ -1,6 +1,7 @@
 #include "fungraph/detect/detections_io.h"
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <set>
@@ -82,6 +83,21 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
   // pixel centres sit at integers (docs/conventions.md): shift by -0.5.
   out.box_px = {std::max(0.0, b[0]) - 0.5, std::max(0.0, b[1]) - 0.5,
                 std::min<double>(width, b[2]) - 0.5, std::min<double>(height, b[3]) - 0.5};
+  // "box_px" (optional, written by fungraph when box - 0.5 does not give the in-memory box back
+  // exactly in binary floating point): the exact in-memory box. It must agree with "box".
+  if (d.contains("box_px") && !d.at("box_px").is_null()) {
+    const json& exact = d.at("box_px");
+    if (!exact.is_array() || exact.size() != 4)
+      Bad(where, "box_px must be [x_min, y_min, x_max, y_max]", exact);
+    double e[4];
+    for (int i = 0; i < 4; ++i) {
+      e[i] = FiniteNumber(exact[i], where, "box_px coordinate");
+      if (!(std::abs(e[i] + 0.5 - b[i]) <= 1e-6))
+        Bad(where, "box_px must equal box - 0.5", exact, "box is " + box.dump());
+    }
+    out.box_px = {std::max(-0.5, e[0]), std::max(-0.5, e[1]), std::min(width - 0.5, e[2]),
+                  std::min(height - 0.5, e[3])};
+  }
 
   if (d.contains("mask") && !d.at("mask").is_null()) {
     const json& m = d.at("mask");
@@ -115,6 +131,8 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
   return out;
 }
 
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
 }  // namespace
 
 std::string DetectionKindName(DetectionKind kind) {
@@ -144,12 +162,20 @@ FrameDetections FrameFromJson(const json& j, const std::string& where, bool deco
 json FrameToJson(const FrameDetections& frame, const std::string& where) {
   json dets = json::array();
   for (const Detection& d : frame.detections) {
-    json o = {
-        {"kind", DetectionKindName(d.kind)},
-        {"label", d.label},
-        {"score", d.score},
-        {"box",
-         {d.box_px.x_min + 0.5, d.box_px.y_min + 0.5, d.box_px.x_max + 0.5, d.box_px.y_max + 0.5}}};
+    const double mem[4] = {d.box_px.x_min, d.box_px.y_min, d.box_px.x_max, d.box_px.y_max};
+    double edges[4];
+    bool exact = true;
+    for (int i = 0; i < 4; ++i) {
+      edges[i] = mem[i] + 0.5;
+      exact = exact && SameBits(edges[i] - 0.5, mem[i]);
+    }
+    json o = {{"kind", DetectionKindName(d.kind)},
+              {"label", d.label},
+              {"score", d.score},
+              {"box", {edges[0], edges[1], edges[2], edges[3]}}};
+    // The reader computes box - 0.5, which is not always the in-memory value in binary floating
+    // point (0.1 + 0.5 - 0.5 != 0.1): then the exact box goes along, so a file replays exactly.
+    if (!exact) o["box_px"] = {mem[0], mem[1], mem[2], mem[3]};
     if (d.affordance) o["affordance"] = std::string(AffordanceName(*d.affordance));
     if (!d.mask.empty()) {
       if (d.mask.type() != CV_8UC1 || d.mask.cols != frame.image_width ||

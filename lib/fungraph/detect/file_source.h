@@ -27,6 +27,7 @@ class FileDetectionSource : public DetectionSource {
   bool NeedsPixels() const override { return false; }
 
   const DetectionsHeader& header() const { return header_; }
+  const std::filesystem::path& path() const { return path_; }
   size_t frame_count() const { return lines_.size(); }
 
  private:
