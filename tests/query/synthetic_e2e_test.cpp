@@ -1,7 +1,7 @@
 // End to end on synthetic scenes: a graph built directly from the synthetic ground truth (one
 // object node per GT object with its scan points, one element node per annotation with its
 // parent and contextual name), the scene's own descriptions grounded by the rule grounder, and
-// success measured as in paper Table V (IoU of the predicted and annotated scan vertices >= 0.25).
+// success measured as in paper Table IV (IoU of the predicted and annotated scan vertices >= 0.25).
 
 #include <gtest/gtest.h>
 

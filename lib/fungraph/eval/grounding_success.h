@@ -1,5 +1,5 @@
 #pragma once
-// Per-query grounding success as the FunGraph paper reports it (Table V): for each task
+// Per-query grounding success as the FunGraph paper reports it (Table IV): for each task
 // description, IoU between the predicted scan vertices and the union of the task's annotated
 // vertices, excluded vertices removed from both; success at IoU >= 0.25 ("AP25") and IoU > 0
 // ("AP>0"), per scene with its number of queries, and in total.

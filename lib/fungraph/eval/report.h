@@ -1,7 +1,7 @@
 #pragma once
 // Result files of fungraph-eval: JSON (machine-readable, with the counts behind every score),
-// Markdown and LaTeX tables laid out like the FunGraph paper's tables (III: per-affordance
-// AP/AP50/AP25/AP10; V: per-scene grounding success), and CSV. JSON and CSV hold fractions in
+// Markdown and LaTeX tables laid out like the FunGraph paper's tables (II: per-affordance
+// AP/AP50/AP25/AP10; IV: per-scene grounding success), and CSV. JSON and CSV hold fractions in
 // [0, 1] at full precision (null/empty where a class has no GT); the tables print percentages
 // with one decimal, as the paper does.
 
