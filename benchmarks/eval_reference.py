@@ -7,6 +7,8 @@ Written from the protocol text, separately from fungraph's C++ scorer, for the d
   eval_reference.py seg    --gt GT_DIR --pred PRED_DIR --out result.json   (Task 1)
   eval_reference.py ground --gt GT_DIR --pred PRED_DIR --out result.json   (Task 2)
   eval_reference.py seg|ground --cases ROOT    (every ROOT/<case>/{gt,pred} -> ROOT/<case>/reference.json)
+  --classes all|paper7   (Task 1 only for paper7: GT instances and predictions of classes 8 and 9
+                          are dropped, the seven other classes listed and averaged)
 
 Works on full per-vertex masks like the official toolkit: decode each RLE mask over the scan,
 drop excluded vertices (GT value 255) from GT and predictions, drop predictions left empty.
@@ -67,8 +69,14 @@ def read_predictions(pred_dir, unit, n, task):
     return preds
 
 
-def gt_instances(ids, task):
-    """(id, class, vertex mask) of every GT instance, increasing id."""
+def class_ids(task, classes):
+    if task == 2:
+        return [1]
+    return list(range(1, 8)) if classes == "paper7" else list(range(1, 10))
+
+
+def gt_instances(ids, task, classes="all"):
+    """(id, class, vertex mask) of every GT instance of the class set, increasing id."""
     out = []
     values = np.unique(ids)
     for v in values:
@@ -77,7 +85,7 @@ def gt_instances(ids, task):
             continue
         inst_id = v + 1000 if (task == 2 and 0 < v < EXCLUDE) else v
         cls = inst_id // 1000
-        if inst_id < 1000 or cls < 1 or cls > (9 if task == 1 else 1):
+        if inst_id < 1000 or cls not in class_ids(task, classes):
             continue
         out.append((inst_id, cls, ids == v))
     return out
@@ -107,16 +115,18 @@ def pr_ap(score, true, hard_fn):
     return ap
 
 
-def score_units(units, task):
+def score_units(units, task, classes="all"):
     """units: list of (gt_ids, [(mask, class, confidence), ...])."""
-    ncls = 9 if task == 1 else 1
+    scored = class_ids(task, classes)
     prepared = []
     for ids, preds in units:
         keep = ids != EXCLUDE
         ids_k = ids[keep]
-        gts = [(i, c, m[keep]) for (i, c, m) in gt_instances(ids, task)]
+        gts = [(i, c, m[keep]) for (i, c, m) in gt_instances(ids, task, classes)]
         kept = []
         for mask, cls, conf in preds:
+            if cls not in scored:
+                continue
             m = mask[keep]
             if not m.any():
                 continue
@@ -135,7 +145,7 @@ def score_units(units, task):
 
     result = {"classes": []}
     ths = thresholds()
-    for c in range(1, ncls + 1):
+    for c in scored:
         has_gt = any(g[1] == c for gts, _, _ in prepared for g in gts)
         has_pred = any(p[1] == c for _, kept, _ in prepared for p in kept)
         per_t = []
@@ -199,8 +209,11 @@ def main():
     ap.add_argument("--pred")
     ap.add_argument("--out")
     ap.add_argument("--cases", help="folder of <case>/{gt,pred} sub-folders (one python start)")
+    ap.add_argument("--classes", choices=["all", "paper7"], default="all")
     a = ap.parse_args()
     task = 1 if a.command == "seg" else 2
+    if task == 2 and a.classes == "paper7":
+        ap.error("--classes paper7 for Task 2 needs annotation labels, which GT folders lack")
     if a.cases:
         jobs = [(os.path.join(a.cases, c, "gt"), os.path.join(a.cases, c, "pred"),
                  os.path.join(a.cases, c, "reference.json"))
@@ -215,7 +228,8 @@ def main():
         for name in names:
             ids = read_gt(os.path.join(gt, name + ".txt"))
             units.append((ids, read_predictions(pred, name, ids.size, task)))
-        res = score_units(units, task)
+        res = score_units(units, task, a.classes)
+        res["class_set"] = a.classes
         res["units"] = len(units)
         with open(out, "w") as f:
             json.dump(res, f, indent=1)

@@ -39,8 +39,11 @@ std::vector<uint32_t> Segment(Rng& rng, uint32_t n, uint32_t max_len) {
   return v;
 }
 
-// Writes one randomized case.
-void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::path& pred_dir) {
+// Writes one randomized case. With `with_plug`, Task 1 classes 3 and 4 are written as 8 (plug_in)
+// and 9 (unplug), for the class-set cases (the random stream is the same).
+void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::path& pred_dir,
+               bool with_plug = false) {
+  auto remap = [&](int c) { return !with_plug ? c : c == 3 ? 8 : c == 4 ? 9 : c; };
   Rng rng(seed);
   fs::create_directories(gt_dir);
   fs::create_directories(pred_dir / "predicted_masks");
@@ -52,7 +55,7 @@ void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::
     std::vector<std::pair<int, std::vector<uint32_t>>> gts;  // (class, vertices)
     const int num_gt = rng.Int(0, 5);
     for (int k = 0; k < num_gt; ++k) {
-      const int cls = enc == GtEncoding::kTask1 ? rng.Int(1, 3) : 1;
+      const int cls = enc == GtEncoding::kTask1 ? remap(rng.Int(1, 3)) : 1;
       auto seg = Segment(rng, n, 30);
       const uint32_t value = enc == GtEncoding::kTask1 ? cls * 1000 + k + 1 : k + 1;
       for (uint32_t v : seg) ids[v] = value;  // later ones overwrite
@@ -108,7 +111,7 @@ void WriteCase(uint64_t seed, GtEncoding enc, const fs::path& gt_dir, const fs::
       listing += rel;
       if (enc == GtEncoding::kTask1) {
         listing += ' ';
-        listing += std::to_string(cls);
+        listing += std::to_string(remap(cls));
       }
       listing += ' ';
       listing += conf;
@@ -126,18 +129,19 @@ void ExpectNear(const nlohmann::json& ref, double ours, const std::string& what)
   }
 }
 
-void RunCases(GtEncoding enc, int num_cases, uint64_t seed0) {
+void RunCases(GtEncoding enc, int num_cases, uint64_t seed0, ClassSet classes = ClassSet::kAll,
+              bool with_plug = false) {
   const std::string py = PythonWithNumpy();
   if (py.empty()) GTEST_SKIP() << "skipped: no python3 with numpy (Debian python3-numpy)";
   const fs::path script = fungraph::testing::SourceDir() / "benchmarks" / "eval_reference.py";
   TempDir tmp;
   auto case_dir = [&](int c) { return tmp / ("case" + std::to_string(1000 + c)); };
   for (int c = 0; c < num_cases; ++c)
-    WriteCase(seed0 + c, enc, case_dir(c) / "gt", case_dir(c) / "pred");
+    WriteCase(seed0 + c, enc, case_dir(c) / "gt", case_dir(c) / "pred", with_plug);
   // One python start for all cases (importing numpy dominates the reference's run time).
   const std::string cmd = py + " " + script.string() +
                           (enc == GtEncoding::kTask1 ? " seg" : " ground") + " --cases " +
-                          tmp.path().string();
+                          tmp.path().string() + " --classes " + ClassSetName(classes);
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   for (int c = 0; c < num_cases; ++c) {
     const fs::path gt = case_dir(c) / "gt", pred = case_dir(c) / "pred";
@@ -148,7 +152,7 @@ void RunCases(GtEncoding enc, int num_cases, uint64_t seed0) {
     SetLogLevel(LogLevel::kError);  // the cases have missing/empty files on purpose
     const auto units = LoadUnitsFromGtDir(gt, pred, enc, report);
     SetLogLevel(level);
-    const auto ours = ScoreSegmentation(units, enc);
+    const auto ours = ScoreSegmentation(units, enc, classes);
     const std::string tag = "case " + std::to_string(c) + " ";
     ExpectNear(ref["average"]["ap"], ours.ap, tag + "ap");
     ExpectNear(ref["average"]["ap50"], ours.ap50, tag + "ap50");
@@ -164,6 +168,11 @@ void RunCases(GtEncoding enc, int num_cases, uint64_t seed0) {
 
 TEST(Differential, Task1RandomizedAgainstNumpyReference) { RunCases(GtEncoding::kTask1, 60, 1000); }
 TEST(Differential, Task2RandomizedAgainstNumpyReference) { RunCases(GtEncoding::kTask2, 30, 5000); }
+// Classes 8 and 9 present: scored under all nine, dropped under the paper's seven.
+TEST(Differential, Task1WithPlugClassesAllAndPaper7AgainstNumpyReference) {
+  RunCases(GtEncoding::kTask1, 30, 7000, ClassSet::kAll, /*with_plug=*/true);
+  RunCases(GtEncoding::kTask1, 30, 7000, ClassSet::kPaper7, /*with_plug=*/true);
+}
 
 }  // namespace
 }  // namespace fungraph::eval

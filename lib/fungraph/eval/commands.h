@@ -24,6 +24,9 @@ struct SegmentationJob {
   std::filesystem::path out_json;
   bool overwrite = false;
   ScanAssociationOptions association;
+  // kAll = official nine classes; kPaper7 = the paper's seven (segmentation_ap.h). Task 2 with
+  // kPaper7 needs scenes_root (labels); with gt_dir it is a kUsage error.
+  ClassSet classes = ClassSet::kAll;
 };
 // Returns the result JSON (also written). Throws kUsage for inconsistent flags.
 nlohmann::json RunSegmentationJob(const SegmentationJob& job);
@@ -35,6 +38,7 @@ struct QueriesJob {
   std::filesystem::path out_json;
   bool overwrite = false;
   double success_iou = 0.25;
+  ClassSet classes = ClassSet::kAll;  // kPaper7: tasks with plug_in / unplug annotations dropped
 };
 nlohmann::json RunQueriesJob(const QueriesJob& job);
 

@@ -41,6 +41,7 @@ std::string TaskName(const SegmentationResult& r) {
 nlohmann::json SegmentationToJson(const SegmentationResult& r) {
   nlohmann::json j;
   j["task"] = TaskName(r);
+  j["class_set"] = ClassSetName(r.class_set);
   const auto th = IouThresholds();
   j["iou_thresholds"] = {{"ap", std::vector<double>(th.begin(), th.begin() + kNumApThresholds)},
                          {"ap50", th[0]},
@@ -74,7 +75,11 @@ nlohmann::json SegmentationToJson(const SegmentationResult& r) {
                  {"predictions", r.num_predictions},
                  {"predictions_ignored_empty", r.num_predictions_dropped},
                  {"vertices", r.num_vertices},
-                 {"excluded_vertices", r.num_excluded_vertices}};
+                 {"excluded_vertices", r.num_excluded_vertices},
+                 {"gt_instances_dropped_class_set", r.num_gt_instances_dropped_class_set},
+                 {"predictions_dropped_class_set", r.num_predictions_dropped_class_set},
+                 {"units_dropped_class_set", r.num_units_dropped_class_set}};
+  j["units_dropped_class_set"] = r.units_dropped_class_set;
   return j;
 }
 
@@ -90,12 +95,18 @@ std::string SegmentationMarkdown(const SegmentationResult& r) {
     << " |\n";
   o << "\nPercent. AP = mean over IoU 0.50:0.05:0.90; averages over classes with GT ('-': no "
        "GT).\n";
+  if (r.class_set != ClassSet::kAll)
+    o << "Class set " << ClassSetName(r.class_set) << " (without plug_in and unplug): dropped "
+      << r.num_gt_instances_dropped_class_set << " GT instances, "
+      << r.num_predictions_dropped_class_set << " predictions, " << r.num_units_dropped_class_set
+      << " units.\n";
   return o.str();
 }
 
 std::string SegmentationLatex(const SegmentationResult& r) {
   std::ostringstream o;
-  o << "% fungraph-eval " << TaskName(r) << " (percent; '-' = no GT)\n";
+  o << "% fungraph-eval " << TaskName(r) << " (percent; '-' = no GT; classes "
+    << ClassSetName(r.class_set) << ")\n";
   o << "\\begin{tabular}{l" << std::string(r.classes.size() + 1, 'c') << "}\n\\toprule\n";
   o << "Metric";
   for (const auto& c : r.classes) o << " & " << LatexEscape(c.name);

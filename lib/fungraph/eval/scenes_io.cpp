@@ -13,6 +13,24 @@
 namespace fs = std::filesystem;
 
 namespace fungraph::eval {
+namespace {
+
+// Class ids of a description's annotations (for class sets); false when one has no label (the
+// pre-release format). Ids that name no annotation are skipped (the callers report them).
+bool DescriptionClasses(const SceneAnnotations& ann, const TaskDescription& desc,
+                        std::vector<int>& class_ids) {
+  class_ids.clear();
+  for (const auto& id : desc.annot_ids) {
+    const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
+                                 [&](const Annotation& a) { return a.annot_id == id; });
+    if (it == ann.annotations.end()) continue;
+    if (!it->label) return false;
+    if (*it->label != Affordance::kExclude) class_ids.push_back(AffordanceClassId(*it->label));
+  }
+  return true;
+}
+
+}  // namespace
 
 std::vector<std::string> ListSceneVisits(const fs::path& scenes_root) {
   if (!fs::is_directory(scenes_root))
@@ -56,6 +74,7 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
           EvalUnit u;
           u.name = visits[i] + "_" + desc.desc_id;
           u.gt_ids = BuildTask2Gt(ann, desc, n, desc_path.string());
+          u.annotation_classes_known = DescriptionClasses(ann, desc, u.annotation_class_ids);
           per_visit[i].push_back(std::move(u));
         }
       }
@@ -71,13 +90,14 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
 
 std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
                                     const std::vector<std::string>& visits_in,
-                                    const fs::path& pred_dir, ReadReport& report) {
+                                    const fs::path& pred_dir, ReadReport& report,
+                                    ClassSet classes) {
   const auto visits = visits_in.empty() ? ListSceneVisits(scenes_root) : visits_in;
   if (!fs::is_directory(pred_dir))
     ThrowMissingInput(pred_dir, "expected a Task 2 submission folder");
   struct PerQuery {
     QueryInput q;
-    bool missing = false, empty = false;
+    bool missing = false, empty = false, dropped = false;
   };
   std::vector<std::vector<PerQuery>> per_visit(visits.size());
   tbb::parallel_for(size_t{0}, visits.size(), [&](size_t i) {
@@ -98,6 +118,22 @@ std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
         pq.q.visit_id = visits[i];
         pq.q.desc_id = desc.desc_id;
         pq.q.text = desc.text;
+        if (classes != ClassSet::kAll) {
+          std::vector<int> class_ids;
+          if (!DescriptionClasses(ann, desc, class_ids))
+            ThrowBadInput(annotations_path,
+                          "class set '" + ClassSetName(classes) +
+                              "' needs the label of every "
+                              "annotation of description " +
+                              desc.desc_id + " (pre-release annotations have none)",
+                          desc.desc_id);
+          if (std::any_of(class_ids.begin(), class_ids.end(),
+                          [&](int c) { return !ClassInSet(c, classes); })) {
+            pq.dropped = true;
+            per_visit[i].push_back(std::move(pq));
+            continue;
+          }
+        }
         pq.q.excluded = excluded;
         for (const auto& id : desc.annot_ids) {
           const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
@@ -122,6 +158,10 @@ std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
   for (auto& v : per_visit)
     for (auto& pq : v) {
       const std::string file = (pred_dir / (pq.q.visit_id + "_" + pq.q.desc_id + ".txt")).string();
+      if (pq.dropped) {
+        report.units_dropped_class_set.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
+        continue;
+      }
       if (pq.missing) {
         report.units_without_prediction_file.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
         report.warnings.push_back("no prediction file " + file + ": query counted as failed");

@@ -17,7 +17,8 @@ namespace fungraph::eval {
 // Builds GT from `<root>/<visit>/<visit>_annotations.json` (+ descriptions for Task 2) and the
 // laser scan's vertex count (PLY header), exactly as the official preparation script, for the
 // given visits (every sub-folder with an annotations file when `visits` is empty). Units are
-// sorted by name, like a GT folder's files.
+// sorted by name, like a GT folder's files. Task 2 units record their annotations' class ids
+// (EvalUnit::annotation_class_ids), so ScoreSegmentation can apply ClassSet::kPaper7.
 std::vector<EvalUnit> BuildUnitsFromScenes(const std::filesystem::path& scenes_root,
                                            const std::vector<std::string>& visits,
                                            GtEncoding encoding);
@@ -27,9 +28,13 @@ std::vector<std::string> ListSceneVisits(const std::filesystem::path& scenes_roo
 // Per-query grounding inputs for every description of the visits: GT = union of the task's
 // annotations, excluded = the visit's exclude annotations, predicted = the union of every mask
 // listed in the Task 2 submission file `<pred_dir>/<visit>_<desc_id>.txt` (a missing or empty
-// file gives no prediction and a warning in `report`).
+// file gives no prediction and a warning in `report`). With ClassSet::kPaper7, descriptions any of
+// whose annotations is plug_in or unplug are left out (as the paper does) and listed in
+// `report.units_dropped_class_set`; an annotation without a label (pre-release format) then
+// throws kBadInput naming the annotations file.
 std::vector<QueryInput> LoadQueries(const std::filesystem::path& scenes_root,
                                     const std::vector<std::string>& visits,
-                                    const std::filesystem::path& pred_dir, ReadReport& report);
+                                    const std::filesystem::path& pred_dir, ReadReport& report,
+                                    ClassSet classes = ClassSet::kAll);
 
 }  // namespace fungraph::eval

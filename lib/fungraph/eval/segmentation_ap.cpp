@@ -37,6 +37,8 @@ struct PreparedUnit {
   std::vector<KeptPrediction> predictions;
   size_t num_excluded = 0;
   std::vector<size_t> dropped_per_class;
+  size_t gt_dropped_class_set = 0;    // GT instances of classes outside the class set
+  size_t pred_dropped_class_set = 0;  // predictions of classes outside the class set
 };
 
 // The id the official loader produces for a raw GT value, and its class index (-1: not an
@@ -50,7 +52,9 @@ std::pair<uint32_t, int> InstanceOf(uint32_t raw, GtEncoding encoding, int num_c
   return {id, static_cast<int>(label) - 1};
 }
 
-PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes) {
+PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes, ClassSet classes) {
+  // Task 2 is one pooled class; the class set acts on its units (ScoreSegmentation).
+  const bool task1 = encoding == GtEncoding::kTask1;
   PreparedUnit out;
   out.dropped_per_class.assign(num_classes, 0);
   const auto& gt = unit.gt_ids;
@@ -82,6 +86,10 @@ PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes)
     if (count == 0 || raw == kExcludeId) return;
     const auto [id, class_idx] = InstanceOf(raw, encoding, num_classes);
     if (class_idx < 0) return;
+    if (task1 && !ClassInSet(class_idx + 1, classes)) {  // its vertices become background
+      ++out.gt_dropped_class_set;
+      return;
+    }
     id_raw.emplace_back(id, raw);
   };
   if (dense) {
@@ -139,6 +147,11 @@ PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes)
       const int64_t inst = instance_index(raw);
       if (inst < 0 || out.instances[inst].class_idx != class_idx) continue;
       if (inter[inst]++ == 0) touched.push_back(static_cast<uint32_t>(inst));
+    }
+    if (task1 && !ClassInSet(pred.class_id, classes)) {
+      // Validated above; no GT of its class exists, so `touched` is empty.
+      ++out.pred_dropped_class_set;
+      continue;
     }
     if (kept == 0) {  // empty after exclusion: the official script drops it
       ++out.dropped_per_class[class_idx];
@@ -214,6 +227,25 @@ void MatchUnit(const PreparedUnit& unit, int class_idx, double threshold,
 
 }  // namespace
 
+ClassSet ParseClassSet(const std::string& name) {
+  if (name == "all") return ClassSet::kAll;
+  if (name == "paper7") return ClassSet::kPaper7;
+  throw Error(ErrorKind::kUsage, {}, "unknown class set", name,
+              "allowed: all (the official nine classes), paper7 (the paper's seven: without "
+              "plug_in and unplug)");
+}
+
+std::string ClassSetName(ClassSet classes) {
+  return classes == ClassSet::kPaper7 ? "paper7" : "all";
+}
+
+bool ClassInSet(int class_id, ClassSet classes) {
+  if (class_id < 1 || class_id > kNumAffordanceClasses) return false;
+  if (classes == ClassSet::kAll) return true;
+  return class_id != AffordanceClassId(Affordance::kPlugIn) &&
+         class_id != AffordanceClassId(Affordance::kUnplug);
+}
+
 std::array<double, kNumThresholds> IouThresholds() {
   std::array<double, kNumThresholds> t{};
   // np.arange(0.5, 0.95, 0.05) computes start + i * ((start + step) - start).
@@ -259,18 +291,46 @@ double AveragePrecision(const std::vector<double>& scores, const std::vector<uin
   return ap;
 }
 
-SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncoding encoding) {
+SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtEncoding encoding,
+                                     ClassSet class_set) {
   const int num_classes = encoding == GtEncoding::kTask2 ? 1 : kNumAffordanceClasses;
-  std::vector<PreparedUnit> prepared(units.size());
-  tbb::parallel_for(size_t{0}, units.size(),
-                    [&](size_t i) { prepared[i] = Prepare(units[i], encoding, num_classes); });
-
   SegmentationResult result;
   result.encoding = encoding;
+  result.class_set = class_set;
+
+  // Task 2 under a reduced class set: drop the descriptions that need a class outside it.
+  std::vector<const EvalUnit*> units;
+  for (const auto& u : all_units) {
+    if (encoding == GtEncoding::kTask2 && class_set != ClassSet::kAll) {
+      if (!u.annotation_classes_known)
+        throw Error(ErrorKind::kUsage, {},
+                    "class set '" + ClassSetName(class_set) +
+                        "' for Task 2 needs the labels of each description's annotations, which "
+                        "an official GT folder does not hold; build the GT from the scene folders "
+                        "(--scenes) or use --classes all",
+                    u.name);
+      const bool drop = std::any_of(u.annotation_class_ids.begin(), u.annotation_class_ids.end(),
+                                    [&](int c) { return !ClassInSet(c, class_set); });
+      if (drop) {
+        ++result.num_units_dropped_class_set;
+        result.num_predictions_dropped_class_set += u.predictions.size();
+        result.units_dropped_class_set.push_back(u.name);
+        continue;
+      }
+    }
+    units.push_back(&u);
+  }
+
+  std::vector<PreparedUnit> prepared(units.size());
+  tbb::parallel_for(size_t{0}, units.size(), [&](size_t i) {
+    prepared[i] = Prepare(*units[i], encoding, num_classes, class_set);
+  });
+
   result.num_units = units.size();
-  result.classes.resize(num_classes);
+  // Scored on all classes internally; the class set picks what the result lists and averages.
+  std::vector<ClassScores> all_classes(num_classes);
   for (int c = 0; c < num_classes; ++c) {
-    auto& cls = result.classes[c];
+    auto& cls = all_classes[c];
     cls.class_id = c + 1;
     cls.name = encoding == GtEncoding::kTask2
                    ? "functional_element"
@@ -280,18 +340,20 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncod
   for (size_t u = 0; u < units.size(); ++u) {
     const auto& p = prepared[u];
     result.num_excluded_vertices += p.num_excluded;
-    result.num_vertices += units[u].gt_ids.size();
+    result.num_vertices += units[u]->gt_ids.size();
+    result.num_gt_instances_dropped_class_set += p.gt_dropped_class_set;
+    result.num_predictions_dropped_class_set += p.pred_dropped_class_set;
     if (p.predictions.empty()) ++result.num_units_without_predictions;
     for (const auto& inst : p.instances) {
-      result.classes[inst.class_idx].has_gt = true;
-      ++result.classes[inst.class_idx].num_gt_instances;
+      all_classes[inst.class_idx].has_gt = true;
+      ++all_classes[inst.class_idx].num_gt_instances;
     }
     for (const auto& pred : p.predictions) {
       has_pred[pred.class_idx] = 1;
-      ++result.classes[pred.class_idx].num_predictions;
+      ++all_classes[pred.class_idx].num_predictions;
     }
     for (int c = 0; c < num_classes; ++c)
-      result.classes[c].num_predictions_dropped += p.dropped_per_class[c];
+      all_classes[c].num_predictions_dropped += p.dropped_per_class[c];
   }
 
   const auto thresholds = IouThresholds();
@@ -299,7 +361,7 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncod
   tbb::parallel_for(size_t{0}, static_cast<size_t>(num_classes) * kNumThresholds, [&](size_t cell) {
     const int c = static_cast<int>(cell / kNumThresholds);
     const size_t t = cell % kNumThresholds;
-    auto& cls = result.classes[c];
+    auto& cls = all_classes[c];
     if (!cls.has_gt) {
       cls.ap_at[t] = kNaN;
       return;
@@ -314,6 +376,10 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncod
     for (const auto& unit : prepared) MatchUnit(unit, c, thresholds[t], scores, is_true, hard_fn);
     cls.ap_at[t] = AveragePrecision(scores, is_true, hard_fn);
   });
+
+  for (auto& cls : all_classes)
+    if (encoding == GtEncoding::kTask2 || ClassInSet(cls.class_id, class_set))
+      result.classes.push_back(std::move(cls));
 
   double sum_ap = 0, sum50 = 0, sum25 = 0, sum10 = 0;
   size_t with_gt = 0;

@@ -24,6 +24,19 @@ namespace fungraph::eval {
 // Value marking excluded vertices in GT files (the toolkit's EXCLUDE_ID).
 inline constexpr uint32_t kExcludeId = 255;
 
+// Which affordance classes are scored. kAll = the official nine (SceneFun3D toolkit). kPaper7 =
+// the FunGraph paper's seven (Sec. V: plug_in (8) and unplug (9) are dropped with their
+// annotations): Task 1 drops GT instances and predictions of classes 8 and 9 (their GT vertices
+// count as background, as if the annotations were absent) and lists and averages the seven
+// classes only; Task 2 drops every unit (description) with a plug_in / unplug annotation, which
+// needs the annotations' labels (EvalUnit::annotation_class_ids, set by BuildUnitsFromScenes).
+enum class ClassSet { kAll, kPaper7 };
+// "all" | "paper7"; anything else throws kUsage naming the value and the allowed ones.
+ClassSet ParseClassSet(const std::string& name);
+std::string ClassSetName(ClassSet classes);
+// True when `class_id` (1..9) is scored under `classes`.
+bool ClassInSet(int class_id, ClassSet classes);
+
 enum class GtEncoding {
   kTask1,  // class_id*1000 + k + 1; class = id / 1000 in 1..9
   kTask2,  // i + 1 in 1..254 for the i-th annotation of the description; one class (id 1)
@@ -43,6 +56,10 @@ struct EvalUnit {
   std::vector<uint32_t> gt_ids;             // one value per scan vertex
   std::vector<PredictionMask> predictions;  // in prediction-file order
   bool predictions_missing = false;         // no prediction file (counted as no predictions)
+  // Task 2: class ids (1..9) of the description's annotations, for ClassSet::kPaper7. Known only
+  // when the unit was built from annotations (BuildUnitsFromScenes); a GT folder cannot say.
+  bool annotation_classes_known = false;
+  std::vector<int> annotation_class_ids;
 };
 
 // IoU thresholds. The nine of the official AP come first, numerically identical to the official
@@ -74,7 +91,10 @@ struct ClassScores {
 
 struct SegmentationResult {
   GtEncoding encoding = GtEncoding::kTask1;
-  std::vector<ClassScores> classes;  // Task 1: nine classes in id order; Task 2: one pooled
+  ClassSet class_set = ClassSet::kAll;
+  // Task 1: the classes of the class set in id order (nine, or seven for kPaper7); Task 2: one
+  // pooled class.
+  std::vector<ClassScores> classes;
   // Means over classes with GT (NaN when no class has GT).
   double ap = 0, ap50 = 0, ap25 = 0, ap10 = 0;
   size_t num_units = 0;
@@ -84,11 +104,21 @@ struct SegmentationResult {
   size_t num_predictions_dropped = 0;
   size_t num_excluded_vertices = 0;
   size_t num_vertices = 0;
+  // Dropped by the class set (kPaper7; all 0 for kAll). Task 1: GT instances and predictions of
+  // classes 8/9 (the predictions are still validated). Task 2: units with a plug_in / unplug
+  // annotation, and the predictions of those units. Dropped units are not in num_units.
+  size_t num_gt_instances_dropped_class_set = 0;
+  size_t num_predictions_dropped_class_set = 0;
+  size_t num_units_dropped_class_set = 0;
+  std::vector<std::string> units_dropped_class_set;  // their names, input order
 };
 
 // Scores all units together (pooled per class). Throws kBadInput naming the prediction's source
 // when a class id is outside 1..9 (Task 2: not 1), an index is out of range, unsorted or repeated,
 // or the confidence is not finite. Parallel over units; the result does not depend on threads.
-SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncoding encoding);
+// `classes` = kPaper7 with Task 2 throws kUsage when a unit's annotation classes are unknown
+// (units read from an official GT folder: build them from the scene folders instead).
+SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& units, GtEncoding encoding,
+                                     ClassSet classes = ClassSet::kAll);
 
 }  // namespace fungraph::eval

@@ -29,6 +29,8 @@ struct ReadReport {
   std::vector<std::string> warnings;
   std::vector<std::string> units_without_prediction_file;
   std::vector<std::string> units_with_empty_prediction_file;
+  // Units (queries "<visit>_<desc_id>") left out by a class set (LoadQueries with kPaper7).
+  std::vector<std::string> units_dropped_class_set;
 };
 
 // Reads `<pred_dir>/<unit>.txt`: Task 1 lines `<mask path> <class_id> <confidence>`, Task 2 lines
