@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   app::CommonFlags flags;
   app::AddCommonFlags(app, flags);
   query::QueryJob job;
-  std::string graph_path, descriptions_path, out_path, grounder, llm_url, llm_model;
+  std::string graph_path, descriptions_path, out_path, grounder, llm_url, llm_model, answer_kind;
   app.add_option("--graph", graph_path, "graph.json (or its folder) written by fungraph-build")
       ->required();
   auto* task =
@@ -23,11 +23,15 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_path, "answers JSON to write")->required();
   app.add_option("--grounder", grounder,
                  "rules (default, offline) or llm (overrides query.grounder)");
+  app.add_option("--answer-kind", answer_kind,
+                 "elements (default, FunGraph) or objects (ConceptGraphs-style baseline: object "
+                 "nodes; overrides query.answer_kind)");
   app.add_option("--llm-url", llm_url, "OpenAI-compatible server, http only (query.llm_url)");
   app.add_option("--llm-model", llm_model, "model name (query.llm_model)");
   return app::Run(app, argc, argv, [&] {
     Config config = app::LoadConfig(flags);
     if (!grounder.empty()) config.AddOverrides({"query.grounder=" + grounder});
+    if (!answer_kind.empty()) config.AddOverrides({"query.answer_kind=" + answer_kind});
     if (!llm_url.empty()) config.AddOverrides({"query.llm_url=" + llm_url});
     if (!llm_model.empty()) config.AddOverrides({"query.llm_model=" + llm_model});
     const auto options = config.Get(query::QueryOptions::Table());

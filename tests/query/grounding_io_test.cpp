@@ -208,5 +208,38 @@ TEST(FungraphQueryCli, AnswersDescriptionsAndMapsErrorsToExitCodes) {
   EXPECT_EQ(code(base + " --task x --out " + out + " --set query.group_margin=-1"), 6);
 }
 
+TEST(GroundingIo, RecordsTheAnswerKind) {
+  testing::TempDir tmp;
+  GroundingResult r{"420683", "rules", {{"d1", "Open the fridge", {"O1"}, {}, {"O1"}, 0.9, ""}}};
+  r.answer_kind = kAnswerObjects;
+  const fs::path path = tmp / "answers.json";
+  WriteGroundingFile(path, r);
+  EXPECT_EQ(io::ReadJsonFile(path)["answer_kind"], "objects");
+  EXPECT_EQ(ReadGroundingFile(path).answer_kind, kAnswerObjects);
+  // Files without the field (written before answer kinds) hold element answers.
+  testing::WriteText(path, R"({"format": "fungraph-grounding", "version": 1, "scene_id": "1",
+      "answers": []})");
+  EXPECT_EQ(ReadGroundingFile(path).answer_kind, kAnswerElements);
+  testing::WriteText(path, R"({"format": "fungraph-grounding", "version": 1, "scene_id": "1",
+      "answer_kind": "parts", "answers": []})");
+  const auto e = CatchError([&] { ReadGroundingFile(path); });
+  EXPECT_EQ(e.exit_code(), ExitCode::kBadInput);
+  EXPECT_NE(std::string(e.what()).find("parts"), std::string::npos) << e.what();
+}
+
+TEST(PredictedPoints, ObjectAnswersPredictTheirNodesPoints) {
+  const auto g = FridgeGraph();
+  GroundingAnswer obj{"d", "Open the fridge", {"O1"}, {}, {"O1"}, 1.0, ""};
+  EXPECT_EQ(AnswerNodePoints(g, obj).size(), 3u);
+  GroundingAnswer mixed{"d", "x", {"O1", "F2"}, {"F2"}, {"O1"}, 1.0, ""};
+  EXPECT_EQ(AnswerNodePoints(g, mixed).size(), 5u);
+  GroundingResult r{"420683", "rules", {obj}};
+  r.answer_kind = kAnswerObjects;
+  EXPECT_EQ(PredictedPointSets(g, r).at(0).points_m.size(), 3u);
+  GroundingAnswer stale{"d7", "x", {"O9"}, {}, {"O9"}, 1.0, ""};
+  const auto e = CatchError([&] { AnswerNodePoints(g, stale, "answers.json"); });
+  EXPECT_NE(std::string(e.what()).find("O9"), std::string::npos) << e.what();
+}
+
 }  // namespace
 }  // namespace fungraph::query

@@ -231,5 +231,68 @@ TEST(RuleGrounder, ClassifyNodeIdsAddsParentsOnce) {
   EXPECT_EQ(a.object_ids, (Ids{"O1", "O3"}));
 }
 
+// --- answer_kind "objects": the ConceptGraphs-style baseline (object nodes only) ---
+
+QueryOptions ObjectAnswers() {
+  QueryOptions o;
+  o.answer_kind = kAnswerObjects;
+  return o;
+}
+
+// TestScene without its element nodes: what an object-only (ConceptGraphs-style) graph holds.
+SceneGraph ObjectOnlyScene() {
+  SceneGraph g = TestScene();
+  std::vector<std::string> elements;
+  for (const auto& n : g.nodes())
+    if (n.kind == NodeKind::kElement) elements.push_back(n.id);
+  for (const auto& id : elements) g.RemoveNode(id);
+  return g;
+}
+
+TEST(RuleGrounderObjects, AnswersTheTargetObjectOnAGraphWithoutElements) {
+  const auto g = ObjectOnlyScene();
+  ASSERT_EQ(g.nodes().size(), 8u);
+  const auto a = Ground(g, "Open the fridge", ObjectAnswers());
+  EXPECT_EQ(a.node_ids, Ids{"O3"});
+  EXPECT_EQ(a.object_ids, Ids{"O3"});
+  EXPECT_TRUE(a.element_ids.empty());
+  EXPECT_GT(a.confidence, 0.5);
+  EXPECT_LE(a.confidence, 1.0);
+  EXPECT_NE(a.explanation.find("answer_kind objects"), std::string::npos) << a.explanation;
+  EXPECT_EQ(Ground(g, "Open the top drawer of the dresser", ObjectAnswers()).node_ids, Ids{"O1"});
+  EXPECT_EQ(Ground(g, "Step on the pedal of the trash can", ObjectAnswers()).node_ids, Ids{"O8"});
+  // Two cabinets: the spatial reference decides.
+  EXPECT_EQ(Ground(g, "Open the cabinet next to the fridge", ObjectAnswers()).node_ids, Ids{"O4"});
+  // Without a matching object the answer is empty.
+  const auto none = Ground(g, "Flush the toilet", ObjectAnswers());
+  EXPECT_TRUE(none.node_ids.empty()) << none.explanation;
+  EXPECT_EQ(none.confidence, 0.0);
+  // The elements answer kind has nothing to answer on this graph.
+  EXPECT_TRUE(Ground(g, "Open the fridge").node_ids.empty());
+}
+
+TEST(RuleGrounderObjects, AnswersObjectsAlsoWhenElementsExist) {
+  const auto g = TestScene();
+  const auto a = Ground(g, "Open the freezer", ObjectAnswers());
+  EXPECT_EQ(a.node_ids, Ids{"O3"});
+  EXPECT_TRUE(a.element_ids.empty());
+  // Two equally good cabinets without a reference: one is answered, with less confidence.
+  const auto c = Ground(g, "Open the cabinet", ObjectAnswers());
+  EXPECT_EQ(c.node_ids, Ids{"O4"});
+  const auto near = Ground(g, "Open the cabinet next to the fridge", ObjectAnswers());
+  EXPECT_LT(c.confidence, near.confidence);
+  RuleGrounder grounder(ObjectAnswers());
+  EXPECT_EQ(grounder.answer_kind(), kAnswerObjects);
+  const auto result = GroundAll(g, {{"d1", "Open the fridge"}}, grounder);
+  EXPECT_EQ(result.answer_kind, kAnswerObjects);
+  EXPECT_EQ(result.answers.at(0).node_ids, Ids{"O3"});
+}
+
+TEST(RuleGrounderObjects, AnswerKindIsValidated) {
+  QueryOptions o;
+  o.answer_kind = "parts";
+  EXPECT_THROW(RuleGrounder{o}, Error);
+}
+
 }  // namespace
 }  // namespace fungraph::query

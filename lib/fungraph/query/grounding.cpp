@@ -13,6 +13,10 @@ const OptionTable<QueryOptions>& QueryOptions::Table() {
       "query",
       {Opt("grounder", &O::grounder, "", "rules (offline, deterministic) or llm",
            OneOf({"rules", "llm"})),
+       Opt("answer_kind", &O::answer_kind, "",
+           "elements (FunGraph: functional-element nodes) or objects (ConceptGraphs-style "
+           "baseline: the best matching object nodes)",
+           OneOf({kAnswerElements, kAnswerObjects})),
        Opt("up_axis", &O::up_axis, "",
            "gravity-up direction in the graph's world frame (3 numbers)",
            [](const nlohmann::json& v) -> std::string {
@@ -67,6 +71,7 @@ GroundingResult GroundAll(const SceneGraph& graph, const std::vector<TaskQuery>&
   GroundingResult result;
   result.scene_id = graph.scene_id;
   result.grounder = grounder.name();
+  result.answer_kind = grounder.answer_kind();
   for (const auto& q : queries) result.answers.push_back(grounder.Ground(graph, q));
   return result;
 }

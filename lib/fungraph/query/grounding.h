@@ -30,15 +30,25 @@ struct GroundingAnswer {
   std::string explanation;               // why (rules: the parse and scores; LLM: its reason)
 };
 
+// What an answer's nodes are (query.answer_kind). "elements" (FunGraph): functional-element
+// nodes, whose points are the predicted mask. "objects" (the ConceptGraphs-style baseline of paper
+// Table IV): the object node(s) that best match the task's target object; their points are the
+// mask. Works on graphs without element nodes.
+inline constexpr const char* kAnswerElements = "elements";
+inline constexpr const char* kAnswerObjects = "objects";
+
 struct GroundingResult {
   std::string scene_id;
   std::string grounder;  // "rules" or "llm"
   std::vector<GroundingAnswer> answers;
+  std::string answer_kind = kAnswerElements;  // "elements" or "objects" (last: aggregate init)
 };
 
 // Options of both grounders: config group "query".
 struct QueryOptions {
   std::string grounder = "rules";  // "rules" (offline, deterministic) or "llm"
+  // "elements" (FunGraph: functional elements) or "objects" (ConceptGraphs-style: object nodes).
+  std::string answer_kind = kAnswerElements;
   // Gravity ("up") direction in the graph's world frame. SceneFun3D laser scans and our
   // synthetic scenes are z-up.
   std::vector<double> up_axis = {0, 0, 1};
@@ -70,6 +80,8 @@ class Grounder {
  public:
   virtual ~Grounder() = default;
   virtual std::string name() const = 0;
+  // kAnswerElements or kAnswerObjects: what the node ids of its answers are.
+  virtual std::string answer_kind() const { return kAnswerElements; }
   virtual GroundingAnswer Ground(const SceneGraph& graph, const TaskQuery& query) = 0;
 };
 
@@ -77,6 +89,7 @@ class Grounder {
 std::unique_ptr<Grounder> MakeGrounder(const QueryOptions& options);
 
 // Grounds every query in order (the LLM grounder is called sequentially: one request at a time).
+// The result records the grounder's name and answer kind.
 GroundingResult GroundAll(const SceneGraph& graph, const std::vector<TaskQuery>& queries,
                           Grounder& grounder);
 

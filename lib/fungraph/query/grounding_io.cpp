@@ -31,6 +31,7 @@ nlohmann::json GroundingToJson(const GroundingResult& result) {
   j["version"] = kGroundingFormatVersion;
   j["scene_id"] = result.scene_id;
   j["grounder"] = result.grounder;
+  j["answer_kind"] = result.answer_kind;
   j["answers"] = nlohmann::json::array();
   for (const auto& a : result.answers)
     j["answers"].push_back({{"desc_id", a.desc_id},
@@ -60,6 +61,16 @@ GroundingResult GroundingFromJson(const nlohmann::json& j, const std::string& so
                   j.contains("scene_id") ? j["scene_id"].dump() : "missing");
   r.scene_id = j["scene_id"].get<std::string>();
   r.grounder = j.value("grounder", std::string());
+  // Files written before answer kinds existed hold element answers.
+  if (j.contains("answer_kind")) {
+    const auto& k = j["answer_kind"];
+    if (!k.is_string() ||
+        (k.get<std::string>() != kAnswerElements && k.get<std::string>() != kAnswerObjects))
+      ThrowBadInput(
+          source, "unknown 'answer_kind'", k.dump(),
+          std::string("expected \"") + kAnswerElements + "\" or \"" + kAnswerObjects + "\"");
+    r.answer_kind = k.get<std::string>();
+  }
   if (!j.contains("answers") || !j["answers"].is_array())
     ThrowBadInput(source, "'answers' must be a list",
                   j.contains("answers") ? j["answers"].dump() : "missing");

@@ -2,6 +2,7 @@
 // Grounding answers on disk, and the task queries they answer.
 //
 //   {"format": "fungraph-grounding", "version": 1, "scene_id": "420683", "grounder": "rules",
+//    "answer_kind": "elements" | "objects" (absent: elements),
 //    "answers": [{"desc_id", "description", "node_ids": [...], "element_ids": [...],
 //                 "object_ids": [...], "confidence", "explanation"}]}
 //

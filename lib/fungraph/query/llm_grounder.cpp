@@ -1,5 +1,6 @@
 #include "fungraph/query/llm_grounder.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <regex>
 #include <set>
@@ -18,6 +19,14 @@ constexpr const char* kSystemPrompt =
     "center and extent. Given a task, answer with the ids of the functional element(s) an agent "
     "must interact with to accomplish it; several when the task needs several. Reply with only a "
     "JSON object: {\"node_ids\": [\"F1\"], \"explanation\": \"one sentence\", \"confidence\": 0.8}";
+
+// answer_kind "objects" (the ConceptGraphs-style baseline): the model names object nodes.
+constexpr const char* kSystemPromptObjects =
+    "You ground household tasks in a 3D scene graph. The graph is JSON: objects with id, label, "
+    "center and extent in metres (z is up) and relations to other objects. Given a task, answer "
+    "with the id of the object an agent must interact with to accomplish it; several when the "
+    "task needs several. Reply with only a JSON object: {\"node_ids\": [\"O1\"], "
+    "\"explanation\": \"one sentence\", \"confidence\": 0.8}";
 
 std::string EnvOr(const char* name, const std::string& fallback) {
   const char* v = std::getenv(name);
@@ -84,7 +93,8 @@ nlohmann::json BuildChatRequest(const SceneGraph& graph, const std::string& task
   request["temperature"] = options.llm_temperature;
   request["max_tokens"] = options.llm_max_tokens;
   request["messages"] = nlohmann::json::array(
-      {{{"role", "system"}, {"content", kSystemPrompt}},
+      {{{"role", "system"},
+        {"content", options.answer_kind == kAnswerObjects ? kSystemPromptObjects : kSystemPrompt}},
        {{"role", "user"},
         {"content", "Scene graph:\n" + io::CompactGraphJson(graph).dump() + "\n\nTask: " + task}}});
   return request;
@@ -152,11 +162,24 @@ GroundingAnswer LlmGrounder::Ground(const SceneGraph& graph, const TaskQuery& qu
                   "check query.llm_model and the API key variable " + options_.llm_api_key_env);
   const LlmReply reply = ParseChatResponse(response.body, endpoint_.url);
   std::vector<std::string> unknown;
+  std::vector<std::string> lifted;  // objects mode: elements replaced by their parent objects
   for (const auto& id : reply.node_ids) {
-    if (graph.has(id))
-      answer.node_ids.push_back(id);
-    else
+    const GraphNode* n = graph.find(id);
+    if (!n) {
       unknown.push_back(id);
+      continue;
+    }
+    std::string keep = id;
+    if (options_.answer_kind == kAnswerObjects && n->kind == NodeKind::kElement) {
+      if (n->parent_id.empty() || !graph.has(n->parent_id)) {
+        unknown.push_back(id + " (element without parent object)");
+        continue;
+      }
+      keep = n->parent_id;
+      lifted.push_back(id + "->" + keep);
+    }
+    if (std::find(answer.node_ids.begin(), answer.node_ids.end(), keep) == answer.node_ids.end())
+      answer.node_ids.push_back(keep);
   }
   std::string why = "llm " + endpoint_.model + ": " + reply.explanation;
   if (!unknown.empty()) {
@@ -164,13 +187,18 @@ GroundingAnswer LlmGrounder::Ground(const SceneGraph& graph, const TaskQuery& qu
     for (const auto& id : unknown) why += " " + id;
     why += "]";
   }
+  if (!lifted.empty()) {
+    why += " [elements answered by their objects:";
+    for (const auto& l : lifted) why += " " + l;
+    why += "]";
+  }
   if (answer.node_ids.empty()) why += " [no valid node id]";
   answer.explanation = why;
   if (!answer.node_ids.empty()) {
     const double stated = reply.confidence >= 0 ? reply.confidence : 1.0;
     // Invented ids lower our trust in the rest of the answer.
-    const double valid_share =
-        static_cast<double>(answer.node_ids.size()) / static_cast<double>(reply.node_ids.size());
+    const double valid_share = static_cast<double>(reply.node_ids.size() - unknown.size()) /
+                               static_cast<double>(reply.node_ids.size());
     answer.confidence = stated * valid_share;
   }
   ClassifyNodeIds(graph, answer);

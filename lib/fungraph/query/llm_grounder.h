@@ -47,6 +47,9 @@ class LlmGrounder : public Grounder {
  public:
   explicit LlmGrounder(QueryOptions options);
   std::string name() const override { return "llm"; }
+  // With query.answer_kind "objects" the prompt asks for object ids, and element ids the model
+  // still returns are replaced by their parent objects (named in the explanation).
+  std::string answer_kind() const override { return options_.answer_kind; }
   // Throws (see HttpSend) when the server is unreachable or answers with a non-2xx status.
   // Ids the graph does not have are dropped and named in the explanation.
   GroundingAnswer Ground(const SceneGraph& graph, const TaskQuery& query) override;

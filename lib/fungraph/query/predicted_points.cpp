@@ -29,14 +29,32 @@ std::vector<Eigen::Vector3d> AnswerPoints(const SceneGraph& graph, const Groundi
   return points;
 }
 
+std::vector<Eigen::Vector3d> AnswerNodePoints(const SceneGraph& graph,
+                                              const GroundingAnswer& answer,
+                                              const std::string& source) {
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& id : answer.node_ids) {
+    const GraphNode* n = graph.find(id);
+    if (!n)
+      ThrowBadInput(source,
+                    "answer '" + answer.desc_id + "' names a node the graph of scene '" +
+                        graph.scene_id + "' lacks",
+                    id, "were the answers computed on this graph?");
+    points.insert(points.end(), n->points_m.begin(), n->points_m.end());
+  }
+  return points;
+}
+
 std::vector<PredictedPointSet> PredictedPointSets(const SceneGraph& graph,
                                                   const GroundingResult& result,
                                                   bool objects_fallback,
                                                   const std::string& source) {
   std::vector<PredictedPointSet> sets;
   for (const auto& a : result.answers)
-    sets.push_back(
-        {a.desc_id, a.description, a.confidence, AnswerPoints(graph, a, objects_fallback, source)});
+    sets.push_back({a.desc_id, a.description, a.confidence,
+                    result.answer_kind == kAnswerObjects
+                        ? AnswerNodePoints(graph, a, source)
+                        : AnswerPoints(graph, a, objects_fallback, source)});
   return sets;
 }
 

@@ -19,14 +19,21 @@ struct PredictedPointSet {
 };
 
 // Union of the points of answer.element_ids, in element order. With `objects_fallback`, an
-// answer without elements uses its objects' points instead (the ConceptGraphs-style baseline of
-// paper Table V). Throws kBadInput naming `source`, the description and the id when an answer
-// names a node the graph lacks (answers from another graph).
+// answer without elements uses its objects' points instead. Throws kBadInput naming `source`, the
+// description and the id when an answer names a node the graph lacks (answers from another graph).
 std::vector<Eigen::Vector3d> AnswerPoints(const SceneGraph& graph, const GroundingAnswer& answer,
                                           bool objects_fallback = false,
                                           const std::string& source = {});
 
-// One set per answer, in answer order.
+// Union of the points of every node in answer.node_ids (objects and elements), in answer order:
+// the prediction of an object answer (answer_kind "objects", the ConceptGraphs-style baseline of
+// paper Table IV). Throws kBadInput like AnswerPoints for an id the graph lacks.
+std::vector<Eigen::Vector3d> AnswerNodePoints(const SceneGraph& graph,
+                                              const GroundingAnswer& answer,
+                                              const std::string& source = {});
+
+// One set per answer, in answer order: AnswerNodePoints when result.answer_kind is "objects",
+// else AnswerPoints.
 std::vector<PredictedPointSet> PredictedPointSets(const SceneGraph& graph,
                                                   const GroundingResult& result,
                                                   bool objects_fallback = false,

@@ -262,7 +262,108 @@ RuleGrounder::RuleGrounder(QueryOptions options) : options_(std::move(options)) 
 }
 
 GroundingAnswer RuleGrounder::Ground(const SceneGraph& graph, const TaskQuery& query) {
-  return GroundParsed(graph, query, ParseTask(query.description));
+  const ParsedTask task = ParseTask(query.description);
+  if (options_.answer_kind == kAnswerObjects) return GroundObjects(graph, query, task);
+  return GroundParsed(graph, query, task);
+}
+
+namespace {
+
+// The noun an object answer must match: the target, else the goal, the part, the element noun.
+const NounRef* ObjectNoun(const ParsedTask& task) {
+  if (task.target) return &*task.target;
+  if (task.goal) return &*task.goal;
+  if (task.part) return &*task.part;
+  if (task.element) return &*task.element;
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<ObjectCandidateScore> RuleGrounder::ScoreObjects(const SceneGraph& graph,
+                                                             const ParsedTask& task) const {
+  const ReferenceContext ctx{graph, options_, UnitUp(options_), SceneCentroid(graph)};
+  const NounRef* noun = ObjectNoun(task);
+  std::vector<ObjectCandidateScore> scores;
+  for (const auto& o : graph.nodes()) {
+    if (o.kind != NodeKind::kObject) continue;
+    ObjectCandidateScore c;
+    c.object_id = o.id;
+    if (noun) c.object = LabelMatch(*noun, o.label);
+    c.attribute = AttributeScore(task.attributes, o, nullptr);
+    double ref_sum = 0;
+    int ref_count = 0;
+    for (const auto& ref : task.references) {
+      const double r = ReferenceScore(ctx, o, nullptr, ref);
+      if (r < 0) continue;
+      ref_sum += r;
+      ++ref_count;
+    }
+    c.reference = ref_count ? ref_sum / ref_count : 0.0;
+    c.total = options_.object_weight * c.object + options_.attribute_weight * c.attribute +
+              options_.reference_weight * c.reference;
+    scores.push_back(c);
+  }
+  return scores;
+}
+
+GroundingAnswer RuleGrounder::GroundObjects(const SceneGraph& graph, const TaskQuery& query,
+                                            const ParsedTask& task) const {
+  GroundingAnswer answer;
+  answer.desc_id = query.desc_id;
+  answer.description = query.description;
+  std::ostringstream why;
+  why << "parse: " << task.Summary() << ". answer_kind objects: ";
+  const std::vector<ObjectCandidateScore> scores = ScoreObjects(graph, task);
+  if (scores.empty()) {
+    answer.explanation = why.str() + "the graph has no object nodes.";
+    return answer;
+  }
+  const NounRef* noun = ObjectNoun(task);
+  auto any = [&](double ObjectCandidateScore::*term) {
+    return std::any_of(scores.begin(), scores.end(),
+                       [&](const ObjectCandidateScore& c) { return c.*term > 0; });
+  };
+  double max_total = 0;
+  if (noun) max_total += options_.object_weight;
+  if (any(&ObjectCandidateScore::attribute)) max_total += options_.attribute_weight;
+  if (any(&ObjectCandidateScore::reference)) max_total += options_.reference_weight;
+  size_t best_idx = 0;
+  for (size_t i = 1; i < scores.size(); ++i)
+    if (scores[i].total > scores[best_idx].total) best_idx = i;
+  const ObjectCandidateScore& best = scores[best_idx];
+  if (max_total <= 0 || best.total <= 0) {
+    answer.explanation = why.str() + "no object node matches the task.";
+    return answer;
+  }
+  // A plural target ("open the cabinets") takes every object as good as the best one.
+  const bool plural = noun && noun->plural;
+  std::set<std::string> chosen;
+  bool guessed = false;
+  for (const auto& c : scores) {
+    if (c.total < best.total - 0.05) continue;
+    if (&c == &best || plural)
+      chosen.insert(c.object_id);
+    else
+      guessed = true;
+  }
+  double confidence = std::clamp(best.total / max_total * (guessed ? 0.7 : 1.0), 0.0, 1.0);
+  why << "best " << best.object_id << " '" << graph.get(best.object_id).label << "' score "
+      << Fixed(best.total) << "/" << Fixed(max_total) << " (obj " << Fixed(best.object) << ", attr "
+      << Fixed(best.attribute) << ", ref " << Fixed(best.reference) << ")";
+  if (guessed) why << "; an equally good object was left out";
+  if (confidence < options_.min_confidence) {
+    why << "; confidence " << Fixed(confidence) << " below min_confidence: no answer";
+    answer.explanation = why.str();
+    return answer;
+  }
+  for (const auto& n : graph.nodes())
+    if (chosen.count(n.id)) answer.node_ids.push_back(n.id);
+  answer.confidence = confidence;
+  why << "; selected " << answer.node_ids.size() << " object(s)";
+  answer.explanation = why.str();
+  ClassifyNodeIds(graph, answer);
+  return answer;
 }
 
 std::vector<CandidateScore> RuleGrounder::Score(const SceneGraph& graph,

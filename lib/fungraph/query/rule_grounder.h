@@ -32,16 +32,36 @@ struct CandidateScore {
   double total = 0;
 };
 
+// Object-answer mode (query.answer_kind = "objects", the ConceptGraphs-style baseline): score of
+// an object node o = w_obj * match(noun, o.label) + w_attr * attribute share + w_ref * mean
+// relation score, where the noun is the task's target ("open the fridge" -> refrigerator), else
+// its goal, part or element noun. No affordance term and no element is needed.
+struct ObjectCandidateScore {
+  std::string object_id;
+  double object = 0, attribute = 0, reference = 0;
+  double total = 0;
+};
+
 class RuleGrounder : public Grounder {
  public:
   explicit RuleGrounder(QueryOptions options = {});
   std::string name() const override { return "rules"; }
+  std::string answer_kind() const override { return options_.answer_kind; }
   GroundingAnswer Ground(const SceneGraph& graph, const TaskQuery& query) override;
   GroundingAnswer GroundParsed(const SceneGraph& graph, const TaskQuery& query,
                                const ParsedTask& task) const;
 
   // Every element's score, in node order (for tests and --explain).
   std::vector<CandidateScore> Score(const SceneGraph& graph, const ParsedTask& task) const;
+
+  // Object-answer mode: every object node's score, in node order, and the answer (the best
+  // object; every object as good as the best for a plural target). Confidence = best score / the
+  // largest score the task could reach, x0.7 when an equally good object was left out; below
+  // min_confidence the answer is empty. Qualifiers (top/left/ordinals) are not resolved.
+  std::vector<ObjectCandidateScore> ScoreObjects(const SceneGraph& graph,
+                                                 const ParsedTask& task) const;
+  GroundingAnswer GroundObjects(const SceneGraph& graph, const TaskQuery& query,
+                                const ParsedTask& task) const;
 
  private:
   QueryOptions options_;

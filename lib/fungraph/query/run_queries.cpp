@@ -20,7 +20,8 @@ GroundingResult RunQueryJob(const QueryJob& job, const QueryOptions& options) {
     queries = ReadTaskQueries(job.descriptions, graph.scene_id);
   auto grounder = MakeGrounder(options);
   LogInfo("grounding ", queries.size(), " task(s) on scene '", graph.scene_id, "' (",
-          graph.nodes().size(), " nodes) with the ", grounder->name(), " grounder");
+          graph.nodes().size(), " nodes) with the ", grounder->name(), " grounder, answering ",
+          grounder->answer_kind());
   GroundingResult result = GroundAll(graph, queries, *grounder);
   size_t answered = 0;
   for (const auto& a : result.answers) answered += a.node_ids.empty() ? 0 : 1;
