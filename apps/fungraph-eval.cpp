@@ -20,7 +20,11 @@ int main(int argc, char** argv) {
   fungraph::app::AddCommonFlags(app, common);
 
   fe::SegmentationJob seg;
+  std::string seg_classes = "all", queries_classes = "all";
   auto add_seg = [&](CLI::App* sub) {
+    sub->add_option("--classes", seg_classes,
+                    "all (official nine classes) or paper7 (the paper's seven: no plug_in/unplug)")
+        ->capture_default_str();
     sub->add_option("--gt", seg.gt_dir, "official GT folder (<unit>.txt, one id per scan vertex)");
     sub->add_option("--scenes", seg.scenes_root,
                     "SceneFun3D root: GT built from annotations.json (+ laser scans)");
@@ -39,11 +43,15 @@ int main(int argc, char** argv) {
   add_seg(ground_cmd);
 
   fe::QueriesJob queries;
-  auto* q_cmd = app.add_subcommand("queries", "per-query grounding success (paper Table V)");
+  auto* q_cmd = app.add_subcommand("queries", "per-query grounding success (paper Table IV)");
   q_cmd->add_option("--scenes", queries.scenes_root, "SceneFun3D root")->required();
   q_cmd->add_option("--pred", queries.pred_dir, "Task 2 submission folder")->required();
   q_cmd->add_option("--visits", queries.visits, "only these visit ids");
   q_cmd->add_option("--success-iou", queries.success_iou, "IoU for success (>=)")
+      ->capture_default_str();
+  q_cmd
+      ->add_option("--classes", queries_classes,
+                   "all, or paper7 (drop tasks with plug_in/unplug annotations, as the paper)")
       ->capture_default_str();
   q_cmd->add_option("--out", queries.out_json, "result JSON")->required();
   q_cmd->add_flag("--overwrite", queries.overwrite, "replace existing outputs");
@@ -98,17 +106,22 @@ int main(int argc, char** argv) {
     if (seg_cmd->parsed() || ground_cmd->parsed()) {
       seg.encoding = seg_cmd->parsed() ? fe::GtEncoding::kTask1 : fe::GtEncoding::kTask2;
       seg.association = association;
+      seg.classes = fe::ParseClassSet(seg_classes);
       const auto j = fe::RunSegmentationJob(seg);
       out = seg.out_json;
       inputs = j["inputs"];
       std::cout << "ap " << j["average"]["ap"] << "  ap50 " << j["average"]["ap50"] << "  ap25 "
                 << j["average"]["ap25"] << "  ap10 " << j["average"]["ap10"] << "\n";
     } else if (q_cmd->parsed()) {
+      queries.classes = fe::ParseClassSet(queries_classes);
       const auto j = fe::RunQueriesJob(queries);
       out = queries.out_json;
       inputs = j["inputs"];
       std::cout << "queries " << j["total"]["queries"] << "  ap25 " << j["total"]["ap25"]
-                << "  ap>0 " << j["total"]["ap_gt0"] << "\n";
+                << "  ap>0 " << j["total"]["ap_gt0"];
+      if (queries.classes != fe::ClassSet::kAll)
+        std::cout << "  (dropped " << j["queries_dropped_class_set"] << " plug_in/unplug tasks)";
+      std::cout << "\n";
     } else if (l_cmd->parsed()) {
       links.association = association;
       const auto j = fe::RunLinksJob(links);

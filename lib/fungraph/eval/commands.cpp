@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
@@ -46,7 +47,8 @@ void CheckOutput(const fs::path& out_json, bool overwrite) {
 nlohmann::json ReportJson(const ReadReport& r) {
   return {{"warnings", r.warnings},
           {"units_without_prediction_file", r.units_without_prediction_file},
-          {"units_with_empty_prediction_file", r.units_with_empty_prediction_file}};
+          {"units_with_empty_prediction_file", r.units_with_empty_prediction_file},
+          {"units_dropped_class_set", r.units_dropped_class_set}};
 }
 
 // Visits of a graphs folder: sub-folders holding graph.json, sorted.
@@ -66,6 +68,7 @@ struct SceneGraphPredictions {
   size_t vertex_count = 0;
   std::vector<PredictionMask> masks;
   SceneGraph graph;
+  std::unique_ptr<ScanIndex> index;  // the scan's, for masks of other node sets
 };
 
 SceneGraphPredictions GraphPredictions(const fs::path& graphs_dir, const fs::path& scenes_root,
@@ -77,9 +80,9 @@ SceneGraphPredictions GraphPredictions(const fs::path& graphs_dir, const fs::pat
   const fs::path scan_path = scenes_root / visit / (visit + "_laser_scan.ply");
   const PointCloud scan = io::ReadPly(scan_path);
   out.vertex_count = scan.size();
-  const ScanIndex index(scan.positions, options.max_distance_m);
-  out.masks = AssociatePredictions(index, PredictionsFromSceneGraph(out.graph, graph_path.string()),
-                                   options);
+  out.index = std::make_unique<ScanIndex>(scan.positions, options.max_distance_m);
+  out.masks = AssociatePredictions(
+      *out.index, PredictionsFromSceneGraph(out.graph, graph_path.string()), options);
   return out;
 }
 
@@ -94,6 +97,11 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
     Usage("--graphs needs --scenes (the laser scans to associate the graph's points to)");
   if (!job.graphs_dir.empty() && job.encoding == GtEncoding::kTask2)
     Usage("--graphs scores Task 1; for Task 2 export a submission with grounding results first");
+  if (job.encoding == GtEncoding::kTask2 && job.classes != ClassSet::kAll && !job.gt_dir.empty())
+    Usage("--classes " + ClassSetName(job.classes) +
+              " for Task 2 needs the annotations' labels, which an official GT folder does not "
+              "hold: give --scenes instead of --gt, or --classes all",
+          job.gt_dir.string());
   CheckOutput(job.out_json, job.overwrite);
   job.association.Table().Validate(job.association, "scan_association");
 
@@ -144,7 +152,7 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
       u.predictions = std::move(g.masks);
     }
   }
-  const auto result = ScoreSegmentation(units, job.encoding);
+  const auto result = ScoreSegmentation(units, job.encoding, job.classes);
   nlohmann::json j = SegmentationToJson(result);
   j["format"] = "fungraph-eval";
   j["version"] = 1;
@@ -153,11 +161,15 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
                  {"pred_dir", job.pred_dir.string()},
                  {"graphs_dir", job.graphs_dir.string()},
                  {"visits", job.visits}};
+  j["options"] = {{"classes", ClassSetName(job.classes)}};
   if (!job.graphs_dir.empty())
-    j["options"] = {{"scan_association", job.association.Table().ToJson(job.association)}};
+    j["options"]["scan_association"] = job.association.Table().ToJson(job.association);
   j["read_report"] = ReportJson(report);
-  std::vector<std::string> names;
-  for (const auto& u : units) names.push_back(u.name);
+  std::vector<std::string> names;  // the units scored
+  for (const auto& u : units)
+    if (std::find(result.units_dropped_class_set.begin(), result.units_dropped_class_set.end(),
+                  u.name) == result.units_dropped_class_set.end())
+      names.push_back(u.name);
   j["units"] = names;
   io::WriteJsonAtomically(job.out_json, j);
   io::WriteTextAtomically(WithExt(job.out_json, ".md"), SegmentationMarkdown(result));
@@ -174,17 +186,26 @@ nlohmann::json RunQueriesJob(const QueriesJob& job) {
   if (job.pred_dir.empty()) Usage("--pred is required (a Task 2 submission folder)");
   CheckOutput(job.out_json, job.overwrite);
   ReadReport report;
-  const auto queries = LoadQueries(job.scenes_root, job.visits, job.pred_dir, report);
+  const auto queries = LoadQueries(job.scenes_root, job.visits, job.pred_dir, report, job.classes);
   const auto result = ScoreGroundingSuccess(queries, job.success_iou);
   nlohmann::json j = GroundingSuccessToJson(result);
   j["format"] = "fungraph-eval";
   j["version"] = 1;
+  j["class_set"] = ClassSetName(job.classes);
+  j["queries_dropped_class_set"] = report.units_dropped_class_set.size();
+  j["dropped_queries"] = report.units_dropped_class_set;
+  j["options"] = {{"classes", ClassSetName(job.classes)}, {"success_iou", job.success_iou}};
   j["inputs"] = {{"scenes_root", job.scenes_root.string()},
                  {"pred_dir", job.pred_dir.string()},
                  {"visits", job.visits}};
   j["read_report"] = ReportJson(report);
   io::WriteJsonAtomically(job.out_json, j);
-  io::WriteTextAtomically(WithExt(job.out_json, ".md"), GroundingSuccessMarkdown(result));
+  std::string md = GroundingSuccessMarkdown(result);
+  if (job.classes != ClassSet::kAll)
+    md += "Class set " + ClassSetName(job.classes) + ": " +
+          std::to_string(report.units_dropped_class_set.size()) +
+          " queries with plug_in / unplug annotations left out.\n";
+  io::WriteTextAtomically(WithExt(job.out_json, ".md"), md);
   io::WriteTextAtomically(WithExt(job.out_json, ".tex"), GroundingSuccessLatex(result));
   io::WriteTextAtomically(WithExt(job.out_json, ".csv"), GroundingSuccessCsv(result));
   return j;
@@ -205,41 +226,105 @@ nlohmann::json RunCocoJob(const CocoJob& job) {
   return j;
 }
 
+namespace {
+
+// One description's grounded nodes, from an answers file or a plain {visit: {desc: [ids]}}.
+struct GroundedUnit {
+  std::vector<std::string> node_ids;  // elements answers: element_ids; objects: node_ids
+  // "elements" / "objects" from an answers file; "" for plain JSON (the graph decides: any object
+  // node among the ids makes it an object answer).
+  std::string answer_kind;
+  bool has_confidence = false;
+  double confidence = 0;  // the answer's confidence (answers files)
+  std::string source;     // file, for messages
+};
+
+using GroundingByVisit = std::map<std::string, std::map<std::string, GroundedUnit>>;
+
+GroundingByVisit ReadGroundingInputs(const fs::path& path, std::vector<std::string>& warnings) {
+  // Either fungraph-query's answers files (a file, or a folder of *.json, one per scene) or a
+  // plain {"<visit>": {"<desc_id>": [node ids]}}.
+  std::vector<fs::path> files;
+  if (fs::is_directory(path)) {
+    for (const auto& e : fs::directory_iterator(path))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+  } else {
+    files.push_back(path);
+  }
+  GroundingByVisit out;
+  for (const auto& f : files) {
+    const auto j = io::ReadJsonFile(f);
+    if (j.is_object() && j.value("format", "") == query::kGroundingFormat) {
+      const auto result = query::GroundingFromJson(j, f.string());
+      auto& per_desc = out[result.scene_id];
+      for (const auto& a : result.answers) {
+        GroundedUnit u;
+        u.answer_kind = result.answer_kind;
+        u.has_confidence = true;
+        u.confidence = a.confidence;
+        u.source = f.string();
+        if (result.answer_kind == query::kAnswerObjects) {
+          u.node_ids = a.node_ids;
+        } else {
+          u.node_ids = a.element_ids;
+          // Answered nodes that are not elements form no mask in an element answer: say so.
+          std::vector<std::string> ignored;
+          for (const auto& id : a.node_ids)
+            if (std::find(a.element_ids.begin(), a.element_ids.end(), id) == a.element_ids.end())
+              ignored.push_back(id);
+          if (!ignored.empty()) {
+            std::string ids;
+            for (const auto& id : ignored) ids += (ids.empty() ? "" : ", ") + id;
+            warnings.push_back(f.string() + ": answer " + result.scene_id + "/" + a.desc_id +
+                               " (answer_kind elements) names non-element nodes " + ids +
+                               " that form no mask; only its element_ids are exported (write "
+                               "answers with answer_kind objects to export object masks)");
+            LogWarn(warnings.back());
+          }
+        }
+        per_desc[a.desc_id] = std::move(u);
+      }
+    } else if (j.is_object()) {
+      for (const auto& [visit, per_desc] : j.items()) {
+        if (!per_desc.is_object())
+          ThrowBadInput(f, "expected {\"<desc_id>\": [node ids]} for visit " + visit,
+                        per_desc.dump().substr(0, 200));
+        for (const auto& [desc_id, node_ids] : per_desc.items()) {
+          if (!node_ids.is_array())
+            ThrowBadInput(f, "expected a list of node ids for " + visit + "/" + desc_id,
+                          node_ids.dump());
+          GroundedUnit u;
+          u.source = f.string();
+          for (const auto& id : node_ids)
+            u.node_ids.push_back(id.is_string() ? id.get<std::string>() : id.dump());
+          out[visit][desc_id] = std::move(u);
+        }
+      }
+    } else {
+      ThrowBadInput(
+          f, "expected a fungraph-grounding file or {\"<visit>\": {\"<desc_id>\": [node ids]}}");
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json RunExportJob(const ExportJob& job) {
   if (job.graphs_dir.empty() || job.scenes_root.empty() || job.out_dir.empty())
     Usage("--graphs, --scenes and --out are required");
   job.association.Table().Validate(job.association, "scan_association");
   const auto visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
-  nlohmann::json grounding;
-  if (!job.grounding_json.empty()) {
-    // Either fungraph-query's answers files (a file, or a folder of *.json, one per scene: the
-    // answer's element_ids form the mask) or a plain {"<visit>": {"<desc_id>": [node ids]}}.
-    std::vector<fs::path> files;
-    if (fs::is_directory(job.grounding_json)) {
-      for (const auto& e : fs::directory_iterator(job.grounding_json))
-        if (e.path().extension() == ".json") files.push_back(e.path());
-      std::sort(files.begin(), files.end());
-    } else {
-      files.push_back(job.grounding_json);
-    }
-    grounding = nlohmann::json::object();
-    for (const auto& f : files) {
-      const auto j = io::ReadJsonFile(f);
-      if (j.is_object() && j.value("format", "") == query::kGroundingFormat) {
-        const auto result = query::GroundingFromJson(j, f.string());
-        auto& per_desc = grounding[result.scene_id];
-        if (per_desc.is_null()) per_desc = nlohmann::json::object();
-        for (const auto& a : result.answers) per_desc[a.desc_id] = a.element_ids;
-      } else if (j.is_object()) {
-        for (const auto& [visit, per_desc] : j.items()) grounding[visit] = per_desc;
-      } else {
-        ThrowBadInput(
-            f, "expected a fungraph-grounding file or {\"<visit>\": {\"<desc_id>\": [node ids]}}");
-      }
-    }
-  }
+  std::vector<std::string> warnings;
+  GroundingByVisit grounding;
+  if (!job.grounding_json.empty()) grounding = ReadGroundingInputs(job.grounding_json, warnings);
   io::PrepareOutputDir(job.out_dir, job.overwrite);
-  size_t units = 0, masks = 0;
+  size_t units = 0, masks = 0, object_masks = 0;
+  auto warn = [&](const std::string& w) {
+    warnings.push_back(w);
+    LogWarn(w);
+  };
   for (const auto& visit : visits) {
     auto g = GraphPredictions(job.graphs_dir, job.scenes_root, visit, job.association);
     if (job.grounding_json.empty()) {
@@ -248,41 +333,80 @@ nlohmann::json RunExportJob(const ExportJob& job) {
       masks += g.masks.size();
       continue;
     }
-    // Task 2: one line per grounded element node, with that node's mask and confidence.
+    // Element answers: one line per grounded element node, with that node's mask and confidence.
     std::map<std::string, size_t> mask_of_node;
     size_t k = 0;
     for (const auto& node : g.graph.nodes())
       if (node.kind == NodeKind::kElement && node.affordance &&
           *node.affordance != Affordance::kExclude)
         mask_of_node[node.id] = k++;
-    if (!grounding.contains(visit)) continue;
-    const auto& per_desc = grounding.at(visit);
-    if (!per_desc.is_object())
-      ThrowBadInput(job.grounding_json, "expected {\"<desc_id>\": [node ids]} for visit " + visit);
-    for (const auto& [desc_id, node_ids] : per_desc.items()) {
-      if (!node_ids.is_array())
-        ThrowBadInput(job.grounding_json,
-                      "expected a list of node ids for " + visit + "/" + desc_id, node_ids.dump());
+    const auto it_visit = grounding.find(visit);
+    if (it_visit == grounding.end()) continue;
+    for (const auto& [desc_id, grounded] : it_visit->second) {
+      const std::string unit = visit + "_" + desc_id;
+      for (const auto& node_id : grounded.node_ids)
+        if (!g.graph.has(node_id))
+          ThrowBadInput(grounded.source,
+                        "answer " + visit + "/" + desc_id + " names a node the graph of " + visit +
+                            " lacks (were the answers computed on this graph?)",
+                        node_id);
+      bool objects = grounded.answer_kind == query::kAnswerObjects;
+      if (grounded.answer_kind.empty())  // plain JSON: object nodes make it an object answer
+        objects = std::any_of(
+            grounded.node_ids.begin(), grounded.node_ids.end(),
+            [&](const std::string& id) { return g.graph.get(id).kind == NodeKind::kObject; });
       std::vector<PredictionMask> chosen;
-      for (const auto& id : node_ids) {
-        const std::string node_id = id.is_string() ? id.get<std::string>() : id.dump();
-        const auto it = mask_of_node.find(node_id);
-        if (it == mask_of_node.end())
-          ThrowBadInput(
-              job.grounding_json,
-              "grounded node is not an element with an affordance in the graph of " + visit,
-              node_id);
-        PredictionMask m = g.masks[it->second];
+      if (!objects) {
+        for (const auto& node_id : grounded.node_ids) {
+          const auto it = mask_of_node.find(node_id);
+          if (it == mask_of_node.end())
+            ThrowBadInput(grounded.source,
+                          "answer " + visit + "/" + desc_id +
+                              ": an element answer's node must be an element with an affordance "
+                              "in the graph of " +
+                              visit,
+                          node_id);
+          PredictionMask m = g.masks[it->second];
+          m.class_id = 1;
+          chosen.push_back(std::move(m));
+        }
+      } else if (!grounded.node_ids.empty()) {
+        // Object answer (ConceptGraphs-style): one mask, the union of the answered nodes' points
+        // (objects and elements alike), associated to the scan as element points are.
+        std::vector<Eigen::Vector3d> points;
+        double node_confidence = 0;
+        for (const auto& node_id : grounded.node_ids) {
+          const GraphNode& n = g.graph.get(node_id);
+          if (n.points_m.empty())
+            warn("answer " + unit + ": node " + node_id + " has no points and adds nothing to " +
+                 "the mask");
+          points.insert(points.end(), n.points_m.begin(), n.points_m.end());
+          node_confidence = std::max(node_confidence, n.confidence);
+        }
+        PredictionMask m;
         m.class_id = 1;
-        chosen.push_back(std::move(m));
+        m.confidence = grounded.has_confidence ? grounded.confidence : node_confidence;
+        m.source = grounded.source + " answer " + unit;
+        m.vertex_indices = AssociatePoints(*g.index, points, job.association);
+        if (m.vertex_indices.empty()) {
+          warn("answer " + unit + ": the points of its nodes reach no scan vertex within " +
+               std::to_string(job.association.max_distance_m) +
+               " m; no mask written (the query scores as failed)");
+        } else {
+          chosen.push_back(std::move(m));
+          ++object_masks;
+        }
       }
-      WriteSubmissionUnit(job.out_dir, visit + "_" + desc_id, chosen, g.vertex_count,
-                          GtEncoding::kTask2);
+      WriteSubmissionUnit(job.out_dir, unit, chosen, g.vertex_count, GtEncoding::kTask2);
       ++units;
       masks += chosen.size();
     }
   }
-  return {{"units_written", units}, {"masks_written", masks}, {"out_dir", job.out_dir.string()}};
+  return {{"units_written", units},
+          {"masks_written", masks},
+          {"object_masks_written", object_masks},
+          {"warnings", warnings},
+          {"out_dir", job.out_dir.string()}};
 }
 
 namespace {
