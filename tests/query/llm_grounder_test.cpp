@@ -152,6 +152,28 @@ TEST(LlmGrounder, UnknownIdsAreDroppedAndNamed) {
   EXPECT_NE(b.explanation.find("F42"), std::string::npos) << b.explanation;
 }
 
+TEST(LlmGrounder, ObjectAnswerKindAsksForObjectsAndLiftsElements) {
+  // The model still names the handle: it is answered by its object, named in the explanation.
+  FakeHttpServer server({{FakeHttpServer::JsonReply(
+      200, FakeHttpServer::ChatBody("{\"node_ids\": [\"F1\", \"O1\"], \"confidence\": 0.8}"))}});
+  QueryOptions o = OptionsFor(server);
+  o.answer_kind = kAnswerObjects;
+  LlmGrounder grounder(o);
+  EXPECT_EQ(grounder.answer_kind(), kAnswerObjects);
+  const auto graph = SmallGraph();
+  const auto a = grounder.Ground(graph, {"d1", "Open the fridge"});
+  EXPECT_EQ(a.node_ids, Ids{"O1"});
+  EXPECT_TRUE(a.element_ids.empty());
+  EXPECT_EQ(a.object_ids, Ids{"O1"});
+  EXPECT_DOUBLE_EQ(a.confidence, 0.8);  // both ids were valid
+  EXPECT_NE(a.explanation.find("F1->O1"), std::string::npos) << a.explanation;
+  const auto requests = server.requests();
+  ASSERT_EQ(requests.size(), 1u);
+  const auto body = nlohmann::json::parse(requests[0].substr(requests[0].find("\r\n\r\n") + 4));
+  EXPECT_NE(body["messages"][0]["content"].get<std::string>().find("id of the object"),
+            std::string::npos);
+}
+
 TEST(LlmGrounder, BadStatusMalformedJsonAndTimeoutAreErrors) {
   const auto graph = SmallGraph();
   {
