@@ -111,7 +111,8 @@ int main(int argc, char** argv) {
       out = seg.out_json;
       inputs = j["inputs"];
       std::cout << "ap " << j["average"]["ap"] << "  ap50 " << j["average"]["ap50"] << "  ap25 "
-                << j["average"]["ap25"] << "  ap10 " << j["average"]["ap10"] << "\n";
+                << j["average"]["ap25"] << "  ap10 " << j["average"]["ap10"] << "  (classes "
+                << j["class_set"].get<std::string>() << ")\n";
     } else if (q_cmd->parsed()) {
       queries.classes = fe::ParseClassSet(queries_classes);
       const auto j = fe::RunQueriesJob(queries);
