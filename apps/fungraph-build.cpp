@@ -1,14 +1,47 @@
 // fungraph-build: functionality-aware 3D scene graphs from posed RGB-D sequences
 // (docs/cli/build.md).
 #include <iostream>
+#include <optional>
 
 #include "app_common.h"
+#include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
+#include "fungraph/dataset/projection.h"
 #include "fungraph/detect/box_segmenter.h"
+#include "fungraph/detect/file_source.h"
+#include "fungraph/detect/oracle.h"
+#include "fungraph/detect/recording_source.h"
 #include "fungraph/graph/build_io.h"
 #include "fungraph/graph/builder.h"
 
 using namespace fungraph;
+
+namespace {
+
+// A file written by fungraph-build --save-detections names the video and frame selection it
+// holds; replaying it with another selection would silently leave frames without detections
+// (CheckFrames only refuses frames the run does not select), so it is refused here.
+void CheckRecordedSelection(const detect::FileDetectionSource& file, const std::string& video_id,
+                            const graph::BuildSettings& settings) {
+  const auto& h = file.header();
+  if (h.producer != "fungraph-build") return;
+  auto refuse = [&](const std::string& key, const nlohmann::json& recorded,
+                    const nlohmann::json& now) {
+    throw Error(ErrorKind::kBadInput, file.path().string(),
+                "detections recorded for another " + key, recorded.dump(),
+                "this run uses " + now.dump() +
+                    " (fungraph-build --save-detections wrote the "
+                    "file for that selection; record it again for this one)");
+  };
+  const nlohmann::json& x = h.extra;
+  if (x.contains("video") && x.at("video") != video_id) refuse("video", x.at("video"), video_id);
+  if (x.contains("frame_stride") && x.at("frame_stride") != settings.frame_stride)
+    refuse("--frame-stride", x.at("frame_stride"), settings.frame_stride);
+  if (x.contains("max_frames") && x.at("max_frames") != settings.max_frames)
+    refuse("--max-frames", x.at("max_frames"), settings.max_frames);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -21,6 +54,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   graph::BuildSettings settings;
   bool overwrite = false;
+  std::string save_detections;
   size_t render = 0;
   app.add_option("--scene", input.scene_dir, "SceneFun3D-layout visit folder ROOT/VISIT");
   app.add_option("--video", input.video_id, "video id inside the visit (default: the first)");
@@ -42,8 +76,13 @@ int main(int argc, char** argv) {
          "--render", render,
          "also draw the graph's boxes on N evenly spaced frames into OUT/<scene_id>/render/")
       ->capture_default_str();
+  app.add_option("--save-detections", save_detections,
+                 "also write every selected frame's detections, as the detector returned them "
+                 "(before filtering), to FILE (fungraph-detections JSON Lines; replay with "
+                 "--detector file --detections FILE); builds even when already built");
   app.add_flag("--overwrite", overwrite,
-               "rebuild even when OUT/<scene_id> holds a finished build with the same config");
+               "rebuild even when OUT/<scene_id> holds a finished build with the same config; "
+               "replace an existing --save-detections FILE");
   return app::Run(app, argc, argv, [&] {
     Config config = app::LoadConfig(common);
     const auto threads = app::LimitThreads(common.threads);
@@ -56,8 +95,24 @@ int main(int argc, char** argv) {
     inputs["detector"] = source->name();
     inputs["frame_stride"] = settings.frame_stride;
     inputs["max_frames"] = settings.max_frames;
+    if (const auto* oracle = dynamic_cast<const detect::OracleDetector*>(source.get());
+        oracle && in.sequence->size() > 0) {
+      // theta_area the oracle applies (frame size of the sequence's first frame).
+      const auto& k = in.sequence->info(0).intrinsics;
+      inputs["oracle_min_box_area_px2"] =
+          dataset::MinBoxAreaPx2(oracle->projection(), k.width, k.height);
+      dataset::LogMinBoxAreaOnce(oracle->projection(), k.width, k.height, "oracle");
+    }
+    if (const auto* file = dynamic_cast<const detect::FileDetectionSource*>(source.get()))
+      CheckRecordedSelection(*file, in.context.video_id, settings);
+    if (!save_detections.empty() && !overwrite && std::filesystem::exists(save_detections))
+      throw Error(ErrorKind::kOutput, save_detections, "detections file already exists", "",
+                  "use --overwrite to replace it");
     const std::filesystem::path scene_out = std::filesystem::path(out_dir) / in.scene_id;
-    if (!overwrite && graph::IsBuildComplete(scene_out, config.Used(), inputs)) {
+    // --save-detections records the detections while building: a finished build is redone
+    // (deterministic, so the graph is the same) rather than skipped.
+    if (!overwrite && save_detections.empty() &&
+        graph::IsBuildComplete(scene_out, config.Used(), inputs)) {
       LogInfo("already built with the same config: ", scene_out.string(),
               " (use --overwrite to rebuild)");
       return;
@@ -67,8 +122,24 @@ int main(int argc, char** argv) {
     settings.segmenter = graph::DepthBoxSegmenter(segmenter_options);
     LogInfo("building ", in.scene_id, " from ", in.sequence->name(), " (", in.sequence->size(),
             " frames) with ", source->name());
-    const graph::BuildResult result =
-        graph::BuildSceneGraph(*in.sequence, *source, options, settings);
+    std::optional<detect::RecordingSource> recorder;
+    if (!save_detections.empty()) recorder.emplace(*source);
+    const detect::DetectionSource& used =
+        recorder ? static_cast<const detect::DetectionSource&>(*recorder) : *source;
+    const graph::BuildResult result = graph::BuildSceneGraph(*in.sequence, used, options, settings);
+    if (recorder) {
+      detect::DetectionsHeader header;
+      header.producer = "fungraph-build";
+      header.extra = {{"detector", source->name()},
+                      {"video", in.context.video_id},
+                      {"sequence", in.sequence->name()},
+                      {"scene_id", in.scene_id},
+                      {"frame_stride", settings.frame_stride},
+                      {"max_frames", settings.max_frames}};
+      if (!input.scene_dir.empty()) header.extra["stream"] = input.stream;
+      recorder->Write(save_detections, header);
+      LogInfo("wrote the detections of ", recorder->frame_count(), " frames to ", save_detections);
+    }
     graph::WriteBuildOutputs(scene_out, result, [&] {
       app::WriteConfigUsed(scene_out / graph::kConfigUsedName, config, argc, argv, inputs);
     });

@@ -10,8 +10,6 @@ PRESET=${2:-kitchen}
 BIN=${BUILD_DIR:-build}/bin
 FRAMES=${FRAMES:-120}
 SIZE=${SIZE:-640x480}
-# The paper's theta_area (800 px^2) is for 1920x1440 frames; scale it to the demo's frame area.
-AREA=$(python3 -c "w,h=map(int,'$SIZE'.split('x')); print(round(800*w*h/(1920*1440)))")
 VISIT=900001
 rm -rf "$OUT"
 mkdir -p "$OUT"
@@ -21,13 +19,12 @@ echo "== 1. synthetic scene ($PRESET, $FRAMES frames) =="
   --frames "$FRAMES" --videos 1 --size "$SIZE"
 echo "== 2. 2D dataset (COCO + YOLO) and SAHI slices =="
 "$BIN/fungraph-dataset" project --scenes "$OUT/scenes" --out "$OUT/dataset" \
-  --config configs/paper.json --set projection.min_box_area_px2="$AREA" --set dataset.val_fraction=0
+  --config configs/paper.json --set dataset.val_fraction=0
 train_json="$OUT/dataset/annotations/instances_train.json"
 "$BIN/fungraph-dataset" slice --coco "$train_json" --images "$OUT/dataset/images/train" --out "$OUT/sliced" \
   --size 640 --overlap 0.2 --min-area-ratio 0.6 || echo "(slicing skipped: see message above)"
 echo "== 3. scene graph (oracle detections) =="
 "$BIN/fungraph-build" --scene "$OUT/scenes/$VISIT" --detector oracle --config configs/paper.json \
-  --set projection.min_box_area_px2="$AREA" \
   --out "$OUT/graphs"
 echo "== 4. task queries =="
 "$BIN/fungraph-query" --graph "$OUT/graphs/$VISIT/graph.json" \
