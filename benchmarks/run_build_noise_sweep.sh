@@ -3,8 +3,8 @@
 # generates one synthetic scene, builds a graph per noise level and scores it with
 # `fungraph-eval seg` (SceneFun3D AP, AP50, AP25 over the element nodes).
 #   benchmarks/run_build_noise_sweep.sh BUILD_DIR [WORK_DIR]
-# Env: PRESET, FRAMES, SIZE of the scene; AREA = theta_area in px^2 (800 is the paper's value for
-# 1920x1440 frames: scale it with the frame area, e.g. 89 for 640x480).
+# Env: PRESET, FRAMES, SIZE of the scene (theta_area follows the frame size; CONFIG, default
+# configs/fungraph.json, the tuned settings).
 # Prints a Markdown table. Levels: "paper-like" noise is the 0.5 row (miss 10 %, 5 % box jitter,
 # 2 px mask noise, 5 % label confusion, 0.3 false positives per frame, scores in [0.3, 1]).
 set -euo pipefail
@@ -25,11 +25,11 @@ for level in 0 0.25 0.5 1 2; do
   fp=$(python3 -c "print(0.6*$level)")
   smin=$(python3 -c "print(1 - 0.7*min(1,$level*2))")
   out=$work/graphs-$level
-  "$bin/fungraph-build" --scene "$scenes/900001" --detector oracle --config configs/paper.json \
+  "$bin/fungraph-build" --scene "$scenes/900001" --detector oracle --config "${CONFIG:-configs/fungraph.json}" \
     --set oracle.seed=11 --set oracle.miss_rate="$miss" --set oracle.box_jitter="$jitter" \
     --set oracle.mask_morph_sigma_px="$morph" --set oracle.label_confusion="$conf" \
     --set oracle.false_positives_per_frame="$fp" --set oracle.score_min="$smin" \
-    --set projection.min_box_area_px2="${AREA:-800}" --out "$out" --overwrite --log-level warn
+    --out "$out" --overwrite --log-level warn
   "$bin/fungraph-eval" seg --scenes "$scenes" --graphs "$out" --out "$out/seg.json" --overwrite --log-level warn >/dev/null
   python3 - "$out" "$level" "$miss" "$jitter" "$morph" "$conf" "$fp" <<'PY'
 import json, sys

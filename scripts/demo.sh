@@ -24,7 +24,7 @@ train_json="$OUT/dataset/annotations/instances_train.json"
 "$BIN/fungraph-dataset" slice --coco "$train_json" --images "$OUT/dataset/images/train" --out "$OUT/sliced" \
   --size 640 --overlap 0.2 --min-area-ratio 0.6 || echo "(slicing skipped: see message above)"
 echo "== 3. scene graph (oracle detections) =="
-"$BIN/fungraph-build" --scene "$OUT/scenes/$VISIT" --detector oracle --config configs/paper.json \
+"$BIN/fungraph-build" --scene "$OUT/scenes/$VISIT" --detector oracle --config configs/fungraph.json \
   --out "$OUT/graphs"
 echo "== 4. task queries =="
 "$BIN/fungraph-query" --graph "$OUT/graphs/$VISIT/graph.json" \

@@ -31,18 +31,6 @@ nlohmann::json ReadJson(const fs::path& p) {
   return nlohmann::json::parse(in);
 }
 
-// configs/paper.json with theta_area given as the paper's 800 px^2 at 1920x1440, scaled to each
-// frame's size (projection.min_box_area_px2_at_1920x1440), whether or not paper.json already says
-// so: an absolute projection.min_box_area_px2 in it is dropped. Written into `dir`.
-std::string PaperConfigScaledToFrameSize(const fs::path& dir) {
-  nlohmann::json paper = ReadJson(testing::SourceDir() / "configs/paper.json");
-  paper["projection"].erase("min_box_area_px2");
-  paper["projection"]["min_box_area_px2_at_1920x1440"] = 800;
-  const fs::path path = dir / "paper_scaled.json";
-  testing::WriteText(path, paper.dump(2));
-  return path.string();
-}
-
 bool SameBytes(const fs::path& a, const fs::path& b) {
   return fs::exists(a) && fs::exists(b) && testing::ReadText(a) == testing::ReadText(b);
 }
@@ -50,8 +38,9 @@ bool SameBytes(const fs::path& a, const fs::path& b) {
 TEST(Pipeline, SyntheticKitchenFromSceneToScores) {
   testing::TempDir dir;
   const fs::path bin = testing::BinaryDir() / "bin";
-  // theta_area follows the frame size (640x480: 800 / 9 = 88.9 px^2).
-  const std::string config = PaperConfigScaledToFrameSize(dir.path());
+  // The tuned config (configs/paper.json is the paper exactly, docs/pipeline.md); theta_area
+  // follows the frame size (640x480: 800 / 9 = 88.9 px^2).
+  const std::string config = (testing::SourceDir() / "configs/fungraph.json").string();
   const fs::path scenes = dir / "scenes", graphs = dir / "graphs";
 
   ASSERT_EQ(RunTool(bin.string() + "/fungraph-synth --out " + scenes.string() +
@@ -131,7 +120,7 @@ TEST(Pipeline, SyntheticKitchenFromSceneToScores) {
 TEST(Pipeline, SavedDetectionsReplayToTheSameGraph) {
   testing::TempDir dir;
   const fs::path bin = testing::BinaryDir() / "bin";
-  const std::string config = PaperConfigScaledToFrameSize(dir.path());
+  const std::string config = (testing::SourceDir() / "configs/paper.json").string();
   const fs::path scenes = dir / "scenes";
   ASSERT_EQ(RunTool(bin.string() + "/fungraph-synth --out " + scenes.string() +
                     " --preset tiny --seed 3 --frames 16 --videos 2"),

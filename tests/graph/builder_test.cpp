@@ -403,7 +403,7 @@ TEST(Builder, ProcessFrameIdsSegmentsAndDiscardsOrphansWhenAsked) {
   EXPECT_EQ(kept.segments[2].parent_idx, 1);
   EXPECT_EQ(kept.elements_orphan, 1u);
   EXPECT_EQ(kept.elements_orphan_discarded, 0u);
-  o.association.keep_orphan_elements = false;  // the paper
+  o.association.keep_orphan_elements = false;  // the method text (Sec. III-C)
   const FrameSegments paper = ProcessFrame(PlaneFrame(), d, o, {}, 7);
   ASSERT_EQ(paper.segments.size(), 2u);
   EXPECT_EQ(paper.segments[0].detection_id, (DetectionId{7, 2}));
@@ -691,7 +691,9 @@ TEST_F(SyntheticBuild, PaperConfigIsByteIdenticalWithOneAndTwoThreads) {
   for (const char* f : {io::kGraphJsonName, io::kGraphPointsName, io::kGraphLlmJsonName})
     EXPECT_EQ(testing::ReadText(out.path() / "a" / f), testing::ReadText(out.path() / "b" / f))
         << f;
-  EXPECT_TRUE(CheckHierarchy(a.graph).empty());
+  // No hierarchy assertion here: the paper's 2D-only parent rule (contact_radius_m = 0) can link
+  // an element whose lifted points lie outside its parent when boxes are jittered (locality);
+  // the tuned config's hierarchy is checked under noise in NoiseDegradesScores... below.
 }
 
 TEST_F(SyntheticBuild, ObjectOnlyGraphsForTheConceptGraphsBaseline) {

@@ -327,7 +327,7 @@ TEST(Options, PaperConfigGivesThePaperThresholdsAndBehaviour) {
   EXPECT_EQ(o.node_filter.min_detections, 3);
   // The paper's behaviour where fungraph added steps (docs/pipeline.md).
   EXPECT_DOUBLE_EQ(o.association.contact_radius_m, 0.0);
-  EXPECT_FALSE(o.association.keep_orphan_elements);
+  EXPECT_TRUE(o.association.keep_orphan_elements);  // the paper's evaluation keeps them (Sec. IV-B)
   EXPECT_FALSE(o.element_merge.orphans_join_any_parent);
   EXPECT_FALSE(o.element_merge.batch_merge_across_parents);
   EXPECT_TRUE(o.object_merge.denoise_every_merge);
