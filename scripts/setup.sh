@@ -10,7 +10,7 @@ PACKAGES=(
   libeigen3-dev libtbb-dev libopencv-dev libopen3d-dev
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  python3 python3-numpy ccache
+  python3 python3-numpy python3-matplotlib ccache
 )
 
 missing=()

@@ -10,7 +10,7 @@ target_compile_definitions(fungraph_test_support PRIVATE
   FUNGRAPH_SHARED_DIR="${FUNGRAPH_SHARED_DIR}" FUNGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FUNGRAPH_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-foreach(module core io synth dataset detect graph query eval apps)
+foreach(module core io synth dataset detect graph query eval bench apps)
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT test_sources)
     continue()
@@ -18,7 +18,7 @@ foreach(module core io synth dataset detect graph query eval apps)
   set(target fungraph_${module}_tests)
   add_executable(${target} ${test_sources})
   if(module STREQUAL "apps")
-    target_link_libraries(${target} PRIVATE fungraph::eval fungraph::synth)
+    target_link_libraries(${target} PRIVATE fungraph::bench)
   else()
     target_link_libraries(${target} PRIVATE fungraph::${module})
   endif()
@@ -29,3 +29,12 @@ foreach(module core io synth dataset detect graph query eval apps)
   target_link_libraries(${target} PRIVATE fungraph_test_support GTest::gtest_main fungraph_warnings)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
 endforeach()
+
+# The benchmark regression check on fixed synthetic scenes (docs/cli/bench.md): every metric of
+# configs/suites/regression.json must equal tests/golden/regression.json (exit 7 otherwise).
+add_test(NAME bench_regression
+         COMMAND $<TARGET_FILE:fungraph-bench> check
+                 --suite ${PROJECT_SOURCE_DIR}/configs/suites/regression.json
+                 --golden ${PROJECT_SOURCE_DIR}/tests/golden/regression.json
+                 --out ${PROJECT_BINARY_DIR}/bench-regression --log-level warn)
+set_tests_properties(bench_regression PROPERTIES LABELS bench TIMEOUT 1200)

@@ -44,16 +44,20 @@ void Progress::Print(size_t done, bool final) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const double rate = elapsed_s > 0 ? done / elapsed_s : 0.0;
   const double fraction = total_ ? static_cast<double>(done) / total_ : 1.0;
+  // Time left at the mean rate so far; unknown until something is done.
+  const double eta_s = rate > 0 && done < total_ ? (total_ - done) / rate : 0.0;
+  char eta[32] = "";
+  if (!final && rate > 0 && done < total_) std::snprintf(eta, sizeof eta, " ETA %.0fs", eta_s);
   if (interactive_) {
     constexpr int kWidth = 30;
     const int filled = static_cast<int>(fraction * kWidth);
-    std::fprintf(stderr, "\r%s [%.*s%*s] %zu/%zu %.1f/s%s", label_.c_str(), filled,
-                 "##############################", kWidth - filled, "", done, total_, rate,
+    std::fprintf(stderr, "\r%s [%.*s%*s] %zu/%zu %.1f/s%s%s", label_.c_str(), filled,
+                 "##############################", kWidth - filled, "", done, total_, rate, eta,
                  final ? "\n" : "");
     std::fflush(stderr);
   } else {
-    std::fprintf(stderr, "[progress] %s %zu/%zu (%.0f%%) %.1f/s %.1fs\n", label_.c_str(), done,
-                 total_, 100.0 * fraction, rate, elapsed_s);
+    std::fprintf(stderr, "[progress] %s %zu/%zu (%.0f%%) %.1f/s %.1fs%s\n", label_.c_str(), done,
+                 total_, 100.0 * fraction, rate, elapsed_s, eta);
   }
 }
 

@@ -1,0 +1,257 @@
+// fungraph-bench: the paper's tables, threshold sweeps and CI regression checks over a suite of
+// scenes x variants, one command each (docs/cli/bench.md). All work is in lib/fungraph/bench.
+
+#include <cstdlib>
+#include <iostream>
+
+#include "app_common.h"
+#include "fungraph/bench/golden.h"
+#include "fungraph/bench/runner.h"
+#include "fungraph/bench/sweep.h"
+#include "fungraph/bench/tables.h"
+#include "fungraph/core/logging.h"
+#include "fungraph/io/files.h"
+
+namespace fs = std::filesystem;
+namespace fb = fungraph::bench;
+using nlohmann::json;
+
+namespace {
+
+struct SuiteFlags {
+  std::string suite, out, cache, shard, scenes_root;
+  size_t jobs = 1;
+  std::vector<std::string> variants;
+};
+
+void AddSuiteFlags(CLI::App* sub, SuiteFlags& f, bool out_required) {
+  sub->add_option("--suite", f.suite, "suite JSON (configs/suites/*.json)")->required();
+  auto* out = sub->add_option("--out", f.out, "output folder (tables/, runs/, metrics.json)");
+  if (out_required) out->required();
+  sub->add_option("--cache", f.cache, "stage cache folder (default OUT/cache; may be shared)");
+  sub->add_option("--jobs", f.jobs, "scenes processed at once (memory: one scene each)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  sub->add_option("--scenes-root", f.scenes_root, "SceneFun3D data root for the suite's visits");
+}
+
+fb::Suite Load(const SuiteFlags& f, const fungraph::app::CommonFlags& common) {
+  fb::SuiteLoadOptions o;
+  o.scenes_root = f.scenes_root;
+  o.sets = common.sets;
+  return fb::LoadSuite(f.suite, o);
+}
+
+fb::RunOptions Options(const SuiteFlags& f, const fungraph::app::CommonFlags& common) {
+  fb::RunOptions o;
+  o.out_dir = f.out;
+  o.cache_dir = f.cache;
+  o.sets = common.sets;
+  o.jobs = f.jobs;
+  o.variants = f.variants;
+  if (!f.shard.empty()) fb::ParseShard(f.shard, o.shard_index, o.shard_count);
+  return o;
+}
+
+void PrintSummary(const fb::RunSummary& s) {
+  std::cout << "runs " << s.runs << "  wall " << s.wall_seconds << " s  cache";
+  for (const auto& [stage, c] : s.stages)
+    std::cout << "  " << stage << " " << c.hits << " hit / " << c.misses << " miss";
+  std::cout << "\n";
+}
+
+// Scores the runs and writes tables/, metrics.json and scores.json under out; returns the scores.
+fb::SuiteScores WriteResults(const fb::Suite& suite, const fs::path& out,
+                             const std::vector<std::string>& variants) {
+  const auto records = fb::ReadRunRecords(suite, out, variants);
+  fb::SuiteScores scores = fb::ScoreRuns(suite, records);
+  for (const auto& t : fb::SuiteTables(suite, scores)) {
+    for (const auto& p : fb::WriteTable(t, out / "tables")) fungraph::LogInfo("wrote ", p.string());
+    std::cout << fb::TableMarkdown(t) << "\n";
+  }
+  fungraph::io::WriteJsonAtomically(out / "metrics.json",
+                                    {{"format", "fungraph-bench-metrics"},
+                                     {"version", 1},
+                                     {"suite", suite.name},
+                                     {"metrics", fb::SuiteMetrics(suite, scores)},
+                                     {"warnings", scores.warnings}});
+  return scores;
+}
+
+std::vector<std::string> AllVariants(const fb::Suite& suite) {
+  std::vector<std::string> v;
+  for (const auto& x : suite.variants) v.push_back(x.name);
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"fungraph-bench: the paper's tables, threshold sweeps and regression checks"};
+  app.require_subcommand(1);
+  app.fallthrough();
+  fungraph::app::CommonFlags common;
+  fungraph::app::AddCommonFlags(app, common);
+
+  SuiteFlags run_flags;
+  auto* run = app.add_subcommand(
+      "run", "run a suite (build -> query -> export -> eval) and write its tables");
+  AddSuiteFlags(run, run_flags, true);
+  run->add_option("--shard", run_flags.shard,
+                  "K/N: only the scenes with index % N == K (no tables)");
+  run->add_option("--variant", run_flags.variants, "only these variants (repeatable)");
+
+  SuiteFlags tables_flags;
+  auto* tables = app.add_subcommand("tables", "gather the runs of every shard into the tables");
+  AddSuiteFlags(tables, tables_flags, true);
+
+  SuiteFlags sweep_flags;
+  std::vector<std::string> grid;
+  std::string base_variant, metric = "task1.ap25";
+  bool no_plot = false;
+  auto* sweep = app.add_subcommand("sweep", "cross product of option values over one variant");
+  AddSuiteFlags(sweep, sweep_flags, true);
+  sweep->add_option("--grid", grid, "KEY=V1,V2,... or KEY=A:B:STEP (repeatable)")->required();
+  sweep->add_option("--variant", base_variant, "base variant (default: the suite's first)");
+  sweep->add_option("--metric", metric, "metric that picks the best setting")
+      ->capture_default_str();
+  sweep->add_flag("--no-plot", no_plot, "skip the PNG plot (scripts/plot_sweep.py, matplotlib)");
+
+  SuiteFlags check_flags;
+  std::string golden;
+  bool update = false;
+  auto* check =
+      app.add_subcommand("check", "run a suite and compare every metric with a golden file");
+  AddSuiteFlags(check, check_flags, false);
+  check->add_option("--golden", golden, "golden metrics (tests/golden/*.json)")->required();
+  check->add_flag("--update", update, "rewrite the golden file with the current metrics");
+
+  int check_code = 0;
+  const int rc = fungraph::app::Run(app, argc, argv, [&] {
+    fungraph::app::LoadConfig(common);  // log level; --config is not used by the bench
+    if (!common.config_path.empty())
+      throw fungraph::Error(
+          fungraph::ErrorKind::kUsage, {},
+          "fungraph-bench takes no --config: variants name their configs in the suite",
+          common.config_path);
+    const auto threads = fungraph::app::LimitThreads(common.threads);
+    if (run->parsed()) {
+      const fb::Suite suite = Load(run_flags, common);
+      const auto summary = fb::RunSuite(suite, Options(run_flags, common));
+      PrintSummary(summary);
+      fungraph::io::WriteJsonAtomically(fs::path(run_flags.out) / "report.json", summary.ToJson());
+      if (!run_flags.shard.empty()) {
+        std::cout << "shard done; when every shard is: fungraph-bench tables --suite "
+                  << run_flags.suite << " --out " << run_flags.out << "\n";
+        return;
+      }
+      WriteResults(suite, run_flags.out,
+                   run_flags.variants.empty() ? AllVariants(suite) : run_flags.variants);
+    } else if (tables->parsed()) {
+      const fb::Suite suite = Load(tables_flags, common);
+      WriteResults(suite, tables_flags.out, AllVariants(suite));
+    } else if (sweep->parsed()) {
+      fb::Suite suite = Load(sweep_flags, common);
+      fb::CheckSweepMetric(metric);
+      const fb::VariantSpec* base =
+          base_variant.empty() ? &suite.variants.front() : fb::FindVariant(suite, base_variant);
+      if (!base)
+        throw fungraph::Error(fungraph::ErrorKind::kUsage, {}, "no variant named", base_variant);
+      const fb::VariantSpec base_copy = *base;
+      std::vector<fb::GridAxis> axes;
+      for (const auto& g : grid) axes.push_back(fb::ParseGridAxis(g));
+      const auto points = fb::SweepPoints(base_copy, axes);
+      std::vector<std::string> names;
+      std::vector<std::string> problems;
+      for (const auto& p : points) {
+        fb::VariantSpec v = fb::SweepVariant(base_copy, axes, p);
+        for (const auto& problem : fb::VariantOptionProblems(v, common.sets))
+          problems.push_back(v.name + ": " + problem);
+        names.push_back(v.name);
+        if (!fb::FindVariant(suite, v.name)) suite.variants.push_back(std::move(v));
+      }
+      if (!problems.empty()) {
+        std::string all;
+        for (const auto& p : problems) all += "\n  " + p;
+        throw fungraph::Error(fungraph::ErrorKind::kConfig, sweep_flags.suite, "bad sweep:" + all);
+      }
+      fb::RunOptions options = Options(sweep_flags, common);
+      options.variants = names;
+      const auto summary = fb::RunSuite(suite, options);
+      PrintSummary(summary);
+      const fs::path out = sweep_flags.out;
+      fungraph::io::WriteJsonAtomically(out / "report.json", summary.ToJson());
+      const auto scores = fb::ScoreRuns(suite, fb::ReadRunRecords(suite, out, names));
+      const fb::Table t = fb::SweepTable(suite, base_copy, axes, points, scores);
+      const auto paths = fb::WriteTable(t, out);
+      std::cout << fb::TableMarkdown(t) << "\n";
+      const int best = fb::BestPoint(points, scores, metric);
+      json best_json = nullptr;
+      if (best >= 0) {
+        best_json = {
+            {"variant", points[static_cast<size_t>(best)].variant},
+            {"metric", metric},
+            {"value", fb::SweepMetric(scores.variants.at(points[static_cast<size_t>(best)].variant),
+                                      metric)}};
+        for (size_t a = 0; a < axes.size(); ++a)
+          best_json["setting"][axes[a].key] = points[static_cast<size_t>(best)].values[a];
+        std::cout << "best by " << metric << ": " << best_json["setting"].dump() << " ("
+                  << best_json["value"] << ")\n";
+      } else {
+        std::cout << "best by " << metric << ": none (no finite value)\n";
+      }
+      fungraph::io::WriteJsonAtomically(out / "best.json", best_json);
+      if (!no_plot) {
+        const fs::path script = fs::path(argv[0]).parent_path() / "plot_sweep.py";
+        const fs::path source_script = fs::path(FUNGRAPH_SOURCE_DIR) / "scripts" / "plot_sweep.py";
+        const fs::path use = fs::exists(script) ? script : source_script;
+        // Debian's python3-matplotlib lives with /usr/bin/python3; a python3 earlier on PATH (a
+        // virtualenv, pyenv) may lack it. FUNGRAPH_PYTHON picks another interpreter.
+        const char* env_python = std::getenv("FUNGRAPH_PYTHON");
+        const std::string python = env_python                       ? env_python
+                                   : fs::exists("/usr/bin/python3") ? "/usr/bin/python3"
+                                                                    : "python3";
+        const std::string cmd = "'" + python + "' '" + use.string() + "' '" + paths[2].string() +
+                                "' '" + (out / "sweep.png").string() + "' --x '" +
+                                axes.front().key + "'";
+        if (std::system(cmd.c_str()) != 0)
+          throw fungraph::Error(fungraph::ErrorKind::kOutput, (out / "sweep.png").string(),
+                                "the plot failed (needs python3-matplotlib; --no-plot skips it)",
+                                cmd);
+        std::cout << "plot " << (out / "sweep.png").string() << "\n";
+      }
+    } else if (check->parsed()) {
+      const fb::Suite suite = Load(check_flags, common);
+      if (check_flags.out.empty())
+        check_flags.out = (fs::temp_directory_path() / ("fungraph-check-" + suite.name)).string();
+      const auto summary = fb::RunSuite(suite, Options(check_flags, common));
+      PrintSummary(summary);
+      const auto scores = WriteResults(suite, check_flags.out, AllVariants(suite));
+      const json metrics = fb::SuiteMetrics(suite, scores);
+      const json previous = fs::exists(golden) ? fungraph::io::ReadJsonFile(golden) : json(nullptr);
+      if (update) {
+        if (previous.is_object()) {
+          const auto diff = fb::CompareWithGolden(previous, metrics, golden);
+          if (!diff.ok()) std::cout << fb::ChangesText(diff.changes);
+          std::cout << diff.changes.size() << " of " << diff.compared << " metrics changed\n";
+        }
+        fungraph::io::WriteJsonAtomically(golden, fb::MakeGolden(suite.name, metrics, previous));
+        std::cout << "updated " << golden << "\n";
+        return;
+      }
+      if (!previous.is_object())
+        fungraph::ThrowMissingInput(golden, "no golden file (create it with --update)");
+      const auto result = fb::CompareWithGolden(previous, metrics, golden);
+      if (result.ok()) {
+        std::cout << "check passed: " << result.compared << " metrics equal the golden file "
+                  << golden << "\n";
+        return;
+      }
+      std::cout << "check FAILED: " << result.changes.size() << " of " << result.compared
+                << " metrics moved beyond tolerance\n"
+                << fb::ChangesText(result.changes);
+      check_code = fb::kExitCheckFailed;
+    }
+  });
+  return rc != 0 ? rc : check_code;
+}
