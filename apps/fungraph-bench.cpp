@@ -60,11 +60,28 @@ void PrintSummary(const fb::RunSummary& s) {
   std::cout << "\n";
 }
 
-// Scores the runs and writes tables/, metrics.json and scores.json under out; returns the scores.
+// Scores the runs. The readers warn per file (an object-only graph's empty Task 1 file, a query
+// without a mask); those are expected in a benchmark and kept in metrics.json, so the log gets
+// their count only.
+fb::SuiteScores Score(const fb::Suite& suite, const std::vector<fb::RunRecord>& records,
+                      const fs::path& out) {
+  const fungraph::LogLevel level = fungraph::GetLogLevel();
+  if (level == fungraph::LogLevel::kInfo || level == fungraph::LogLevel::kWarn)
+    fungraph::SetLogLevel(fungraph::LogLevel::kError);
+  fb::SuiteScores scores = fb::ScoreRuns(suite, records);
+  fungraph::SetLogLevel(level);
+  if (!scores.warnings.empty())
+    fungraph::LogWarn(scores.warnings.size(),
+                      " scoring warnings (empty prediction files, queries without a mask), listed "
+                      "in ",
+                      (out / "metrics.json").string());
+  return scores;
+}
+
+// Scores the runs and writes tables/ and metrics.json under out; returns the scores.
 fb::SuiteScores WriteResults(const fb::Suite& suite, const fs::path& out,
                              const std::vector<std::string>& variants) {
-  const auto records = fb::ReadRunRecords(suite, out, variants);
-  fb::SuiteScores scores = fb::ScoreRuns(suite, records);
+  const fb::SuiteScores scores = Score(suite, fb::ReadRunRecords(suite, out, variants), out);
   for (const auto& t : fb::SuiteTables(suite, scores)) {
     for (const auto& p : fb::WriteTable(t, out / "tables")) fungraph::LogInfo("wrote ", p.string());
     std::cout << fb::TableMarkdown(t) << "\n";
@@ -181,7 +198,13 @@ int main(int argc, char** argv) {
       PrintSummary(summary);
       const fs::path out = sweep_flags.out;
       fungraph::io::WriteJsonAtomically(out / "report.json", summary.ToJson());
-      const auto scores = fb::ScoreRuns(suite, fb::ReadRunRecords(suite, out, names));
+      const auto scores = Score(suite, fb::ReadRunRecords(suite, out, names), out);
+      fungraph::io::WriteJsonAtomically(out / "metrics.json",
+                                        {{"format", "fungraph-bench-metrics"},
+                                         {"version", 1},
+                                         {"suite", suite.name},
+                                         {"metrics", fb::SuiteMetrics(suite, scores)},
+                                         {"warnings", scores.warnings}});
       const fb::Table t = fb::SweepTable(suite, base_copy, axes, points, scores);
       const auto paths = fb::WriteTable(t, out);
       std::cout << fb::TableMarkdown(t) << "\n";
