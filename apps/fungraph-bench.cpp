@@ -78,6 +78,16 @@ fb::SuiteScores Score(const fb::Suite& suite, const std::vector<fb::RunRecord>& 
   return scores;
 }
 
+// <out>/metrics.json: every metric, flat (what check compares), and the scoring warnings.
+void WriteMetrics(const fb::Suite& suite, const fb::SuiteScores& scores, const fs::path& out) {
+  fungraph::io::WriteJsonAtomically(out / "metrics.json",
+                                    {{"format", "fungraph-bench-metrics"},
+                                     {"version", 1},
+                                     {"suite", suite.name},
+                                     {"metrics", fb::SuiteMetrics(suite, scores)},
+                                     {"warnings", scores.warnings}});
+}
+
 // Scores the runs and writes tables/ and metrics.json under out; returns the scores.
 fb::SuiteScores WriteResults(const fb::Suite& suite, const fs::path& out,
                              const std::vector<std::string>& variants) {
@@ -86,12 +96,7 @@ fb::SuiteScores WriteResults(const fb::Suite& suite, const fs::path& out,
     for (const auto& p : fb::WriteTable(t, out / "tables")) fungraph::LogInfo("wrote ", p.string());
     std::cout << fb::TableMarkdown(t) << "\n";
   }
-  fungraph::io::WriteJsonAtomically(out / "metrics.json",
-                                    {{"format", "fungraph-bench-metrics"},
-                                     {"version", 1},
-                                     {"suite", suite.name},
-                                     {"metrics", fb::SuiteMetrics(suite, scores)},
-                                     {"warnings", scores.warnings}});
+  WriteMetrics(suite, scores, out);
   return scores;
 }
 
@@ -199,12 +204,7 @@ int main(int argc, char** argv) {
       const fs::path out = sweep_flags.out;
       fungraph::io::WriteJsonAtomically(out / "report.json", summary.ToJson());
       const auto scores = Score(suite, fb::ReadRunRecords(suite, out, names), out);
-      fungraph::io::WriteJsonAtomically(out / "metrics.json",
-                                        {{"format", "fungraph-bench-metrics"},
-                                         {"version", 1},
-                                         {"suite", suite.name},
-                                         {"metrics", fb::SuiteMetrics(suite, scores)},
-                                         {"warnings", scores.warnings}});
+      WriteMetrics(suite, scores, out);
       const fb::Table t = fb::SweepTable(suite, base_copy, axes, points, scores);
       const auto paths = fb::WriteTable(t, out);
       std::cout << fb::TableMarkdown(t) << "\n";

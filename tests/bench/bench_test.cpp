@@ -237,5 +237,41 @@ TEST(Tables, WritersLayOutRowsBySource) {
   EXPECT_EQ(TableJson(t)["rows"][1]["cells"]["ap25"], nullptr);
 }
 
+// Table I evaluates each COCO results file as fungraph-eval coco (pycocotools) does: on two
+// images with one GT box each, a perfect detection of both gives 1.0; one of the two gives 51/101
+// (recall tops at 0.5: precision 1 at the 51 of COCO's 101 recall points up to 0.5, 0 after).
+TEST(Tables, Table1EvaluatesTheCocoResultsFiles) {
+  testing::TempDir dir;
+  testing::WriteText(dir / "gt.json", R"({
+    "images": [{"id": 1, "file_name": "a.jpg", "width": 100, "height": 100},
+               {"id": 2, "file_name": "b.jpg", "width": 100, "height": 100}],
+    "annotations": [
+      {"id": 1, "image_id": 1, "category_id": 1, "bbox": [10, 10, 30, 30], "area": 900, "iscrowd": 0},
+      {"id": 2, "image_id": 2, "category_id": 1, "bbox": [50, 50, 20, 20], "area": 400, "iscrowd": 0}],
+    "categories": [{"id": 1, "name": "rotate", "supercategory": "element"}]})");
+  testing::WriteText(dir / "both.json", R"([
+    {"image_id": 1, "category_id": 1, "bbox": [10, 10, 30, 30], "score": 0.9},
+    {"image_id": 2, "category_id": 1, "bbox": [50, 50, 20, 20], "score": 0.8}])");
+  testing::WriteText(dir / "one.json", R"([
+    {"image_id": 1, "category_id": 1, "bbox": [10, 10, 30, 30], "score": 0.9}])");
+  Suite s;
+  s.scene_set = "t";
+  s.tables.table1 = {{"RT-DETR", "ST", dir / "gt.json", dir / "both.json"},
+                     {"YOLOv11", "T", dir / "gt.json", dir / "one.json"}};
+  s.paper_reference = true;
+  const auto tables = SuiteTables(s, {});
+  ASSERT_EQ(tables.size(), 1u);
+  const Table& t = tables[0];
+  EXPECT_EQ(t.id, "I");
+  ASSERT_EQ(t.rows.size(), 2u + 6u);  // ours, then the paper's six rows
+  EXPECT_DOUBLE_EQ(t.rows[0].cells[2].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(t.rows[0].cells[3].get<double>(), 1.0);
+  EXPECT_NEAR(t.rows[1].cells[2].get<double>(), 51.0 / 101, 1e-12);
+  EXPECT_EQ(t.rows[1].cells[1], "T");
+  EXPECT_EQ(t.rows.back().source, "paper");
+  EXPECT_EQ(t.rows.back().cells[0], "RT-DETR");
+  EXPECT_DOUBLE_EQ(t.rows.back().cells[2].get<double>(), 0.210);
+}
+
 }  // namespace
 }  // namespace fungraph::bench

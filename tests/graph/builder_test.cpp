@@ -620,7 +620,7 @@ class SyntheticBuild : public ::testing::Test {
     delete dir_;
   }
   static BuildResult Build(const detect::OracleOptions& oracle, BuilderOptions options = {},
-                           int threads = 0) {
+                           int threads = 0, LiftMemo* memo = nullptr) {
     std::unique_ptr<tbb::global_control> limit;
     if (threads > 0)
       limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
@@ -632,6 +632,7 @@ class SyntheticBuild : public ::testing::Test {
     BuildSettings settings;
     settings.scene_id = scene.visit_id();
     settings.segmenter = DepthBoxSegmenter({});
+    settings.lift_memo = memo;
     return BuildSceneGraph(*sequence, source, options, settings);
   }
   static testing::TempDir* dir_;
@@ -694,6 +695,31 @@ TEST_F(SyntheticBuild, PaperConfigIsByteIdenticalWithOneAndTwoThreads) {
   // No hierarchy assertion here: the paper's 2D-only parent rule (contact_radius_m = 0) can link
   // an element whose lifted points lie outside its parent when boxes are jittered (locality);
   // the tuned config's hierarchy is checked under noise in NoiseDegradesScores... below.
+}
+
+// A threshold sweep shares lift results (LiftMemo): the builds that reuse them give the graphs a
+// build without the memo gives, byte for byte, at every threshold.
+TEST_F(SyntheticBuild, SharedLiftResultsGiveTheSameGraphs) {
+  testing::TempDir out;
+  detect::OracleOptions noisy;
+  noisy.seed = 5;
+  noisy.score_min = 0.2;
+  noisy.box_jitter = 0.05;
+  noisy.false_positives_per_frame = 0.5;
+  LiftMemo memo;
+  for (double theta : {0.3, 0.6, 0.45}) {
+    BuilderOptions o;
+    o.filter.min_element_confidence = theta;
+    const size_t hits_before = memo.hits();
+    const BuildResult with = Build(noisy, o, 0, &memo), without = Build(noisy, o);
+    if (theta != 0.3) EXPECT_GT(memo.hits(), hits_before);  // lifted once, at 0.3
+    io::WriteSceneGraph(out.path() / "with", with.graph);
+    io::WriteSceneGraph(out.path() / "without", without.graph);
+    for (const char* f : {io::kGraphJsonName, io::kGraphPointsName})
+      EXPECT_EQ(testing::ReadText(out.path() / "with" / f),
+                testing::ReadText(out.path() / "without" / f))
+          << f << " at theta " << theta;
+  }
 }
 
 TEST_F(SyntheticBuild, ObjectOnlyGraphsForTheConceptGraphsBaseline) {

@@ -118,6 +118,13 @@ json BuilderOptionsUsed(Config config) {
   return config.Used();
 }
 
+// The config actually used by a stage that reads the one option group `table`.
+template <class Owner>
+json GroupUsed(Config config, const OptionTable<Owner>& table) {
+  config.Get(table);
+  return config.Used();
+}
+
 json GraphCounts(const fs::path& graph_dir) {
   const json report = io::ReadJsonFile(graph_dir / graph::kBuildReportName);
   return {{"objects", report["nodes"]["objects"]},
@@ -132,7 +139,13 @@ class SceneRunner {
   SceneRunner(const Suite& suite, const RunOptions& options, StageCache& cache)
       : suite_(suite), options_(options), cache_(cache) {}
 
-  RunRecord Run(const SceneSpec& scene, const SceneInput& input, const VariantSpec& variant) {
+  // Lift results of one scene, by detections x lifting options x segmenter (graph::LiftMemo):
+  // the variants of a scene that read the same detections lift each detection once. Dropped
+  // with the scene, so memory stays bounded by the scenes in flight.
+  using LiftMemos = std::map<std::string, std::unique_ptr<graph::LiftMemo>>;
+
+  RunRecord Run(const SceneSpec& scene, const SceneInput& input, const VariantSpec& variant,
+                LiftMemos& memos) {
     RunRecord r;
     r.scene = scene.id;
     r.variant = variant.name;
@@ -179,59 +192,70 @@ class SceneRunner {
     if (detected && scene.detector.kind != "file") cache_.CountHit("detect");
     const fs::path build_dir =
         cache_.GetOrMake("build", build_key, build_inputs, [&](const fs::path& tmp) {
-          Build(scene, input, detect_config, config, detect_key, detect_inputs, tmp);
+          auto& memo = memos[HashJson(
+              {{"detections", detect_key},
+               {"lifting", GroupUsed(config, graph::LiftingOptions::Table())},
+               {"segmenter", GroupUsed(config, detect::BoxSegmenterOptions::Table())}})];
+          if (!memo) memo = std::make_unique<graph::LiftMemo>();
+          Build(scene, input, detect_config, config, detect_key, detect_inputs, memo.get(), tmp);
         });
     r.cache["build"] = built ? "hit" : "miss";
     r.graph_json = build_dir / scene.id / io::kGraphJsonName;
     r.graph_counts = GraphCounts(build_dir / scene.id);
 
-    const json association = [&] {
-      Config c = config;
-      c.Get(eval::ScanAssociationOptions::Table());
-      return c.Used();
-    }();
-    const json task1_inputs = {
-        {"code", CodeId()}, {"build", build_key}, {"scene", input.key}, {"options", association}};
-    const std::string task1_key = HashJson(task1_inputs);
-    r.keys["task1"] = task1_key;
-    r.cache["task1"] = cache_.Has("task1", task1_key) ? "hit" : "miss";
-    r.task1_dir = cache_.GetOrMake("task1", task1_key, task1_inputs, [&](const fs::path& tmp) {
-      Export(scene, input, build_dir, {}, config, tmp / "submission");
-    }) / "submission";
+    const json association = GroupUsed(config, eval::ScanAssociationOptions::Table());
+    r.task1_dir = Stage(r, "task1",
+                        {{"code", CodeId()},
+                         {"build", build_key},
+                         {"scene", input.key},
+                         {"options", association}},
+                        [&](const fs::path& tmp) {
+                          Export(scene, input, build_dir, {}, config, tmp / "submission");
+                        }) /
+                  "submission";
 
     if (!variant.queries) return r;
-    const json query_options = [&] {
-      Config c = config;
-      c.Get(query::QueryOptions::Table());
-      return c.Used();
-    }();
-    const json query_inputs = {
-        {"code", CodeId()}, {"build", build_key}, {"scene", input.key}, {"options", query_options}};
-    const std::string query_key = HashJson(query_inputs);
-    r.keys["query"] = query_key;
-    r.cache["query"] = cache_.Has("query", query_key) ? "hit" : "miss";
-    r.answers_json = cache_.GetOrMake("query", query_key, query_inputs, [&](const fs::path& tmp) {
-      Config c = config;
-      query::QueryJob job;
-      job.graph_json = r.graph_json;
-      job.descriptions = input.root / scene.id / (scene.id + "_descriptions.json");
-      job.out = tmp / kAnswersName;
-      query::RunQueryJob(job, c.Get(query::QueryOptions::Table()));
-    }) / kAnswersName;
-    const json task2_inputs = {
-        {"code", CodeId()}, {"query", query_key}, {"scene", input.key}, {"options", association}};
-    const std::string task2_key = HashJson(task2_inputs);
-    r.keys["task2"] = task2_key;
-    r.cache["task2"] = cache_.Has("task2", task2_key) ? "hit" : "miss";
-    r.task2_dir = cache_.GetOrMake("task2", task2_key, task2_inputs, [&](const fs::path& tmp) {
-      Export(scene, input, build_dir, r.answers_json, config, tmp / "submission");
-    }) / "submission";
+    r.answers_json = Stage(r, "query",
+                           {{"code", CodeId()},
+                            {"build", build_key},
+                            {"scene", input.key},
+                            {"options", GroupUsed(config, query::QueryOptions::Table())}},
+                           [&](const fs::path& tmp) {
+                             Config c = config;
+                             query::QueryJob job;
+                             job.graph_json = r.graph_json;
+                             job.descriptions =
+                                 input.root / scene.id / (scene.id + "_descriptions.json");
+                             job.out = tmp / kAnswersName;
+                             query::RunQueryJob(job, c.Get(query::QueryOptions::Table()));
+                           }) /
+                     kAnswersName;
+    r.task2_dir =
+        Stage(r, "task2",
+              {{"code", CodeId()},
+               {"query", r.keys["query"]},
+               {"scene", input.key},
+               {"options", association}},
+              [&](const fs::path& tmp) {
+                Export(scene, input, build_dir, r.answers_json, config, tmp / "submission");
+              }) /
+        "submission";
     return r;
   }
 
  private:
+  // One stage through the cache; records its key and whether it was cached.
+  fs::path Stage(RunRecord& r, const std::string& stage, const json& inputs,
+                 const std::function<void(const fs::path&)>& make) {
+    const std::string key = HashJson(inputs);
+    r.keys[stage] = key;
+    r.cache[stage] = cache_.Has(stage, key) ? "hit" : "miss";
+    return cache_.GetOrMake(stage, key, inputs, make);
+  }
+
   void Build(const SceneSpec& scene, const SceneInput& input, Config detect_config, Config config,
-             const std::string& detect_key, const json& detect_inputs, const fs::path& tmp) {
+             const std::string& detect_key, const json& detect_inputs, graph::LiftMemo* memo,
+             const fs::path& tmp) {
     graph::BuildInputSpec in_spec;
     in_spec.scene_dir = input.root / scene.id;
     in_spec.video_id = scene.video_id;
@@ -258,6 +282,7 @@ class SceneRunner {
     settings.scene_id = scene.id;
     settings.frame_stride = suite_.frame_stride;
     settings.max_frames = suite_.max_frames;
+    settings.lift_memo = memo;
     settings.segmenter = graph::DepthBoxSegmenter(config.Get(detect::BoxSegmenterOptions::Table()));
     const graph::BuildResult result = graph::BuildSceneGraph(
         *in.sequence, recorder ? static_cast<const detect::DetectionSource&>(*recorder) : *source,
@@ -467,9 +492,10 @@ RunSummary RunSuite(const Suite& suite, const RunOptions& options) {
             tbb::make_filter<size_t, void>(tbb::filter_mode::parallel, [&](size_t idx) {
               const SceneSpec& scene = suite.scenes[idx];
               const SceneInput input = PrepareScene(scene, cache);
+              SceneRunner::LiftMemos memos;
               for (const auto& name : variants) {
                 const auto t_run = Clock::now();
-                const RunRecord record = runner.Run(scene, input, *FindVariant(suite, name));
+                const RunRecord record = runner.Run(scene, input, *FindVariant(suite, name), memos);
                 io::WriteJsonAtomically(RunRecordPath(options.out_dir, name, scene.id),
                                         record.ToJson());
                 ++runs;

@@ -95,6 +95,11 @@ const VariantScores& Scores(const SuiteScores& s, const std::string& variant) {
   return it->second;
 }
 
+// A row's AP, AP50, AP25, AP10 cells after its first cell.
+std::vector<json> ApCells(json first, double ap, double ap50, double ap25, double ap10) {
+  return {std::move(first), Num(ap), Num(ap50), Num(ap25), Num(ap10)};
+}
+
 std::vector<TableColumn> ApColumns() {
   using K = TableColumn::Kind;
   return {{"ap", "AP", "\\textbf{AP}", K::kPercent},
@@ -139,10 +144,9 @@ Table Table2(const Suite& suite, const SuiteScores& scores) {
   for (const auto& name : PaperAffordanceOrder(suite.classes == "paper7")) {
     const auto* c = FindClass(r, name);
     if (!c) continue;
-    t.rows.push_back(
-        {source, {AffordanceTitle(name), Num(c->ap), Num(c->ap50), Num(c->ap25), Num(c->ap10)}});
+    t.rows.push_back({source, ApCells(AffordanceTitle(name), c->ap, c->ap50, c->ap25, c->ap10)});
   }
-  t.rows.push_back({source, {"Average", Num(r.ap), Num(r.ap50), Num(r.ap25), Num(r.ap10)}});
+  t.rows.push_back({source, ApCells("Average", r.ap, r.ap50, r.ap25, r.ap10)});
   if (suite.paper_reference)
     for (const auto& p : PaperTable2())
       t.rows.push_back({"paper", {p.label, p.ap, p.ap50, p.ap25, p.ap10}});
@@ -163,7 +167,7 @@ Table Table3(const Suite& suite, const SuiteScores& scores) {
         DerivedVariantName(suite.tables.table3_variant, suite.tables.table3_key, v);
     const auto& r = Scores(scores, variant).task1;
     t.rows.push_back({SourceLabel(suite) + ", variant " + suite.tables.table3_variant,
-                      {v, Num(r.ap), Num(r.ap50), Num(r.ap25), Num(r.ap10)}});
+                      ApCells(v, r.ap, r.ap50, r.ap25, r.ap10)});
   }
   if (suite.paper_reference)
     for (const auto& p : PaperTable3())

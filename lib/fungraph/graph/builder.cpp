@@ -32,7 +32,7 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
                            const BuilderOptions& options, const BoxSegmenter& segmenter,
-                           int frame_position) {
+                           int frame_position, LiftMemo* lift_memo) {
   FrameSegments out;
   out.frame_id = frame.info.frame_id;
   if (detections.frame_id != frame.info.frame_id)
@@ -49,13 +49,18 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
   // Lift, remembering where each detection's segment landed.
   std::vector<int> segment_of(kept.size(), -1);
   for (size_t i = 0; i < kept.size(); ++i) {
-    LiftResult r = LiftDetection(kept[i], frame.depth_m, frame.info.intrinsics,
-                                 frame.info.world_from_cam, options.lifting, segmenter);
+    const size_t detection_idx = filtered.kept_index[i];
+    std::optional<LiftResult> memo =
+        lift_memo ? lift_memo->Find(frame.info.frame_id, detection_idx) : std::nullopt;
+    LiftResult r = memo ? std::move(*memo)
+                        : LiftDetection(kept[i], frame.depth_m, frame.info.intrinsics,
+                                        frame.info.world_from_cam, options.lifting, segmenter);
+    if (lift_memo && !memo) lift_memo->Put(frame.info.frame_id, detection_idx, r);
     if (r.outcome != LiftOutcome::kOk) {
       ++out.lift_failures[LiftOutcomeName(r.outcome)];
       continue;
     }
-    r.segment.detection_id = {frame_position, static_cast<int>(filtered.kept_index[i])};
+    r.segment.detection_id = {frame_position, static_cast<int>(detection_idx)};
     segment_of[i] = static_cast<int>(out.segments.size());
     out.segments.push_back(std::move(r.segment));
   }
@@ -573,8 +578,8 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
             const auto t1 = Clock::now();
             const FrameDetections dets = source.Detect(frame, idx);
             const auto t2 = Clock::now();
-            results[k - begin] =
-                ProcessFrame(frame, dets, options, settings.segmenter, static_cast<int>(k));
+            results[k - begin] = ProcessFrame(frame, dets, options, settings.segmenter,
+                                              static_cast<int>(k), settings.lift_memo);
             const auto t3 = Clock::now();
             load_ns += ns(t0, t1);
             detect_ns += ns(t1, t2);

@@ -38,10 +38,11 @@ struct FrameSegments {
 // Filter + associate + lift one frame's detections. `detections` must belong to `frame`
 // (same frame_id, boxes in its rgb pixels); throws kBadInput naming the frame otherwise.
 // `frame_position` (the frame's position in the build) becomes the frame part of every
-// segment's detection_id (-1: left to SceneGraphBuilder::AddFrame).
+// segment's detection_id (-1: left to SceneGraphBuilder::AddFrame). With `lift_memo`, lift
+// results are taken from it or added to it (lifting.h; same graph either way).
 FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
                            const BuilderOptions& options, const BoxSegmenter& segmenter = {},
-                           int frame_position = -1);
+                           int frame_position = -1, LiftMemo* lift_memo = nullptr);
 
 struct BuildCounts {
   size_t segments_objects = 0, segments_elements = 0;
@@ -98,6 +99,9 @@ struct BuildSettings {
   size_t max_frames = 0;    // 0 = all
   size_t chunk_frames = 8;  // frames processed in parallel before merging them in order
   BoxSegmenter segmenter;   // masks for detections without one (empty: whole box)
+  // Lift results shared by builds of the same detections, lifting options and segmenter (a
+  // threshold sweep); null: lift every detection.
+  LiftMemo* lift_memo = nullptr;
   const ElementNamer* namer = nullptr;
   const RelationProposer* relations = nullptr;
 };

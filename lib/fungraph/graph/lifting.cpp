@@ -125,4 +125,27 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
   return result;
 }
 
+std::optional<LiftResult> LiftMemo::Find(const std::string& frame_id, size_t detection_idx) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = results_.find({frame_id, detection_idx});
+  if (it == results_.end()) return std::nullopt;
+  ++hits_;
+  return it->second;
+}
+
+void LiftMemo::Put(const std::string& frame_id, size_t detection_idx, const LiftResult& result) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  results_.emplace(std::make_pair(frame_id, detection_idx), result);
+}
+
+size_t LiftMemo::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return results_.size();
+}
+
+size_t LiftMemo::hits() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return hits_;
+}
+
 }  // namespace fungraph::graph

@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <compare>
 #include <functional>
+#include <map>
+#include <mutex>
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
@@ -68,5 +70,24 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
                          const PinholeIntrinsics& intrinsics,
                          const Eigen::Isometry3d& world_from_cam, const LiftingOptions& options,
                          const BoxSegmenter& segmenter = {});
+
+// Lift results kept across builds that read the same detections with the same lifting options
+// and segmenter, keyed by frame id and the detection's index among the frame's detections. A
+// sweep over post-detection thresholds (theta_bbox, merging, theta_num) then lifts each detection
+// once: lifting a detection depends on nothing but the detection, the frame and those options.
+// The owner keeps that invariant (one memo per detections x lifting options x segmenter).
+// Thread-safe.
+class LiftMemo {
+ public:
+  std::optional<LiftResult> Find(const std::string& frame_id, size_t detection_idx) const;
+  void Put(const std::string& frame_id, size_t detection_idx, const LiftResult& result);
+  size_t size() const;
+  size_t hits() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::pair<std::string, size_t>, LiftResult> results_;
+  mutable size_t hits_ = 0;
+};
 
 }  // namespace fungraph::graph
