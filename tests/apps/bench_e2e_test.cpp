@@ -171,6 +171,24 @@ TEST(Bench, AKilledRunResumesToTheSameBytes) {
     EXPECT_EQ(testing::ReadText(out / f), testing::ReadText(dir / "clean" / f)) << f;
 }
 
+// Two shards into one folder, then `tables`, give the tables of one unsharded run; `tables` before
+// every shard is done names the missing runs (exit 4).
+TEST(Bench, ShardsGatherToTheTablesOfOneRun) {
+  testing::TempDir dir;
+  const fs::path suite = WriteSuite(dir.path(), SmallSuite());
+  ASSERT_EQ(RunTool(Bench("run", suite, dir / "whole")), 0);
+  const fs::path out = dir / "sharded";
+  ASSERT_EQ(RunTool(Bench("run", suite, out) + " --shard 1/2"), 0);
+  EXPECT_FALSE(fs::exists(out / "tables"));
+  EXPECT_EQ(RunTool(Bench("tables", suite, out), dir / "early.log"), 4);
+  EXPECT_NE(testing::ReadText(dir / "early.log").find("900001.json"), std::string::npos);
+  ASSERT_EQ(RunTool(Bench("run", suite, out) + " --shard 0/2"), 0);
+  ASSERT_EQ(RunTool(Bench("tables", suite, out)), 0);
+  for (const char* f : {"tables/table2_affordance_ap.csv", "tables/table4_task_grounding.tex",
+                        "metrics.json"})
+    EXPECT_EQ(testing::ReadText(out / f), testing::ReadText(dir / "whole" / f)) << f;
+}
+
 TEST(Bench, SweepOverAPostDetectionThresholdReusesTheDetections) {
   testing::TempDir dir;
   json s = SmallSuite();

@@ -609,7 +609,8 @@ class SyntheticBuild : public ::testing::Test {
     synth::SynthOptions o;
     o.preset = "tiny";
     o.frames = kFrames;
-    o.size = "960x720";  // elements need hires-like pixels to pass the 800 px^2 box test
+    o.size = "960x720";  // theta_area scales with the frame (200 px^2 here); small elements still
+                         // need the pixels
     o.lowres = false;
     visit_ = new fs::path(synth::GenerateScene(o, dir_->path()));
     video_ = new std::string(io::SceneFun3DScene(*visit_).video_ids().at(0));
@@ -651,8 +652,9 @@ TEST_F(SyntheticBuild, NoiseFreeOracleGivesAccurateElementNodesLinkedToTheirPare
             << s.parent_checks << "\n"
             << r.report.ToJson().dump(1) << "\n";
   // The tiny preset's short camera path shows only some of its 5 elements in >= theta_num frames
-  // with a box >= 800 px^2, so recall (and with it AP25) is bounded by what the oracle emits;
-  // what the lifting controls is that every element node it makes is a real element.
+  // with a box >= theta_area (200 px^2 at 960x720), so recall (and with it AP25) is bounded by what
+  // the oracle emits; what the lifting controls is that every element node it makes is a real
+  // element.
   EXPECT_GE(s.precision25, 0.8);
   EXPECT_GE(s.matched, 2u);
   EXPECT_GE(s.ap25, 0.4);
