@@ -37,4 +37,5 @@ add_test(NAME bench_regression
                  --suite ${PROJECT_SOURCE_DIR}/configs/suites/regression.json
                  --golden ${PROJECT_SOURCE_DIR}/tests/golden/regression.json
                  --out ${PROJECT_BINARY_DIR}/bench-regression --log-level warn)
-set_tests_properties(bench_regression PROPERTIES LABELS bench TIMEOUT 1200)
+# COST: start it first; it is the longest test.
+set_tests_properties(bench_regression PROPERTIES LABELS bench TIMEOUT 1200 COST 1000)
