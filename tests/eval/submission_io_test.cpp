@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "fungraph/core/error.h"
+#include "fungraph/eval/report.h"
 #include "support/test_support.h"
 
 namespace fungraph::eval {
@@ -68,14 +69,15 @@ TEST(SubmissionIo, ReadsTask1SubmissionWithWarningsForMissingAndEmptyFiles) {
   EXPECT_TRUE(units[2].predictions_missing);
 }
 
-TEST(SubmissionIo, ErrorsNameFileLineAndValue) {
+// --strict: today's canonical format, the first problem of each line, file and line named.
+TEST(SubmissionIo, StrictErrorsNameFileLineAndValue) {
   TempDir pred;
   fs::create_directories(pred / "predicted_masks");
   WriteText(pred / "predicted_masks/m.txt", "1 3");
   auto read = [&](const std::string& listing, GtEncoding enc = GtEncoding::kTask1) {
     WriteText(pred / "100001.txt", listing);
-    bool missing = false, empty = false;
-    return ErrorOf([&] { ReadPredictionFile(pred.path(), "100001", enc, 10, &missing, &empty); });
+    const auto r = ReadPredictionFile(pred.path(), "100001", enc, 10, ReadOptions{true});
+    return r.problems.empty() ? std::string() : std::string(r.problems.front().what());
   };
   std::string m = read("predicted_masks/m.txt 1 0.5\npredicted_masks/m.txt 10 0.5\n");
   EXPECT_NE(m.find("100001.txt:2"), std::string::npos) << m;
@@ -91,6 +93,8 @@ TEST(SubmissionIo, ErrorsNameFileLineAndValue) {
   EXPECT_NE(m.find("high"), std::string::npos) << m;
   m = read("predicted_masks/m.txt 2 nan\n");
   EXPECT_NE(m.find("finite"), std::string::npos) << m;
+  m = read("predicted_masks/m.txt 2 1_0.5\n");
+  EXPECT_NE(m.find("1_0.5"), std::string::npos) << m;
   m = read("../outside.txt 2 0.5\n");
   EXPECT_NE(m.find("outside the submission folder"), std::string::npos) << m;
   m = read("predicted_masks/none.txt 2 0.5\n");
@@ -100,6 +104,148 @@ TEST(SubmissionIo, ErrorsNameFileLineAndValue) {
   EXPECT_NE(m.find("long.txt"), std::string::npos) << m;
   EXPECT_NE(m.find("vertex count 10"), std::string::npos) << m;
   EXPECT_NE(m.find("100001.txt:1"), std::string::npos) << m;
+  WriteText(pred / "predicted_masks/rev.txt", "5 2 1 2");
+  m = read("predicted_masks/rev.txt 2 0.5\n");
+  EXPECT_NE(m.find("increasing order"), std::string::npos) << m;
+}
+
+// Default reading: what the official scripts fail on stays an error, in both modes.
+TEST(SubmissionIo, OfficialModeKeepsTheOfficialFailuresAsErrors) {
+  TempDir pred, outside;
+  fs::create_directories(pred / "predicted_masks");
+  WriteText(pred / "predicted_masks/m.txt", "1 3");
+  WriteText(outside / "x.txt", "1 3");
+  fs::create_symlink(outside / "x.txt", pred / "predicted_masks/link.txt");
+  auto read = [&](const std::string& listing, ErrorKind* kind = nullptr) {
+    WriteText(pred / "100001.txt", listing);
+    bool missing = false, empty = false;
+    return ErrorOf(
+        [&] {
+          ReadPredictionFile(pred.path(), "100001", GtEncoding::kTask1, 10, &missing, &empty);
+        },
+        kind);
+  };
+  std::string m = read("predicted_masks/m.txt 3.0 0.5\n");  // int('3.0') raises
+  EXPECT_NE(m.find("3.0"), std::string::npos) << m;
+  m = read("predicted_masks/m.txt 2 nan\n");
+  EXPECT_NE(m.find("finite"), std::string::npos) << m;
+  m = read("predicted_masks/m.txt 2 inf\n");
+  EXPECT_NE(m.find("finite"), std::string::npos) << m;
+  m = read("predicted_masks/m.txt 2 1e400\n");  // float() gives inf
+  EXPECT_NE(m.find("finite"), std::string::npos) << m;
+  m = read("predicted_masks/m.txt 2 0.5 extra\n");
+  EXPECT_NE(m.find("expected 3 fields"), std::string::npos) << m;
+  m = read("../outside.txt 2 0.5\n");
+  EXPECT_NE(m.find("outside the submission folder"), std::string::npos) << m;
+  m = read((outside / "x.txt").string() + " 2 0.5\n");
+  EXPECT_NE(m.find("relative"), std::string::npos) << m;
+  m = read("predicted_masks/link.txt 2 0.5\n");  // a symlink leading out
+  EXPECT_NE(m.find("outside the submission folder"), std::string::npos) << m;
+  ErrorKind kind{};
+  m = read("predicted_masks/none.txt 2 0.5\n", &kind);
+  EXPECT_EQ(kind, ErrorKind::kMissingInput) << m;
+  WriteText(pred / "predicted_masks/bad.txt", "1 2.5");
+  m = read("predicted_masks/bad.txt 2 0.5\n");
+  EXPECT_NE(m.find("bad.txt"), std::string::npos) << m;
+}
+
+// Each leniency by hand: Python's int() / float(), np.loadtxt comments, numpy RLE slicing.
+TEST(SubmissionIo, OfficialModeReadsWhatTheOfficialScriptReads) {
+  TempDir pred;
+  fs::create_directories(pred / "predicted_masks");
+  WriteText(pred / "predicted_masks/a.txt", "5 2 1 2");  // unsorted: {0, 1, 4, 5}
+  WriteText(pred / "predicted_masks/b.txt", "1 1");
+  WriteText(pred / "predicted_masks/c.txt", "1 4 3 3");    // overlap: {0..4}
+  WriteText(pred / "predicted_masks/d.txt", "8 5 3");      // clipped, odd: {7, 8, 9}
+  WriteText(pred / "predicted_masks/e.txt", "0 11 2 -1");  // {9}; an empty run
+  WriteText(pred / "100001.txt",
+            "predicted_masks/a.txt 1 1.\n"
+            "predicted_masks/b.txt 10 .5\n"
+            "predicted_masks/c.txt 0_3 +0.5 # a comment\n"
+            "# only a comment\n"
+            "predicted_masks/d.txt 2 1_0.5\n"
+            "predicted_masks/b.txt -1 1e-3\n"
+            "predicted_masks/e.txt 004 1e-400\n");
+  const auto r = ReadPredictionFile(pred.path(), "100001", GtEncoding::kTask1, 10, ReadOptions{});
+  ASSERT_TRUE(r.problems.empty()) << r.problems.front().what();
+  ASSERT_EQ(r.predictions.size(), 4u);
+  EXPECT_EQ(r.skipped, 2u);
+  using V = std::vector<uint32_t>;
+  EXPECT_EQ(r.predictions[0].class_id, 1);
+  EXPECT_EQ(r.predictions[0].confidence, 1.0);
+  EXPECT_EQ(r.predictions[0].vertex_indices, (V{0, 1, 4, 5}));
+  EXPECT_EQ(r.predictions[1].class_id, 3);
+  EXPECT_EQ(r.predictions[1].confidence, 0.5);
+  EXPECT_EQ(r.predictions[1].vertex_indices, (V{0, 1, 2, 3, 4}));
+  EXPECT_EQ(r.predictions[2].class_id, 2);
+  EXPECT_EQ(r.predictions[2].confidence, 10.5);
+  EXPECT_EQ(r.predictions[2].vertex_indices, (V{7, 8, 9}));
+  EXPECT_EQ(r.predictions[3].class_id, 4);
+  EXPECT_EQ(r.predictions[3].confidence, 0.0);
+  EXPECT_EQ(r.predictions[3].vertex_indices, V{9});
+  std::vector<std::string> got;
+  const std::string file = (pred / "100001.txt").string();
+  for (const auto& l : r.leniencies) got.push_back(l.kind + "@" + l.where.substr(file.size()));
+  EXPECT_EQ(got,
+            (std::vector<std::string>{
+                "rle_runs_unsorted@:1", "class_id_out_of_range@:2", "line_comment@:3",
+                "rle_runs_overlap@:3", "line_comment@:4", "confidence_python_float@:5",
+                "rle_odd_token@:5", "rle_run_past_end@:5", "class_id_out_of_range@:6",
+                "confidence_python_float@:7", "rle_start_below_1@:7", "rle_length_below_1@:7"}));
+  // The same listing is a list of problems under --strict.
+  const auto strict =
+      ReadPredictionFile(pred.path(), "100001", GtEncoding::kTask1, 10, ReadOptions{true});
+  EXPECT_EQ(strict.problems.size(), 7u);
+}
+
+// A non-canonical submission scores exactly as its canonical form (written by fungraph), and the
+// report lists and counts what was tolerated; --strict lists every problem, then exit 3.
+TEST(SubmissionIo, NonCanonicalSubmissionScoresAsItsCanonicalForm) {
+  TempDir gt, pred, canon;
+  std::vector<uint32_t> ids(20, 0);
+  for (int v = 0; v < 5; ++v) ids[v] = 1001;
+  for (int v = 10; v < 15; ++v) ids[v] = 2002;
+  ids[19] = 255;
+  WriteGtFile(gt / "100001.txt", ids);
+  fs::create_directories(pred / "predicted_masks");
+  WriteText(pred / "predicted_masks/a.txt", "3 3 1 3");     // {0..4}
+  WriteText(pred / "predicted_masks/b.txt", "14 10 11 5");  // {10..19}
+  WriteText(pred / "predicted_masks/c.txt", "2 3");
+  WriteText(pred / "100001.txt",
+            "predicted_masks/a.txt 1 1.\n"
+            "predicted_masks/b.txt 2 .5\n"
+            "predicted_masks/c.txt 12 0.9\n"
+            "predicted_masks/c.txt 2 +0.25\n");
+  ReadReport report;
+  const auto units = LoadUnitsFromGtDir(gt.path(), pred.path(), GtEncoding::kTask1, report);
+  ASSERT_EQ(units[0].predictions.size(), 3u);
+  EXPECT_EQ(report.predictions_skipped, 1u);
+  // a: unsorted + overlap; b: unsorted + overlap + past end; line 3: class id 12
+  EXPECT_EQ(report.leniencies.size(), 6u);
+  size_t kind_warnings = 0;
+  for (const auto& w : report.warnings)
+    kind_warnings += w.find("--strict refuses") != std::string::npos;
+  EXPECT_EQ(kind_warnings, 4u);  // one line per kind
+  WriteSubmissionUnit(canon.path(), "100001", units[0].predictions, 20, GtEncoding::kTask1);
+  ReadReport canon_report;
+  const auto canon_units = LoadUnitsFromGtDir(gt.path(), canon.path(), GtEncoding::kTask1,
+                                              canon_report, ReadOptions{true});
+  EXPECT_TRUE(canon_report.leniencies.empty());
+  EXPECT_EQ(SegmentationToJson(ScoreSegmentation(units, GtEncoding::kTask1)).dump(),
+            SegmentationToJson(ScoreSegmentation(canon_units, GtEncoding::kTask1)).dump());
+  ReadReport strict_report;
+  ErrorKind kind{};
+  const auto m = ErrorOf(
+      [&] {
+        LoadUnitsFromGtDir(gt.path(), pred.path(), GtEncoding::kTask1, strict_report,
+                           ReadOptions{true});
+      },
+      &kind);
+  EXPECT_EQ(kind, ErrorKind::kBadInput);
+  EXPECT_NE(m.find("3 problems"), std::string::npos) << m;
+  EXPECT_NE(m.find("100001.txt:1"), std::string::npos) << m;
+  EXPECT_NE(m.find("100001.txt:2"), std::string::npos) << m;
+  EXPECT_NE(m.find("100001.txt:3"), std::string::npos) << m;
 }
 
 TEST(SubmissionIo, Task2GtLengthsMustAgreePerVisit) {

@@ -3,8 +3,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -130,90 +132,302 @@ std::vector<std::string> ListGtUnits(const fs::path& gt_dir) {
   return units;
 }
 
+const std::vector<std::string>& LeniencyKinds() {
+  static const std::vector<std::string> kinds = {
+      "class_id_out_of_range", "confidence_python_float", "line_comment",
+      "rle_odd_token",         "rle_start_below_1",       "rle_length_below_1",
+      "rle_runs_unsorted",     "rle_runs_overlap",        "rle_run_past_end"};
+  return kinds;
+}
+
+namespace {
+
+const char* LeniencyMeaning(const std::string& kind) {
+  if (kind == "class_id_out_of_range")
+    return "Task 1 class id outside 1..9: prediction skipped, as the official script skips it";
+  if (kind == "confidence_python_float")
+    return "confidence in a form only Python's float() reads: read as float() reads it";
+  if (kind == "line_comment") return "text from '#' on ignored, as np.loadtxt ignores comments";
+  if (kind == "rle_odd_token") return "RLE mask with an odd trailing value: ignored";
+  if (kind == "rle_start_below_1")
+    return "RLE start <= 0: decoded as the numpy slice mask[start-1:start-1+length]";
+  if (kind == "rle_length_below_1") return "RLE length <= 0: an empty run";
+  if (kind == "rle_runs_unsorted") return "RLE runs not in increasing order: decoded anyway";
+  if (kind == "rle_runs_overlap") return "RLE runs overlap: their union is the mask";
+  if (kind == "rle_run_past_end") return "RLE run past the scan's vertex count: clipped";
+  return "";
+}
+
+// Python int() of a str: [+-]? digit (_? digit)*. nullopt if not an integer; magnitudes beyond
+// 18 digits come back as INT64_MAX (out of any class range).
+std::optional<int64_t> PythonInt(std::string_view t) {
+  bool negative = false;
+  if (!t.empty() && (t.front() == '+' || t.front() == '-')) {
+    negative = t.front() == '-';
+    t.remove_prefix(1);
+  }
+  if (t.empty()) return std::nullopt;
+  std::string digits;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const char c = t[i];
+    if (c >= '0' && c <= '9') {
+      digits.push_back(c);
+    } else if (c == '_' && i > 0 && i + 1 < t.size() && std::isdigit((unsigned char)t[i - 1]) &&
+               std::isdigit((unsigned char)t[i + 1])) {
+      continue;
+    } else {
+      return std::nullopt;
+    }
+  }
+  const size_t nz = digits.find_first_not_of('0');
+  if (nz != std::string::npos && digits.size() - nz > 18) return INT64_MAX;
+  int64_t v = 0;
+  for (char c : digits) v = v * 10 + (c - '0');
+  return negative ? -v : v;
+}
+
+// Python float() of a str (decimal forms; underscores between digits; underflow to 0 or a
+// subnormal, overflow to inf). nullopt if Python would raise.
+std::optional<double> PythonFloat(std::string_view t) {
+  std::string clean;
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (t[i] == '_') {
+      if (i == 0 || i + 1 == t.size() || !std::isdigit((unsigned char)t[i - 1]) ||
+          !std::isdigit((unsigned char)t[i + 1]))
+        return std::nullopt;
+      continue;
+    }
+    clean.push_back(t[i]);
+  }
+  std::string_view body = clean;
+  bool negative = false;
+  if (!body.empty() && (body.front() == '+' || body.front() == '-')) {
+    negative = body.front() == '-';
+    body.remove_prefix(1);
+  }
+  if (body.empty() || body.front() == '+' || body.front() == '-') return std::nullopt;
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(body.data(), body.data() + body.size(), value);
+  if (ptr != body.data() + body.size()) return std::nullopt;
+  if (ec == std::errc::result_out_of_range)
+    value = std::strtod(std::string(body).c_str(), nullptr);
+  else if (ec != std::errc())
+    return std::nullopt;
+  return negative ? -value : value;
+}
+
+void ReadPredictionLine(std::string_view line, size_t line_no, const fs::path& list_path,
+                        const fs::path& root, GtEncoding encoding, size_t vertex_count,
+                        const ReadOptions& options, PredictionFileRead& r) {
+  const std::string where = At(list_path, line_no);
+  if (!options.strict) {
+    const size_t hash = line.find('#');
+    if (hash != std::string_view::npos) {
+      r.leniencies.push_back({"line_comment", where, std::string(line.substr(hash, 80))});
+      line = line.substr(0, hash);
+    }
+  }
+  const auto tok = Tokens(line);
+  if (tok.empty()) return;  // blank lines carry nothing
+  const size_t fields = encoding == GtEncoding::kTask1 ? 3 : 2;
+  if (tok.size() != fields)
+    ThrowBadInput(where,
+                  encoding == GtEncoding::kTask1
+                      ? "expected 3 fields: <mask path> <class_id> <confidence>"
+                      : "expected 2 fields: <mask path> <confidence>",
+                  std::string(line.substr(0, 120)));
+  PredictionMask pred;
+  pred.source = where;
+  bool skip = false;
+  if (encoding == GtEncoding::kTask1) {
+    int class_id = 0;
+    if (options.strict) {
+      if (!ParseNumber(tok[1], class_id) || class_id < 1 || class_id > 9)
+        ThrowBadInput(where, "class id must be an integer in 1..9", std::string(tok[1]));
+    } else {
+      const auto v = PythonInt(tok[1]);
+      if (!v)
+        ThrowBadInput(where, "class id must be an integer (the official script fails on it too)",
+                      std::string(tok[1]));
+      if (*v < 1 || *v > 9)
+        skip = true;
+      else
+        class_id = static_cast<int>(*v);
+    }
+    pred.class_id = class_id;
+  }
+  double conf = 0;
+  if (!ParseNumber(tok.back(), conf)) {
+    const auto v = options.strict ? std::nullopt : PythonFloat(tok.back());
+    if (!v) ThrowBadInput(where, "confidence must be a finite number", std::string(tok.back()));
+    conf = *v;
+    if (std::isfinite(conf))
+      r.leniencies.push_back({"confidence_python_float", where, std::string(tok.back())});
+  }
+  if (!std::isfinite(conf))
+    ThrowBadInput(where, "confidence must be a finite number", std::string(tok.back()));
+  pred.confidence = conf;
+  const fs::path rel{std::string(tok[0])};
+  if (rel.is_absolute())
+    ThrowBadInput(where, "mask path must be relative to the submission folder", rel.string());
+  const fs::path mask_path = fs::weakly_canonical(root / rel);  // resolves symlinks
+  const auto [root_end, unused] =
+      std::mismatch(root.begin(), root.end(), mask_path.begin(), mask_path.end());
+  (void)unused;
+  if (root_end != root.end())
+    ThrowBadInput(where, "mask path points outside the submission folder", rel.string());
+  if (!fs::is_regular_file(mask_path)) ThrowMissingInput(mask_path, "listed at " + where);
+  const std::string mask_source = mask_path.string() + " (listed at " + where + ")";
+  const std::string mask_text = io::ReadTextFile(mask_path);
+  if (options.strict) {
+    pred.vertex_indices = io::DecodeRleIndices(mask_text, vertex_count, mask_source);
+  } else {
+    io::RleLeniencies notes;
+    pred.vertex_indices = io::DecodeRleIndicesNumpy(mask_text, vertex_count, mask_source, &notes);
+    const std::string detail = rel.string();
+    if (notes.odd_token) r.leniencies.push_back({"rle_odd_token", where, detail});
+    if (notes.start_below_1) r.leniencies.push_back({"rle_start_below_1", where, detail});
+    if (notes.length_below_1) r.leniencies.push_back({"rle_length_below_1", where, detail});
+    if (notes.unsorted) r.leniencies.push_back({"rle_runs_unsorted", where, detail});
+    if (notes.overlap) r.leniencies.push_back({"rle_runs_overlap", where, detail});
+    if (notes.past_end) r.leniencies.push_back({"rle_run_past_end", where, detail});
+  }
+  if (skip) {
+    r.leniencies.push_back({"class_id_out_of_range", where, std::string(tok[1])});
+    ++r.skipped;
+    return;
+  }
+  r.predictions.push_back(std::move(pred));
+}
+
+[[noreturn]] void ThrowProblems(const std::vector<Error>& problems, const fs::path& pred_dir,
+                                bool strict) {
+  if (problems.size() == 1) throw problems.front();
+  bool bad = false;
+  std::string list;
+  for (const auto& p : problems) {
+    bad = bad || p.kind() == ErrorKind::kBadInput;
+    list += "\n  ";
+    list += p.what();
+  }
+  throw Error(bad ? ErrorKind::kBadInput : ErrorKind::kMissingInput, pred_dir.string(),
+              std::to_string(problems.size()) + " problems in the submission folder" +
+                  (strict ? " (--strict: the canonical format only)" : "") + ":" + list);
+}
+
+}  // namespace
+
+PredictionFileRead ReadPredictionFile(const fs::path& pred_dir, const std::string& unit,
+                                      GtEncoding encoding, size_t vertex_count,
+                                      const ReadOptions& options) {
+  PredictionFileRead r;
+  const fs::path list_path = pred_dir / (unit + ".txt");
+  if (!fs::is_regular_file(list_path)) {
+    r.missing = true;
+    return r;
+  }
+  const std::string text = io::ReadTextFile(list_path);
+  const fs::path root = fs::weakly_canonical(pred_dir);
+  bool any_line = false;
+  ForEachLine(text, [&](std::string_view line, size_t line_no) {
+    std::string_view data = line;
+    if (!options.strict) data = data.substr(0, data.find('#'));
+    if (!Tokens(data).empty()) any_line = true;
+    try {
+      ReadPredictionLine(line, line_no, list_path, root, encoding, vertex_count, options, r);
+    } catch (const Error& e) {
+      r.problems.push_back(e);
+    }
+  });
+  r.empty = !any_line;
+  return r;
+}
+
 std::vector<PredictionMask> ReadPredictionFile(const fs::path& pred_dir, const std::string& unit,
                                                GtEncoding encoding, size_t vertex_count,
                                                bool* missing, bool* empty) {
-  *missing = false;
-  *empty = false;
-  const fs::path list_path = pred_dir / (unit + ".txt");
-  if (!fs::is_regular_file(list_path)) {
-    *missing = true;
-    return {};
-  }
-  const std::string text = io::ReadTextFile(list_path);
-  const size_t fields = encoding == GtEncoding::kTask1 ? 3 : 2;
-  const fs::path root = fs::weakly_canonical(pred_dir);
-  std::vector<PredictionMask> out;
-  ForEachLine(text, [&](std::string_view line, size_t line_no) {
-    const auto tok = Tokens(line);
-    if (tok.empty()) return;  // blank lines carry nothing
-    const std::string where = At(list_path, line_no);
-    if (tok.size() != fields)
-      ThrowBadInput(where,
-                    encoding == GtEncoding::kTask1
-                        ? "expected 3 fields: <mask path> <class_id> <confidence>"
-                        : "expected 2 fields: <mask path> <confidence>",
-                    std::string(line.substr(0, 120)));
-    PredictionMask pred;
-    pred.source = where;
-    if (encoding == GtEncoding::kTask1) {
-      int class_id = 0;
-      if (!ParseNumber(tok[1], class_id) || class_id < 1 || class_id > 9)
-        ThrowBadInput(where, "class id must be an integer in 1..9", std::string(tok[1]));
-      pred.class_id = class_id;
-    }
-    double conf = 0;
-    if (!ParseNumber(tok.back(), conf) || !std::isfinite(conf))
-      ThrowBadInput(where, "confidence must be a finite number", std::string(tok.back()));
-    pred.confidence = conf;
-    const fs::path rel{std::string(tok[0])};
-    if (rel.is_absolute())
-      ThrowBadInput(where, "mask path must be relative to the submission folder", rel.string());
-    const fs::path mask_path = fs::weakly_canonical(root / rel);
-    const auto [root_end, unused] =
-        std::mismatch(root.begin(), root.end(), mask_path.begin(), mask_path.end());
-    (void)unused;
-    if (root_end != root.end())
-      ThrowBadInput(where, "mask path points outside the submission folder", rel.string());
-    if (!fs::is_regular_file(mask_path)) ThrowMissingInput(mask_path, "listed at " + where);
-    pred.vertex_indices = io::DecodeRleIndices(io::ReadTextFile(mask_path), vertex_count,
-                                               mask_path.string() + " (listed at " + where + ")");
-    out.push_back(std::move(pred));
+  auto r = ReadPredictionFile(pred_dir, unit, encoding, vertex_count, ReadOptions{});
+  if (!r.problems.empty()) throw r.problems.front();
+  *missing = r.missing;
+  *empty = r.empty || (r.predictions.empty() && !r.missing);
+  return std::move(r.predictions);
+}
+
+std::vector<PredictionFileRead> ReadPredictionFiles(const fs::path& pred_dir,
+                                                    const std::vector<std::string>& units,
+                                                    const std::vector<size_t>& vertex_counts,
+                                                    GtEncoding encoding, const ReadOptions& options,
+                                                    ReadReport& report) {
+  if (!fs::is_directory(pred_dir))
+    ThrowMissingInput(pred_dir, "expected a submission folder with <unit>.txt files");
+  std::vector<PredictionFileRead> out(units.size());
+  tbb::parallel_for(size_t{0}, units.size(), [&](size_t i) {
+    out[i] = ReadPredictionFile(pred_dir, units[i], encoding, vertex_counts[i], options);
   });
-  if (out.empty()) *empty = true;
+  report.strict = options.strict;
+  std::vector<Error> problems;
+  for (auto& r : out) {
+    report.leniencies.insert(report.leniencies.end(), r.leniencies.begin(), r.leniencies.end());
+    report.predictions_skipped += r.skipped;
+    problems.insert(problems.end(), r.problems.begin(), r.problems.end());
+  }
+  if (!problems.empty()) ThrowProblems(problems, pred_dir, options.strict);
   return out;
 }
 
+void WarnLeniencies(ReadReport& report) {
+  for (const auto& kind : LeniencyKinds()) {
+    size_t n = 0;
+    const Leniency* first = nullptr;
+    for (const auto& l : report.leniencies)
+      if (l.kind == kind) {
+        if (!first) first = &l;
+        ++n;
+      }
+    if (!n) continue;
+    report.warnings.push_back(std::to_string(n) + " x " + kind + ": " + LeniencyMeaning(kind) +
+                              " (first at " + first->where + ": " + first->detail +
+                              "); --strict refuses these");
+    LogWarn(report.warnings.back());
+  }
+}
+
 void AttachPredictions(std::vector<EvalUnit>& units, const fs::path& pred_dir, GtEncoding encoding,
-                       ReadReport& report) {
-  if (!fs::is_directory(pred_dir))
-    ThrowMissingInput(pred_dir, "expected a submission folder with <unit>.txt files");
-  std::vector<uint8_t> missing(units.size(), 0), empty(units.size(), 0);
-  tbb::parallel_for(size_t{0}, units.size(), [&](size_t i) {
-    bool m = false, e = false;
-    units[i].predictions =
-        ReadPredictionFile(pred_dir, units[i].name, encoding, units[i].gt_ids.size(), &m, &e);
-    units[i].predictions_missing = m;
-    missing[i] = m;
-    empty[i] = e;
-  });
+                       ReadReport& report, const ReadOptions& options) {
+  std::vector<std::string> names(units.size());
+  std::vector<size_t> counts(units.size());
   for (size_t i = 0; i < units.size(); ++i) {
+    names[i] = units[i].name;
+    counts[i] = units[i].gt_ids.size();
+  }
+  auto reads = ReadPredictionFiles(pred_dir, names, counts, encoding, options, report);
+  const size_t first_new = report.warnings.size();
+  for (size_t i = 0; i < units.size(); ++i) {
+    auto& r = reads[i];
+    units[i].predictions = std::move(r.predictions);
+    units[i].predictions_missing = r.missing;
     const fs::path file = pred_dir / (units[i].name + ".txt");
-    if (missing[i]) {
+    if (r.missing) {
       report.units_without_prediction_file.push_back(units[i].name);
       report.warnings.push_back("no prediction file " + file.string() +
                                 ": counted as no predictions");
-    } else if (empty[i]) {
+      report.official_would_fail.push_back("no prediction file " + file.string() +
+                                           " (the official script opens every unit's file)");
+    } else if (r.empty) {
       report.units_with_empty_prediction_file.push_back(units[i].name);
       report.warnings.push_back("prediction file " + file.string() +
                                 " lists no prediction: counted as no predictions");
+      report.official_would_fail.push_back("empty prediction file " + file.string() +
+                                           " (np.loadtxt reads no row; the official script stops)");
     }
   }
-  for (const auto& w : report.warnings) LogWarn(w);
+  for (size_t k = first_new; k < report.warnings.size(); ++k) LogWarn(report.warnings[k]);
+  WarnLeniencies(report);
 }
 
 std::vector<EvalUnit> LoadUnitsFromGtDir(const fs::path& gt_dir, const fs::path& pred_dir,
-                                         GtEncoding encoding, ReadReport& report) {
+                                         GtEncoding encoding, ReadReport& report,
+                                         const ReadOptions& options) {
   const auto names = ListGtUnits(gt_dir);
   std::vector<EvalUnit> units(names.size());
   tbb::parallel_for(size_t{0}, names.size(), [&](size_t i) {
@@ -234,7 +448,7 @@ std::vector<EvalUnit> LoadUnitsFromGtDir(const fs::path& gt_dir, const fs::path&
                       std::to_string(u.gt_ids.size()) + " lines");
     }
   }
-  AttachPredictions(units, pred_dir, encoding, report);
+  AttachPredictions(units, pred_dir, encoding, report, options);
   return units;
 }
 
