@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
     sub->add_option("--out", seg.out_json, "result JSON (.md/.tex/.csv written beside it)")
         ->required();
     sub->add_flag("--overwrite", seg.overwrite, "replace existing outputs");
+    sub->add_flag("--strict", seg.strict,
+                  "lint: the canonical submission format only; list every problem, then exit 3 "
+                  "(default: read it as the official scripts do)");
   };
   auto* seg_cmd = app.add_subcommand("seg", "Task 1 functionality segmentation AP/AP50/AP25/AP10");
   add_seg(seg_cmd);
@@ -55,6 +58,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   q_cmd->add_option("--out", queries.out_json, "result JSON")->required();
   q_cmd->add_flag("--overwrite", queries.overwrite, "replace existing outputs");
+  q_cmd->add_flag("--strict", queries.strict,
+                  "lint: the canonical submission format only; list every problem, then exit 3");
 
   fe::CocoJob coco;
   auto* c_cmd = app.add_subcommand("coco", "COCO bbox mAP50:95 / mAP50 as pycocotools");

@@ -235,12 +235,40 @@ TEST(EvalCli, CocoAndExitCodes) {
   WriteText(tmp / "pred" / "predicted_masks" / "m.txt", "1 2");
   WriteText(tmp / "pred" / "420683.txt",
             "predicted_masks/m.txt 4 0.5\npredicted_masks/m.txt 12 0.5\n");
-  r = RunEval("seg --gt " + (tmp / "gt").string() + " --pred " + (tmp / "pred").string() +
+  r = RunEval("seg --strict --gt " + (tmp / "gt").string() + " --pred " + (tmp / "pred").string() +
                   " --out " + (tmp / "x.json").string(),
               tmp / "log");
   EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_NE(r.output.find("420683.txt:2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("12"), std::string::npos) << r.output;
+  // By default the official script's reading: class 12 is skipped, counted and warned about.
+  r = RunEval("seg --gt " + (tmp / "gt").string() + " --pred " + (tmp / "pred").string() +
+                  " --out " + (tmp / "lenient.json").string(),
+              tmp / "log");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 x class_id_out_of_range"), std::string::npos) << r.output;
+  {
+    const auto rr = io::ReadJsonFile(tmp / "lenient.json")["read_report"];
+    EXPECT_EQ(rr["mode"], "official");
+    EXPECT_EQ(rr["predictions_skipped"], 1);
+    EXPECT_EQ(rr["leniency_counts"]["class_id_out_of_range"], 1);
+    EXPECT_EQ(rr["leniency_counts"]["rle_runs_overlap"], 0);
+    ASSERT_EQ(rr["leniencies"].size(), 1u);
+    EXPECT_EQ(rr["leniencies"][0]["where"], (tmp / "pred" / "420683.txt").string() + ":2");
+    EXPECT_EQ(rr["official_would_score"], true);
+  }
+  // --strict lists every problem of the folder, not only the first.
+  WriteText(tmp / "pred" / "predicted_masks" / "r.txt", "5 2 1 2");
+  WriteText(tmp / "pred" / "420683.txt",
+            "predicted_masks/r.txt 4 0.5\npredicted_masks/m.txt 12 0.5\n"
+            "predicted_masks/m.txt 2 1_0\n");
+  r = RunEval("seg --strict --gt " + (tmp / "gt").string() + " --pred " + (tmp / "pred").string() +
+                  " --out " + (tmp / "x.json").string(),
+              tmp / "log");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("3 problems"), std::string::npos) << r.output;
+  for (const char* line : {"420683.txt:1", "420683.txt:2", "420683.txt:3"})
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << r.output;
   // Missing GT folder: exit 4. Inconsistent flags: exit 2.
   r = RunEval("seg --gt " + (tmp / "nope").string() + " --pred " + (tmp / "pred").string() +
                   " --out " + (tmp / "x.json").string(),

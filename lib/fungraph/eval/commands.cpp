@@ -45,10 +45,66 @@ void CheckOutput(const fs::path& out_json, bool overwrite) {
 }
 
 nlohmann::json ReportJson(const ReadReport& r) {
+  nlohmann::json leniencies = nlohmann::json::array();
+  nlohmann::json counts = nlohmann::json::object();
+  for (const auto& kind : LeniencyKinds()) counts[kind] = 0;
+  for (const auto& l : r.leniencies) {
+    leniencies.push_back({{"kind", l.kind}, {"where", l.where}, {"detail", l.detail}});
+    counts[l.kind] = counts[l.kind].get<int>() + 1;
+  }
   return {{"warnings", r.warnings},
           {"units_without_prediction_file", r.units_without_prediction_file},
           {"units_with_empty_prediction_file", r.units_with_empty_prediction_file},
-          {"units_dropped_class_set", r.units_dropped_class_set}};
+          {"units_dropped_class_set", r.units_dropped_class_set},
+          {"mode", r.strict ? "strict" : "official"},
+          {"leniencies", leniencies},
+          {"leniency_counts", counts},
+          {"predictions_skipped", r.predictions_skipped},
+          {"official_would_fail", r.official_would_fail},
+          {"official_would_score", r.official_would_fail.empty()}};
+}
+
+void WarnOfficialWouldFail(ReadReport& r) {
+  if (r.official_would_fail.empty()) return;
+  r.warnings.push_back("the official script would give no number on this submission (" +
+                       std::to_string(r.official_would_fail.size()) +
+                       " reasons in read_report.official_would_fail; first: " +
+                       r.official_would_fail.front() + "); fungraph scores it as documented");
+  LogWarn(r.warnings.back());
+}
+
+// Commands that need ground truth refuse a split without it (the test split: no annotations
+// file, descriptions without annot_id), saying so. A sub-folder counts as a visit when it holds
+// its scan, annotations or descriptions.
+void RequireGroundTruth(const fs::path& root, const std::vector<std::string>& asked,
+                        bool needs_descriptions) {
+  if (!fs::is_directory(root)) return;  // the readers say it
+  std::vector<std::string> visits = asked;
+  if (visits.empty())
+    for (const auto& e : fs::directory_iterator(root))
+      if (e.is_directory()) visits.push_back(e.path().filename().string());
+  std::sort(visits.begin(), visits.end());
+  const std::string hint =
+      "this split has no ground truth (the SceneFun3D test split's is private): make a "
+      "submission with fungraph-query and fungraph-eval export --grounding and score it on the "
+      "leaderboard";
+  for (const auto& v : visits) {
+    const fs::path dir = root / v;
+    const fs::path ann = dir / (v + "_annotations.json");
+    const fs::path desc = dir / (v + "_descriptions.json");
+    const bool looks_like_visit = fs::is_regular_file(dir / (v + "_laser_scan.ply")) ||
+                                  fs::is_regular_file(desc) || fs::is_regular_file(ann);
+    if (!looks_like_visit) continue;
+    if (!fs::is_regular_file(ann))
+      throw Error(ErrorKind::kMissingInput, ann.string(), "visit " + v + " has no annotations file",
+                  {}, hint);
+    if (needs_descriptions && fs::is_regular_file(desc))
+      for (const auto& d : io::ReadDescriptionsFile(desc))
+        for (const auto& t : d.descriptions)
+          if (t.annot_ids.empty())
+            throw Error(ErrorKind::kMissingInput, desc.string(),
+                        "description " + t.desc_id + " has no annot_id", {}, hint);
+  }
 }
 
 // Visits of a graphs folder: sub-folders holding graph.json, sorted.
@@ -105,11 +161,15 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
   CheckOutput(job.out_json, job.overwrite);
   job.association.Table().Validate(job.association, "scan_association");
 
+  if (!job.scenes_root.empty() && job.gt_dir.empty())
+    RequireGroundTruth(job.scenes_root, job.visits, job.encoding == GtEncoding::kTask2);
+  const ReadOptions read_options{job.strict};
   ReadReport report;
+  report.strict = job.strict;
   std::vector<EvalUnit> units;
   if (!job.gt_dir.empty()) {
     if (!job.pred_dir.empty()) {
-      units = LoadUnitsFromGtDir(job.gt_dir, job.pred_dir, job.encoding, report);
+      units = LoadUnitsFromGtDir(job.gt_dir, job.pred_dir, job.encoding, report, read_options);
     } else {
       for (const auto& name : ListGtUnits(job.gt_dir)) {
         EvalUnit u;
@@ -120,7 +180,8 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
     }
   } else {
     units = BuildUnitsFromScenes(job.scenes_root, job.visits, job.encoding);
-    if (!job.pred_dir.empty()) AttachPredictions(units, job.pred_dir, job.encoding, report);
+    if (!job.pred_dir.empty())
+      AttachPredictions(units, job.pred_dir, job.encoding, report, read_options);
   }
   if (!job.visits.empty()) {  // keep the asked visits only
     std::vector<EvalUnit> kept;
@@ -152,6 +213,25 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
       u.predictions = std::move(g.masks);
     }
   }
+  if (job.encoding == GtEncoding::kTask2 && !job.pred_dir.empty())
+    for (const auto& u : units) {  // the official Task 2 script asserts on such a description
+      bool missing_or_empty = u.predictions_missing ||
+                              std::find(report.units_with_empty_prediction_file.begin(),
+                                        report.units_with_empty_prediction_file.end(),
+                                        u.name) != report.units_with_empty_prediction_file.end();
+      if (missing_or_empty) continue;  // already listed
+      const bool any_kept =
+          std::any_of(u.predictions.begin(), u.predictions.end(), [&](const auto& p) {
+            return std::any_of(p.vertex_indices.begin(), p.vertex_indices.end(), [&](uint32_t v) {
+              return v < u.gt_ids.size() && u.gt_ids[v] != 255;
+            });
+          });
+      if (!any_kept)
+        report.official_would_fail.push_back(
+            "description " + u.name +
+            ": no mask is left after exclusion (the official Task 2 script asserts on it)");
+    }
+  if (!job.pred_dir.empty()) WarnOfficialWouldFail(report);
   const auto result = ScoreSegmentation(units, job.encoding, job.classes);
   nlohmann::json j = SegmentationToJson(result);
   j["format"] = "fungraph-eval";
@@ -161,7 +241,7 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
                  {"pred_dir", job.pred_dir.string()},
                  {"graphs_dir", job.graphs_dir.string()},
                  {"visits", job.visits}};
-  j["options"] = {{"classes", ClassSetName(job.classes)}};
+  j["options"] = {{"classes", ClassSetName(job.classes)}, {"strict", job.strict}};
   if (!job.graphs_dir.empty())
     j["options"]["scan_association"] = job.association.Table().ToJson(job.association);
   j["read_report"] = ReportJson(report);
@@ -185,8 +265,33 @@ nlohmann::json RunQueriesJob(const QueriesJob& job) {
   if (job.scenes_root.empty()) Usage("--scenes is required");
   if (job.pred_dir.empty()) Usage("--pred is required (a Task 2 submission folder)");
   CheckOutput(job.out_json, job.overwrite);
+  RequireGroundTruth(job.scenes_root, job.visits, true);
+  // First pass over the submission: --strict problems and the official leniencies (LoadQueries
+  // then reads it the official way).
+  ReadReport check;
+  {
+    const auto visits = job.visits.empty() ? ListSceneVisits(job.scenes_root) : job.visits;
+    std::vector<std::string> names;
+    std::vector<size_t> counts;
+    for (const auto& v : visits) {
+      const fs::path scan = job.scenes_root / v / (v + "_laser_scan.ply");
+      const fs::path desc = job.scenes_root / v / (v + "_descriptions.json");
+      if (!fs::is_regular_file(scan) || !fs::is_regular_file(desc)) continue;  // LoadQueries says
+      const size_t n = io::ReadPlyHeader(scan).vertex_count;
+      for (const auto& d : io::ReadDescriptionsFile(desc))
+        for (const auto& t : d.descriptions) {
+          names.push_back(v + "_" + t.desc_id);
+          counts.push_back(n);
+        }
+    }
+    ReadPredictionFiles(job.pred_dir, names, counts, GtEncoding::kTask2, ReadOptions{job.strict},
+                        check);
+  }
   ReadReport report;
   const auto queries = LoadQueries(job.scenes_root, job.visits, job.pred_dir, report, job.classes);
+  report.strict = job.strict;
+  report.leniencies = std::move(check.leniencies);
+  WarnLeniencies(report);
   const auto result = ScoreGroundingSuccess(queries, job.success_iou);
   nlohmann::json j = GroundingSuccessToJson(result);
   j["format"] = "fungraph-eval";
@@ -194,7 +299,9 @@ nlohmann::json RunQueriesJob(const QueriesJob& job) {
   j["class_set"] = ClassSetName(job.classes);
   j["queries_dropped_class_set"] = report.units_dropped_class_set.size();
   j["dropped_queries"] = report.units_dropped_class_set;
-  j["options"] = {{"classes", ClassSetName(job.classes)}, {"success_iou", job.success_iou}};
+  j["options"] = {{"classes", ClassSetName(job.classes)},
+                  {"success_iou", job.success_iou},
+                  {"strict", job.strict}};
   j["inputs"] = {{"scenes_root", job.scenes_root.string()},
                  {"pred_dir", job.pred_dir.string()},
                  {"visits", job.visits}};
@@ -320,7 +427,8 @@ nlohmann::json RunExportJob(const ExportJob& job) {
   GroundingByVisit grounding;
   if (!job.grounding_json.empty()) grounding = ReadGroundingInputs(job.grounding_json, warnings);
   io::PrepareOutputDir(job.out_dir, job.overwrite);
-  size_t units = 0, masks = 0, object_masks = 0;
+  size_t units = 0, masks = 0, object_masks = 0, without_answer = 0;
+  std::vector<std::string> units_without_masks;
   auto warn = [&](const std::string& w) {
     warnings.push_back(w);
     LogWarn(w);
@@ -340,9 +448,27 @@ nlohmann::json RunExportJob(const ExportJob& job) {
       if (node.kind == NodeKind::kElement && node.affordance &&
           *node.affordance != Affordance::kExclude)
         mask_of_node[node.id] = k++;
+    static const std::map<std::string, GroundedUnit> kNoAnswers;
     const auto it_visit = grounding.find(visit);
-    if (it_visit == grounding.end()) continue;
-    for (const auto& [desc_id, grounded] : it_visit->second) {
+    const auto& answered = it_visit == grounding.end() ? kNoAnswers : it_visit->second;
+    // Every description of the visit gets a file, also those without an answer (the test split's
+    // descriptions, without annot_id, included), so the folder is complete for the leaderboard.
+    const fs::path desc_path = job.scenes_root / visit / (visit + "_descriptions.json");
+    if (fs::is_regular_file(desc_path))
+      for (const auto& d : io::ReadDescriptionsFile(desc_path)) {
+        if (!d.visit_id.empty() && d.visit_id != visit) continue;
+        for (const auto& t : d.descriptions) {
+          if (answered.count(t.desc_id)) continue;
+          const std::string unit = visit + "_" + t.desc_id;
+          warn("description " + unit + " has no answer in " + job.grounding_json.string() +
+               ": its file lists no mask");
+          WriteSubmissionUnit(job.out_dir, unit, {}, g.vertex_count, GtEncoding::kTask2);
+          ++units;
+          ++without_answer;
+          units_without_masks.push_back(unit);
+        }
+      }
+    for (const auto& [desc_id, grounded] : answered) {
       const std::string unit = visit + "_" + desc_id;
       for (const auto& node_id : grounded.node_ids)
         if (!g.graph.has(node_id))
@@ -400,11 +526,19 @@ nlohmann::json RunExportJob(const ExportJob& job) {
       WriteSubmissionUnit(job.out_dir, unit, chosen, g.vertex_count, GtEncoding::kTask2);
       ++units;
       masks += chosen.size();
+      if (chosen.empty()) units_without_masks.push_back(unit);
     }
   }
+  if (!units_without_masks.empty())  // listed in the summary; one log line
+    LogWarn(std::to_string(units_without_masks.size()) +
+            " description file(s) list no mask (first: " + units_without_masks.front() +
+            "): fungraph scores them as failed queries; the official Task 2 script stops on a "
+            "description without a mask");
   return {{"units_written", units},
           {"masks_written", masks},
           {"object_masks_written", object_masks},
+          {"descriptions_without_answer", without_answer},
+          {"units_without_masks", units_without_masks},
           {"warnings", warnings},
           {"out_dir", job.out_dir.string()}};
 }

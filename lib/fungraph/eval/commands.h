@@ -27,6 +27,9 @@ struct SegmentationJob {
   // kAll = official nine classes; kPaper7 = the paper's seven (segmentation_ap.h). Task 2 with
   // kPaper7 needs scenes_root (labels); with gt_dir it is a kUsage error.
   ClassSet classes = ClassSet::kAll;
+  // false: read the submission as the official scripts do (leniencies in read_report); true: the
+  // canonical format only, every problem listed, then kBadInput (submission_io.h ReadOptions).
+  bool strict = false;
 };
 // Returns the result JSON (also written). Throws kUsage for inconsistent flags.
 nlohmann::json RunSegmentationJob(const SegmentationJob& job);
@@ -39,6 +42,7 @@ struct QueriesJob {
   bool overwrite = false;
   double success_iou = 0.25;
   ClassSet classes = ClassSet::kAll;  // kPaper7: tasks with plug_in / unplug annotations dropped
+  bool strict = false;                // as SegmentationJob::strict
 };
 nlohmann::json RunQueriesJob(const QueriesJob& job);
 
@@ -61,7 +65,9 @@ struct ExportJob {
   bool overwrite = false;
   ScanAssociationOptions association;
 };
-// Returns a summary (units and masks written).
+// Returns a summary (units and masks written). Task 2: every description of
+// `<scenes_root>/<visit>/<visit>_descriptions.json` (when present; descriptions without annot_id,
+// as in the test split, included) gets a file, so the folder is complete without ground truth.
 nlohmann::json RunExportJob(const ExportJob& job);
 
 // Parent links of built graphs against synthetic ground truth (eval/parent_links.h); scenes
