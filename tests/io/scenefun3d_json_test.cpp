@@ -104,6 +104,36 @@ TEST(Annotations, IndexBeyondVertexCountNamesAnnotationIndexAndCount) {
               {"420673_annotations.json", "bad-uuid", "10", "only 10 vertices"});
 }
 
+// The test split: no annot_id (ground truth private), per-visit file and flat challenge list.
+TEST(Descriptions, TestSplitEntriesWithoutAnnotId) {
+  TempDir dir;
+  WriteText(dir / "test.json", R"({"visit_id": "470000", "descriptions": [
+      {"desc_id": "t1", "description": "Open the top drawer"},
+      {"desc_id": "t2", "annot_id": null, "description": "Turn on the lamp"}]})");
+  const auto per_visit = ReadDescriptionsFile(dir / "test.json");
+  ASSERT_EQ(per_visit.size(), 1u);
+  ASSERT_EQ(per_visit[0].descriptions.size(), 2u);
+  EXPECT_EQ(per_visit[0].descriptions[0].desc_id, "t1");
+  EXPECT_EQ(per_visit[0].descriptions[0].text, "Open the top drawer");
+  EXPECT_TRUE(per_visit[0].descriptions[0].annot_ids.empty());
+  EXPECT_TRUE(per_visit[0].descriptions[1].annot_ids.empty());
+  WriteText(dir / "flat.json",
+            R"([{"visit_id": 470000, "desc_id": "a", "description": "x"},
+                {"visit_id": 470001, "desc_id": "b", "description": "y"}])");
+  const auto flat = ReadDescriptionsFile(dir / "flat.json");
+  ASSERT_EQ(flat.size(), 2u);
+  EXPECT_EQ(flat[1].visit_id, "470001");
+  EXPECT_TRUE(flat[1].descriptions[0].annot_ids.empty());
+  // Still refused: a description without desc_id or text, an annot_id of the wrong type.
+  WriteText(dir / "bad.json", R"({"descriptions": [{"desc_id": "x", "annot_id": 4,
+      "description": "t"}]})");
+  ExpectError([&] { ReadDescriptionsFile(dir / "bad.json"); }, ErrorKind::kBadInput,
+              {"bad.json", "x"});
+  WriteText(dir / "bad2.json", R"({"descriptions": [{"annot_id": ["a"], "description": "t"}]})");
+  ExpectError([&] { ReadDescriptionsFile(dir / "bad2.json"); }, ErrorKind::kBadInput,
+              {"bad2.json", "desc_id"});
+}
+
 TEST(Descriptions, ReleaseAndPrereleaseVariantsRoundTrip) {
   TempDir dir;
   SceneDescriptions d{

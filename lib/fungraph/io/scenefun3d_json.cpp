@@ -116,7 +116,11 @@ TaskDescription ParseOneDescription(const json& d, const std::string& source, si
   out.desc_id = StringField(d, "desc_id", source, where);
   const std::string named = "description " + out.desc_id;
   out.text = StringField(d, "description", source, named);
-  const json& ids = Field(d, "annot_id", source, named);
+  // The test split (and the CVPR'24 challenge's test list) carries no annot_id: its ground truth
+  // is private. Such a description has no annot_ids; commands that need ground truth refuse it.
+  const auto it = d.find("annot_id");
+  if (it == d.end() || it->is_null()) return out;
+  const json& ids = *it;
   if (ids.is_string()) {
     out.annot_ids.push_back(ids.get<std::string>());
   } else if (ids.is_array()) {

@@ -24,6 +24,8 @@ struct SceneDescriptions {
   std::string visit_id;
   std::vector<TaskDescription> descriptions;
 };
+// Per-visit release files and flat lists with visit_id per entry. `annot_id` (a string or a list
+// of strings) is optional: test-split descriptions have none and get empty annot_ids.
 std::vector<SceneDescriptions> ReadDescriptionsFile(const std::filesystem::path& path);
 void WriteDescriptions(const std::filesystem::path& path, const SceneDescriptions& d);
 
