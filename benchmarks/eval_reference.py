@@ -52,18 +52,33 @@ def decode_rle(text, n):
     return mask
 
 
-def read_predictions(pred_dir, unit, n, task):
+def decode_rle_official(text, n):
+    """As the official rle_decode: any order, overlaps, slices clipped by numpy, odd value dropped."""
+    s = text.split()
+    starts = np.asarray(s[0::2], dtype=np.int64)
+    nums = np.asarray(s[1::2], dtype=np.int64)
+    starts = starts[:nums.size] - 1
+    mask = np.zeros(n, dtype=bool)
+    for lo, hi in zip(starts, starts + nums):
+        mask[lo:hi] = True
+    return mask
+
+
+def read_predictions(pred_dir, unit, n, task, official=False):
     path = os.path.join(pred_dir, unit + ".txt")
     if not os.path.isfile(path):
         return []
     preds = []
     with open(path) as f:
         for line in f:
+            if official:
+                line = line.split("#", 1)[0]  # np.loadtxt comments
             parts = line.split()
             if not parts:
                 continue
             with open(os.path.join(pred_dir, parts[0])) as mf:
-                mask = decode_rle(mf.read(), n)
+                text = mf.read()
+                mask = decode_rle_official(text, n) if official else decode_rle(text, n)
             cls = int(parts[1]) if task == 1 else 1
             preds.append((mask, cls, float(parts[-1])))
     return preds
@@ -210,6 +225,9 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--cases", help="folder of <case>/{gt,pred} sub-folders (one python start)")
     ap.add_argument("--classes", choices=["all", "paper7"], default="all")
+    ap.add_argument("--official", action="store_true",
+                    help="read submissions as the official scripts (numpy RLE slicing, comments); "
+                         "class ids outside the class set are skipped either way")
     a = ap.parse_args()
     task = 1 if a.command == "seg" else 2
     if task == 2 and a.classes == "paper7":
@@ -227,7 +245,7 @@ def main():
         units = []
         for name in names:
             ids = read_gt(os.path.join(gt, name + ".txt"))
-            units.append((ids, read_predictions(pred, name, ids.size, task)))
+            units.append((ids, read_predictions(pred, name, ids.size, task, a.official)))
         res = score_units(units, task, a.classes)
         res["class_set"] = a.classes
         res["units"] = len(units)
