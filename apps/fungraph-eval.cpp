@@ -83,6 +83,18 @@ int main(int argc, char** argv) {
   e_cmd->add_option("--out", exp.out_dir, "submission folder")->required();
   e_cmd->add_flag("--overwrite", exp.overwrite, "replace a non-empty output folder");
 
+  fe::ValidateJob val;
+  auto* v_cmd = app.add_subcommand(
+      "validate", "pre-upload check of a submission folder (exit 3 if it would not be scored)");
+  v_cmd->add_option("--pred", val.pred_dir, "submission folder")->required();
+  v_cmd->add_option("--gt", val.gt_dir, "official GT folder (expected units and lengths)");
+  v_cmd->add_option("--scenes", val.scenes_root,
+                    "SceneFun3D root: scans (+ descriptions for Task 2; annot_id not needed)");
+  v_cmd->add_option("--task", val.task, "1 or 2")->capture_default_str();
+  v_cmd->add_option("--visits", val.visits, "only these visit ids");
+  v_cmd->add_option("--out", val.out_json, "report JSON (optional)");
+  v_cmd->add_flag("--overwrite", val.overwrite, "replace an existing report");
+
   fe::LinksJob links;
   auto* l_cmd = app.add_subcommand(
       "links", "parent links of built graphs against synthetic ground truth (build check)");
@@ -128,6 +140,27 @@ int main(int argc, char** argv) {
       if (queries.classes != fe::ClassSet::kAll)
         std::cout << "  (dropped " << j["queries_dropped_class_set"] << " plug_in/unplug tasks)";
       std::cout << "\n";
+    } else if (v_cmd->parsed()) {
+      const auto j = fe::RunValidateJob(val);
+      std::cout << "units " << j["units_expected"] << "  files " << j["files"] << "  bytes "
+                << j["bytes"] << "  missing " << j["missing_prediction_files"].size()
+                << "  unexpected " << j["unexpected_entries"].size() << "  leniencies "
+                << j["read_report"]["leniencies"].size() << "\n"
+                << "official scripts would score it: "
+                << (j["official_would_score"].get<bool>() ? "yes" : "no")
+                << "  strict: " << (j["strict_ok"].get<bool>() ? "clean" : "problems") << "\n";
+      for (const auto& m : j["strict_problems"])
+        std::cout << "strict: " << m.get<std::string>() << "\n";
+      for (const auto& m : j["official_errors"])
+        std::cout << "error: " << m.get<std::string>() << "\n";
+      for (const auto& m : j["unexpected_entries"])
+        std::cout << "unexpected: " << m.get<std::string>() << "\n";
+      for (const auto& m : j["missing_prediction_files"])
+        std::cout << "missing: " << m.get<std::string>() << ".txt\n";
+      if (!j["ok"].get<bool>())
+        throw fungraph::Error(fungraph::ErrorKind::kBadInput, val.pred_dir.string(),
+                              "the submission would not be scored as it is (see above)");
+      return;
     } else if (l_cmd->parsed()) {
       links.association = association;
       const auto j = fe::RunLinksJob(links);

@@ -193,5 +193,43 @@ TEST(QueriesSubmission, LeniencyReportAndStrict) {
   EXPECT_NE(std::string(e.what()).find("420683_d2.txt:1"), std::string::npos) << e.what();
 }
 
+// validate: expected units present, readable the official way, nothing unexpected; strict problems
+// reported, not fatal.
+TEST(Validate, ReportsMissingUnexpectedAndStrictProblems) {
+  TempDir tmp;
+  WriteGtFile(tmp / "gt" / "420683.txt", std::vector<uint32_t>(10, 0));
+  WriteGtFile(tmp / "gt" / "420684.txt", std::vector<uint32_t>(10, 0));
+  fs::create_directories(tmp / "pred" / "predicted_masks");
+  WriteText(tmp / "pred" / "predicted_masks" / "a.txt", "5 2 1 2");
+  WriteText(tmp / "pred" / "420683.txt", "predicted_masks/a.txt 3 .5\n");
+  WriteText(tmp / "pred" / "README.md", "notes");
+  ValidateJob job;
+  job.pred_dir = tmp / "pred";
+  job.gt_dir = tmp / "gt";
+  auto j = RunValidateJob(job);
+  EXPECT_EQ(j["units_expected"], 2);
+  EXPECT_EQ(j["missing_prediction_files"], std::vector<std::string>{"420684"});
+  EXPECT_EQ(j["unexpected_entries"], std::vector<std::string>{"README.md"});
+  EXPECT_EQ(j["strict_ok"], false);
+  EXPECT_EQ(j["read_report"]["leniency_counts"]["rle_runs_unsorted"], 1);
+  EXPECT_EQ(j["official_would_score"], false);
+  EXPECT_EQ(j["ok"], false);
+  EXPECT_EQ(j["files"], 3);
+  fs::remove(tmp / "pred" / "README.md");
+  WriteText(tmp / "pred" / "420684.txt", "predicted_masks/a.txt 4 1e-3\n");
+  j = RunValidateJob(job);
+  EXPECT_EQ(j["official_would_score"], true) << j.dump();
+  EXPECT_EQ(j["ok"], true) << j.dump();
+  EXPECT_EQ(j["strict_ok"], false);
+  WriteText(tmp / "pred" / "predicted_masks" / "a.txt", "1 2 5 2");
+  j = RunValidateJob(job);
+  EXPECT_EQ(j["strict_ok"], true) << j.dump();
+  WriteText(tmp / "pred" / "420684.txt", "predicted_masks/a.txt 4 nan\n");
+  j = RunValidateJob(job);
+  EXPECT_EQ(j["official_would_score"], false);
+  ASSERT_EQ(j["official_errors"].size(), 1u);
+  EXPECT_NE(j["official_errors"][0].get<std::string>().find("finite"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace fungraph::eval

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
@@ -541,6 +542,126 @@ nlohmann::json RunExportJob(const ExportJob& job) {
           {"units_without_masks", units_without_masks},
           {"warnings", warnings},
           {"out_dir", job.out_dir.string()}};
+}
+
+nlohmann::json RunValidateJob(const ValidateJob& job) {
+  if (job.pred_dir.empty()) Usage("--pred is required");
+  if (job.gt_dir.empty() == job.scenes_root.empty()) Usage("give exactly one of --gt and --scenes");
+  if (job.task != 1 && job.task != 2) Usage("--task must be 1 or 2", std::to_string(job.task));
+  if (!job.out_json.empty()) CheckOutput(job.out_json, job.overwrite);
+  if (!fs::is_directory(job.pred_dir))
+    ThrowMissingInput(job.pred_dir, "expected a submission folder");
+  const GtEncoding enc = job.task == 1 ? GtEncoding::kTask1 : GtEncoding::kTask2;
+  std::vector<std::string> names;
+  std::vector<size_t> counts;
+  if (!job.gt_dir.empty()) {
+    for (const auto& u : ListGtUnits(job.gt_dir)) {
+      const std::string visit = u.substr(0, u.find('_'));
+      if (!job.visits.empty() &&
+          std::find(job.visits.begin(), job.visits.end(), visit) == job.visits.end())
+        continue;
+      names.push_back(u);
+      counts.push_back(ReadGtFile(job.gt_dir / (u + ".txt")).size());
+    }
+  } else {
+    std::vector<std::string> visits = job.visits;
+    if (visits.empty()) {
+      if (!fs::is_directory(job.scenes_root))
+        ThrowMissingInput(job.scenes_root, "expected a scenes root folder");
+      for (const auto& e : fs::directory_iterator(job.scenes_root)) {
+        const std::string v = e.path().filename().string();
+        if (e.is_directory() && fs::is_regular_file(e.path() / (v + "_laser_scan.ply")))
+          visits.push_back(v);
+      }
+      std::sort(visits.begin(), visits.end());
+    }
+    for (const auto& v : visits) {
+      const fs::path scan = job.scenes_root / v / (v + "_laser_scan.ply");
+      if (!fs::is_regular_file(scan))
+        ThrowMissingInput(scan, "the laser scan gives the vertex count");
+      const size_t n = io::ReadPlyHeader(scan).vertex_count;
+      if (enc == GtEncoding::kTask1) {
+        names.push_back(v);
+        counts.push_back(n);
+        continue;
+      }
+      for (const auto& d :
+           io::ReadDescriptionsFile(job.scenes_root / v / (v + "_descriptions.json")))
+        for (const auto& t : d.descriptions) {
+          names.push_back(v + "_" + t.desc_id);
+          counts.push_back(n);
+        }
+    }
+  }
+  if (names.empty())
+    ThrowBadInput(job.gt_dir.empty() ? job.scenes_root : job.gt_dir, "no unit expected");
+  nlohmann::json j = {{"format", "fungraph-eval"},
+                      {"version", 1},
+                      {"kind", "validate"},
+                      {"task", job.task},
+                      {"units_expected", names.size()}};
+  std::vector<std::string> missing, empty, without_masks;
+  std::vector<std::string> official_errors, strict_problems;
+  ReadReport official;
+  try {
+    const auto reads =
+        ReadPredictionFiles(job.pred_dir, names, counts, enc, ReadOptions{}, official);
+    for (size_t i = 0; i < reads.size(); ++i) {
+      if (reads[i].missing)
+        missing.push_back(names[i]);
+      else if (reads[i].empty)
+        empty.push_back(names[i]);
+      else if (enc == GtEncoding::kTask2 &&
+               std::none_of(reads[i].predictions.begin(), reads[i].predictions.end(),
+                            [](const PredictionMask& p) { return !p.vertex_indices.empty(); }))
+        without_masks.push_back(names[i]);
+    }
+  } catch (const Error& e) {
+    official_errors.push_back(e.what());
+  }
+  ReadReport strict;
+  try {
+    ReadPredictionFiles(job.pred_dir, names, counts, enc, ReadOptions{true}, strict);
+  } catch (const Error& e) {
+    strict_problems.push_back(e.what());
+  }
+  // What the folder holds: expected listings at the root, masks under predicted_masks/.
+  std::set<std::string> expected;
+  for (const auto& n : names) expected.insert(n + ".txt");
+  std::vector<std::string> unexpected;
+  uintmax_t bytes = 0;
+  size_t files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(job.pred_dir)) {
+    const fs::path rel = fs::relative(e.path(), job.pred_dir);
+    if (e.is_symlink()) unexpected.push_back(rel.string() + " (symlink)");
+    if (e.is_regular_file()) {
+      ++files;
+      bytes += e.file_size();
+    }
+    const auto first = *rel.begin();
+    const bool top = std::distance(rel.begin(), rel.end()) == 1;
+    if (top && e.is_regular_file() && expected.count(rel.string())) continue;
+    if (first == "predicted_masks" && (top || (e.is_regular_file() && rel.extension() == ".txt" &&
+                                               std::distance(rel.begin(), rel.end()) == 2)))
+      continue;
+    if (!e.is_symlink()) unexpected.push_back(rel.string());
+  }
+  const bool official_would_score =
+      official_errors.empty() && missing.empty() && empty.empty() && without_masks.empty();
+  j["missing_prediction_files"] = missing;
+  j["empty_prediction_files"] = empty;
+  j["task2_units_without_masks"] = without_masks;
+  j["official_errors"] = official_errors;
+  j["read_report"] = ReportJson(official);
+  j["strict_problems"] = strict_problems;
+  j["strict_ok"] = strict_problems.empty();
+  j["unexpected_entries"] = unexpected;
+  j["files"] = files;
+  j["bytes"] = bytes;
+  j["official_would_score"] = official_would_score;
+  j["ok"] = official_would_score && unexpected.empty();
+  if (!job.out_json.empty()) io::WriteJsonAtomically(job.out_json, j);
+  return j;
 }
 
 namespace {

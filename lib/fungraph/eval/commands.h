@@ -70,6 +70,22 @@ struct ExportJob {
 // as in the test split, included) gets a file, so the folder is complete without ground truth.
 nlohmann::json RunExportJob(const ExportJob& job);
 
+// A pre-upload check of a submission folder (docs/cli/eval.md "validate"): expected units from a
+// GT folder or a scenes root (scans; Task 2 also descriptions, annot_id not needed), every file
+// present, read the official way and strictly, unexpected entries, size and file count. Returns
+// the report (also written to out_json when set); `ok` is true when the official scripts would
+// score the folder and nothing is missing or unexpected.
+struct ValidateJob {
+  std::filesystem::path pred_dir;
+  std::filesystem::path gt_dir;       // or
+  std::filesystem::path scenes_root;  // <visit>/<visit>_laser_scan.ply (+ _descriptions.json)
+  int task = 1;
+  std::vector<std::string> visits;
+  std::filesystem::path out_json;  // optional
+  bool overwrite = false;
+};
+nlohmann::json RunValidateJob(const ValidateJob& job);
+
 // Parent links of built graphs against synthetic ground truth (eval/parent_links.h); scenes
 // without <visit>/synthetic_gt/ are an error (real data has no parent ground truth).
 struct LinksJob {
