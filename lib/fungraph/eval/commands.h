@@ -27,6 +27,9 @@ struct SegmentationJob {
   // kAll = official nine classes; kPaper7 = the paper's seven (segmentation_ap.h). Task 2 with
   // kPaper7 needs scenes_root (labels); with gt_dir it is a kUsage error.
   ClassSet classes = ClassSet::kAll;
+  // false: read the submission as the official scripts do (leniencies in read_report); true: the
+  // canonical format only, every problem listed, then kBadInput (submission_io.h ReadOptions).
+  bool strict = false;
 };
 // Returns the result JSON (also written). Throws kUsage for inconsistent flags.
 nlohmann::json RunSegmentationJob(const SegmentationJob& job);
@@ -39,6 +42,7 @@ struct QueriesJob {
   bool overwrite = false;
   double success_iou = 0.25;
   ClassSet classes = ClassSet::kAll;  // kPaper7: tasks with plug_in / unplug annotations dropped
+  bool strict = false;                // as SegmentationJob::strict
 };
 nlohmann::json RunQueriesJob(const QueriesJob& job);
 
@@ -61,8 +65,26 @@ struct ExportJob {
   bool overwrite = false;
   ScanAssociationOptions association;
 };
-// Returns a summary (units and masks written).
+// Returns a summary (units and masks written). Task 2: every description of
+// `<scenes_root>/<visit>/<visit>_descriptions.json` (when present; descriptions without annot_id,
+// as in the test split, included) gets a file, so the folder is complete without ground truth.
 nlohmann::json RunExportJob(const ExportJob& job);
+
+// A pre-upload check of a submission folder (docs/cli/eval.md "validate"): expected units from a
+// GT folder or a scenes root (scans; Task 2 also descriptions, annot_id not needed), every file
+// present, read the official way and strictly, unexpected entries, size and file count. Returns
+// the report (also written to out_json when set); `ok` is true when the official scripts would
+// score the folder and nothing is missing or unexpected.
+struct ValidateJob {
+  std::filesystem::path pred_dir;
+  std::filesystem::path gt_dir;       // or
+  std::filesystem::path scenes_root;  // <visit>/<visit>_laser_scan.ply (+ _descriptions.json)
+  int task = 1;
+  std::vector<std::string> visits;
+  std::filesystem::path out_json;  // optional
+  bool overwrite = false;
+};
+nlohmann::json RunValidateJob(const ValidateJob& job);
 
 // Parent links of built graphs against synthetic ground truth (eval/parent_links.h); scenes
 // without <visit>/synthetic_gt/ are an error (real data has no parent ground truth).
