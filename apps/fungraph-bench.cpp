@@ -106,6 +106,119 @@ std::vector<std::string> AllVariants(const fb::Suite& suite) {
   return v;
 }
 
+// Draws the sweep's CSV as a PNG with scripts/plot_sweep.py (matplotlib).
+void Plot(const fs::path& csv, const fs::path& png, const std::string& x_key, const char* argv0) {
+  const fs::path script = fs::path(argv0).parent_path() / "plot_sweep.py";
+  const fs::path source_script = fs::path(FUNGRAPH_SOURCE_DIR) / "scripts" / "plot_sweep.py";
+  const fs::path use = fs::exists(script) ? script : source_script;
+  // Debian's python3-matplotlib lives with /usr/bin/python3; a python3 earlier on PATH (a
+  // virtualenv, pyenv) may lack it. FUNGRAPH_PYTHON picks another interpreter.
+  const char* env_python = std::getenv("FUNGRAPH_PYTHON");
+  const std::string python = env_python                       ? env_python
+                             : fs::exists("/usr/bin/python3") ? "/usr/bin/python3"
+                                                              : "python3";
+  const std::string cmd = "'" + python + "' '" + use.string() + "' '" + csv.string() + "' '" +
+                          png.string() + "' --x '" + x_key + "'";
+  if (std::system(cmd.c_str()) != 0)
+    throw fungraph::Error(fungraph::ErrorKind::kOutput, png.string(),
+                          "the plot failed (needs python3-matplotlib; --no-plot skips it)", cmd);
+  std::cout << "plot " << png.string() << "\n";
+}
+
+// fungraph-bench sweep: the grid's variants over one base variant, their table and the best one.
+void Sweep(const SuiteFlags& sweep_flags, const std::vector<std::string>& grid,
+           const std::string& base_variant, const std::string& metric, bool no_plot,
+           const fungraph::app::CommonFlags& common, const char* argv0) {
+  fb::Suite suite = Load(sweep_flags, common);
+  fb::CheckSweepMetric(metric);
+  const fb::VariantSpec* base =
+      base_variant.empty() ? &suite.variants.front() : fb::FindVariant(suite, base_variant);
+  if (!base)
+    throw fungraph::Error(fungraph::ErrorKind::kUsage, {}, "no variant named", base_variant);
+  const fb::VariantSpec base_copy = *base;
+  std::vector<fb::GridAxis> axes;
+  for (const auto& g : grid) axes.push_back(fb::ParseGridAxis(g));
+  const auto points = fb::SweepPoints(base_copy, axes);
+  std::vector<std::string> names;
+  std::vector<std::string> problems;
+  for (const auto& p : points) {
+    fb::VariantSpec v = fb::SweepVariant(base_copy, axes, p);
+    for (const auto& problem : fb::VariantOptionProblems(v, common.sets))
+      problems.push_back(v.name + ": " + problem);
+    names.push_back(v.name);
+    if (!fb::FindVariant(suite, v.name)) suite.variants.push_back(std::move(v));
+  }
+  if (!problems.empty()) {
+    std::string all;
+    for (const auto& p : problems) all += "\n  " + p;
+    throw fungraph::Error(fungraph::ErrorKind::kConfig, sweep_flags.suite, "bad sweep:" + all);
+  }
+  fb::RunOptions options = Options(sweep_flags, common);
+  options.variants = names;
+  const auto summary = fb::RunSuite(suite, options);
+  PrintSummary(summary);
+  const fs::path out = sweep_flags.out;
+  fungraph::io::WriteJsonAtomically(out / "report.json", summary.ToJson());
+  const auto scores = Score(suite, fb::ReadRunRecords(suite, out, names), out);
+  WriteMetrics(suite, scores, out);
+  const fb::Table t = fb::SweepTable(suite, base_copy, axes, points, scores);
+  const auto paths = fb::WriteTable(t, out);
+  std::cout << fb::TableMarkdown(t) << "\n";
+  const int best = fb::BestPoint(points, scores, metric);
+  json best_json = nullptr;
+  if (best >= 0) {
+    best_json = {
+        {"variant", points[static_cast<size_t>(best)].variant},
+        {"metric", metric},
+        {"value",
+         fb::SweepMetric(scores.variants.at(points[static_cast<size_t>(best)].variant), metric)}};
+    for (size_t a = 0; a < axes.size(); ++a)
+      best_json["setting"][axes[a].key] = points[static_cast<size_t>(best)].values[a];
+    std::cout << "best by " << metric << ": " << best_json["setting"].dump() << " ("
+              << best_json["value"] << ")\n";
+  } else {
+    std::cout << "best by " << metric << ": none (no finite value)\n";
+  }
+  fungraph::io::WriteJsonAtomically(out / "best.json", best_json);
+  if (!no_plot) Plot(paths[2], out / "sweep.png", axes.front().key, argv0);
+}
+
+// fungraph-bench check: runs the suite and compares its metrics with the golden file; returns the
+// exit code.
+int Check(SuiteFlags check_flags, const std::string& golden, bool update,
+          const fungraph::app::CommonFlags& common) {
+  const fb::Suite suite = Load(check_flags, common);
+  if (check_flags.out.empty())
+    check_flags.out = (fs::temp_directory_path() / ("fungraph-check-" + suite.name)).string();
+  const auto summary = fb::RunSuite(suite, Options(check_flags, common));
+  PrintSummary(summary);
+  const auto scores = WriteResults(suite, check_flags.out, AllVariants(suite));
+  const json metrics = fb::SuiteMetrics(suite, scores);
+  const json previous = fs::exists(golden) ? fungraph::io::ReadJsonFile(golden) : json(nullptr);
+  if (update) {
+    if (previous.is_object()) {
+      const auto diff = fb::CompareWithGolden(previous, metrics, golden);
+      if (!diff.ok()) std::cout << fb::ChangesText(diff.changes);
+      std::cout << diff.changes.size() << " of " << diff.compared << " metrics changed\n";
+    }
+    fungraph::io::WriteJsonAtomically(golden, fb::MakeGolden(suite.name, metrics, previous));
+    std::cout << "updated " << golden << "\n";
+    return 0;
+  }
+  if (!previous.is_object())
+    fungraph::ThrowMissingInput(golden, "no golden file (create it with --update)");
+  const auto result = fb::CompareWithGolden(previous, metrics, golden);
+  if (result.ok()) {
+    std::cout << "check passed: " << result.compared << " metrics equal the golden file " << golden
+              << "\n";
+    return 0;
+  }
+  std::cout << "check FAILED: " << result.changes.size() << " of " << result.compared
+            << " metrics moved beyond tolerance\n"
+            << fb::ChangesText(result.changes);
+  return fb::kExitCheckFailed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -173,107 +286,9 @@ int main(int argc, char** argv) {
       const fb::Suite suite = Load(tables_flags, common);
       WriteResults(suite, tables_flags.out, AllVariants(suite));
     } else if (sweep->parsed()) {
-      fb::Suite suite = Load(sweep_flags, common);
-      fb::CheckSweepMetric(metric);
-      const fb::VariantSpec* base =
-          base_variant.empty() ? &suite.variants.front() : fb::FindVariant(suite, base_variant);
-      if (!base)
-        throw fungraph::Error(fungraph::ErrorKind::kUsage, {}, "no variant named", base_variant);
-      const fb::VariantSpec base_copy = *base;
-      std::vector<fb::GridAxis> axes;
-      for (const auto& g : grid) axes.push_back(fb::ParseGridAxis(g));
-      const auto points = fb::SweepPoints(base_copy, axes);
-      std::vector<std::string> names;
-      std::vector<std::string> problems;
-      for (const auto& p : points) {
-        fb::VariantSpec v = fb::SweepVariant(base_copy, axes, p);
-        for (const auto& problem : fb::VariantOptionProblems(v, common.sets))
-          problems.push_back(v.name + ": " + problem);
-        names.push_back(v.name);
-        if (!fb::FindVariant(suite, v.name)) suite.variants.push_back(std::move(v));
-      }
-      if (!problems.empty()) {
-        std::string all;
-        for (const auto& p : problems) all += "\n  " + p;
-        throw fungraph::Error(fungraph::ErrorKind::kConfig, sweep_flags.suite, "bad sweep:" + all);
-      }
-      fb::RunOptions options = Options(sweep_flags, common);
-      options.variants = names;
-      const auto summary = fb::RunSuite(suite, options);
-      PrintSummary(summary);
-      const fs::path out = sweep_flags.out;
-      fungraph::io::WriteJsonAtomically(out / "report.json", summary.ToJson());
-      const auto scores = Score(suite, fb::ReadRunRecords(suite, out, names), out);
-      WriteMetrics(suite, scores, out);
-      const fb::Table t = fb::SweepTable(suite, base_copy, axes, points, scores);
-      const auto paths = fb::WriteTable(t, out);
-      std::cout << fb::TableMarkdown(t) << "\n";
-      const int best = fb::BestPoint(points, scores, metric);
-      json best_json = nullptr;
-      if (best >= 0) {
-        best_json = {
-            {"variant", points[static_cast<size_t>(best)].variant},
-            {"metric", metric},
-            {"value", fb::SweepMetric(scores.variants.at(points[static_cast<size_t>(best)].variant),
-                                      metric)}};
-        for (size_t a = 0; a < axes.size(); ++a)
-          best_json["setting"][axes[a].key] = points[static_cast<size_t>(best)].values[a];
-        std::cout << "best by " << metric << ": " << best_json["setting"].dump() << " ("
-                  << best_json["value"] << ")\n";
-      } else {
-        std::cout << "best by " << metric << ": none (no finite value)\n";
-      }
-      fungraph::io::WriteJsonAtomically(out / "best.json", best_json);
-      if (!no_plot) {
-        const fs::path script = fs::path(argv[0]).parent_path() / "plot_sweep.py";
-        const fs::path source_script = fs::path(FUNGRAPH_SOURCE_DIR) / "scripts" / "plot_sweep.py";
-        const fs::path use = fs::exists(script) ? script : source_script;
-        // Debian's python3-matplotlib lives with /usr/bin/python3; a python3 earlier on PATH (a
-        // virtualenv, pyenv) may lack it. FUNGRAPH_PYTHON picks another interpreter.
-        const char* env_python = std::getenv("FUNGRAPH_PYTHON");
-        const std::string python = env_python                       ? env_python
-                                   : fs::exists("/usr/bin/python3") ? "/usr/bin/python3"
-                                                                    : "python3";
-        const std::string cmd = "'" + python + "' '" + use.string() + "' '" + paths[2].string() +
-                                "' '" + (out / "sweep.png").string() + "' --x '" +
-                                axes.front().key + "'";
-        if (std::system(cmd.c_str()) != 0)
-          throw fungraph::Error(fungraph::ErrorKind::kOutput, (out / "sweep.png").string(),
-                                "the plot failed (needs python3-matplotlib; --no-plot skips it)",
-                                cmd);
-        std::cout << "plot " << (out / "sweep.png").string() << "\n";
-      }
+      Sweep(sweep_flags, grid, base_variant, metric, no_plot, common, argv[0]);
     } else if (check->parsed()) {
-      const fb::Suite suite = Load(check_flags, common);
-      if (check_flags.out.empty())
-        check_flags.out = (fs::temp_directory_path() / ("fungraph-check-" + suite.name)).string();
-      const auto summary = fb::RunSuite(suite, Options(check_flags, common));
-      PrintSummary(summary);
-      const auto scores = WriteResults(suite, check_flags.out, AllVariants(suite));
-      const json metrics = fb::SuiteMetrics(suite, scores);
-      const json previous = fs::exists(golden) ? fungraph::io::ReadJsonFile(golden) : json(nullptr);
-      if (update) {
-        if (previous.is_object()) {
-          const auto diff = fb::CompareWithGolden(previous, metrics, golden);
-          if (!diff.ok()) std::cout << fb::ChangesText(diff.changes);
-          std::cout << diff.changes.size() << " of " << diff.compared << " metrics changed\n";
-        }
-        fungraph::io::WriteJsonAtomically(golden, fb::MakeGolden(suite.name, metrics, previous));
-        std::cout << "updated " << golden << "\n";
-        return;
-      }
-      if (!previous.is_object())
-        fungraph::ThrowMissingInput(golden, "no golden file (create it with --update)");
-      const auto result = fb::CompareWithGolden(previous, metrics, golden);
-      if (result.ok()) {
-        std::cout << "check passed: " << result.compared << " metrics equal the golden file "
-                  << golden << "\n";
-        return;
-      }
-      std::cout << "check FAILED: " << result.changes.size() << " of " << result.compared
-                << " metrics moved beyond tolerance\n"
-                << fb::ChangesText(result.changes);
-      check_code = fb::kExitCheckFailed;
+      check_code = Check(check_flags, golden, update, common);
     }
   });
   return rc != 0 ? rc : check_code;

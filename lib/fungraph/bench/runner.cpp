@@ -153,30 +153,14 @@ class SceneRunner {
     const Config detect_config = VariantConfig(variant, options_.sets, scene.detector.set);
     const Config config = VariantConfig(variant, options_.sets);
 
-    // Detections: a file named by the suite, or the detector's output recorded by a build.
     const json frames = {{"video", scene.video_id},
                          {"stream", scene.stream},
                          {"frame_stride", suite_.frame_stride},
                          {"max_frames", suite_.max_frames}};
-    json detect_inputs;
-    std::string detect_key;
-    if (scene.detector.kind == "file") {
-      detect_key = HashFile(scene.detector.detections);
-      detect_inputs = {{"file", scene.detector.detections.string()}};
-    } else {
-      detect_inputs = {{"code", CodeId()},
-                       {"scene", input.key},
-                       {"detector", scene.detector.kind},
-                       {"frames", frames},
-                       {"options", DetectorOptionsUsed(scene.detector.kind, detect_config)}};
-      if (scene.detector.kind == "dnn") {
-        detect_inputs["model"] = HashFile(scene.detector.model);
-        detect_inputs["classes"] = HashFile(scene.detector.classes);
-        if (!scene.detector.weights.empty())
-          detect_inputs["weights"] = HashFile(scene.detector.weights);
-      }
-      detect_key = HashJson(detect_inputs);
-    }
+    const json detect_inputs = DetectInputs(scene, input, detect_config, frames);
+    const std::string detect_key = scene.detector.kind == "file"
+                                       ? detect_inputs.at("file_hash").get<std::string>()
+                                       : HashJson(detect_inputs);
     r.keys["detect"] = detect_key;
 
     const json build_inputs = {{"code", CodeId()},
@@ -244,6 +228,26 @@ class SceneRunner {
   }
 
  private:
+  // What the detections of a scene are made of: a file named by the suite (its bytes), or the
+  // detector, its option groups and model files over the scene's selected frames.
+  static json DetectInputs(const SceneSpec& scene, const SceneInput& input,
+                           const Config& detect_config, const json& frames) {
+    if (scene.detector.kind == "file")
+      return {{"file", scene.detector.detections.string()},
+              {"file_hash", HashFile(scene.detector.detections)}};
+    json inputs = {{"code", CodeId()},
+                   {"scene", input.key},
+                   {"detector", scene.detector.kind},
+                   {"frames", frames},
+                   {"options", DetectorOptionsUsed(scene.detector.kind, detect_config)}};
+    if (scene.detector.kind == "dnn") {
+      inputs["model"] = HashFile(scene.detector.model);
+      inputs["classes"] = HashFile(scene.detector.classes);
+      if (!scene.detector.weights.empty()) inputs["weights"] = HashFile(scene.detector.weights);
+    }
+    return inputs;
+  }
+
   // One stage through the cache; records its key and whether it was cached.
   fs::path Stage(RunRecord& r, const std::string& stage, const json& inputs,
                  const std::function<void(const fs::path&)>& make) {
