@@ -219,6 +219,20 @@ double ReferenceScore(const ReferenceContext& ctx, const GraphNode& element,
   return sum / static_cast<double>(resolved.size());
 }
 
+// Mean ReferenceScore over the task's references that some graph node names (0 without any).
+double MeanReferenceScore(const ReferenceContext& ctx, const GraphNode& node,
+                          const GraphNode* parent, const std::vector<SpatialReference>& refs) {
+  double sum = 0;
+  int count = 0;
+  for (const auto& ref : refs) {
+    const double r = ReferenceScore(ctx, node, parent, ref);
+    if (r < 0) continue;  // nothing in the graph names the reference
+    sum += r;
+    ++count;
+  }
+  return count ? sum / count : 0.0;
+}
+
 double AttributeScore(const std::vector<std::string>& attributes, const GraphNode& element,
                       const GraphNode* parent) {
   if (attributes.empty()) return 0;
@@ -291,15 +305,7 @@ std::vector<ObjectCandidateScore> RuleGrounder::ScoreObjects(const SceneGraph& g
     c.object_id = o.id;
     if (noun) c.object = LabelMatch(*noun, o.label);
     c.attribute = AttributeScore(task.attributes, o, nullptr);
-    double ref_sum = 0;
-    int ref_count = 0;
-    for (const auto& ref : task.references) {
-      const double r = ReferenceScore(ctx, o, nullptr, ref);
-      if (r < 0) continue;
-      ref_sum += r;
-      ++ref_count;
-    }
-    c.reference = ref_count ? ref_sum / ref_count : 0.0;
+    c.reference = MeanReferenceScore(ctx, o, nullptr, task.references);
     c.total = options_.object_weight * c.object + options_.attribute_weight * c.attribute +
               options_.reference_weight * c.reference;
     scores.push_back(c);
@@ -400,15 +406,7 @@ std::vector<CandidateScore> RuleGrounder::Score(const SceneGraph& graph,
       c.part =
           std::max(LabelMatch(*task.part, e.label), p ? LabelMatch(*task.part, p->label) : 0.0);
     c.attribute = AttributeScore(task.attributes, e, p);
-    double ref_sum = 0;
-    int ref_count = 0;
-    for (const auto& ref : task.references) {
-      const double r = ReferenceScore(ctx, e, p, ref);
-      if (r < 0) continue;  // nothing in the graph names the reference
-      ref_sum += r;
-      ++ref_count;
-    }
-    c.reference = ref_count ? ref_sum / ref_count : 0.0;
+    c.reference = MeanReferenceScore(ctx, e, p, task.references);
     c.total = options_.affordance_weight * c.affordance + options_.object_weight * c.object +
               options_.element_weight * c.element + options_.part_weight * c.part +
               options_.attribute_weight * c.attribute + options_.reference_weight * c.reference;
