@@ -1,5 +1,8 @@
 # One thin executable per job: apps/fungraph-<job>.cpp -> fungraph-<job>.
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fungraph-*.cpp)
+if(NOT FUNGRAPH_VIEWER)
+  list(FILTER app_sources EXCLUDE REGEX "fungraph-view\\.cpp$")
+endif()
 foreach(src ${app_sources})
   get_filename_component(app ${src} NAME_WE)
   add_executable(${app} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/app_common.cpp)
@@ -8,3 +11,6 @@ foreach(src ${app_sources})
 endforeach()
 # fungraph-bench sweep draws its plot with scripts/plot_sweep.py from the source tree.
 target_compile_definitions(fungraph-bench PRIVATE FUNGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(FUNGRAPH_VIEWER)
+  target_link_libraries(fungraph-view PRIVATE fungraph::view)
+endif()

@@ -10,7 +10,11 @@ target_compile_definitions(fungraph_test_support PRIVATE
   FUNGRAPH_SHARED_DIR="${FUNGRAPH_SHARED_DIR}" FUNGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FUNGRAPH_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-foreach(module core io synth dataset detect graph query eval bench apps)
+set(test_modules core io synth dataset detect graph query eval bench apps)
+if(FUNGRAPH_VIEWER)
+  list(APPEND test_modules view)
+endif()
+foreach(module ${test_modules})
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT test_sources)
     continue()

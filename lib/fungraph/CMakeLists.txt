@@ -12,3 +12,11 @@ fungraph_module(bench DEPS fungraph::eval fungraph::synth)
 # The renderer's per-pixel loops only vectorise when sqrt need not set errno and FP ops may be
 # evaluated unconditionally; neither flag changes any result (no fast-math reassociation).
 target_compile_options(fungraph_synth PRIVATE -fno-math-errno -fno-trapping-math)
+# view: fungraph-view's self-contained HTML pages, above eval (it shows evaluation outcomes). Its
+# three.js bundle is built with npm + esbuild and compiled in (viewer/bundle.cmake).
+option(FUNGRAPH_VIEWER "Build fungraph-view (needs node and npm to bundle viewer/)" ON)
+if(FUNGRAPH_VIEWER)
+  include(${PROJECT_SOURCE_DIR}/viewer/bundle.cmake)
+  fungraph_module(view DEPS fungraph::eval)
+  target_sources(fungraph_view PRIVATE ${FUNGRAPH_VIEWER_ASSETS_CPP})
+endif()
