@@ -224,7 +224,14 @@ class Viewer {
     }
     if (this.graphPoints) this.graphPoints.geometry.attributes.color.needsUpdate = true;
     for (const helper of this.boxes ? this.boxes.children : []) {
-      helper.material.color.copy(srgb(this.nodeColor(this.nodeById.get(helper.userData.nodeId))));
+      const node = this.nodeById.get(helper.userData.nodeId);
+      helper.material.color.copy(srgb(this.nodeColor(node)));
+      // Answered or scored elements are small and often inside their object: draw their boxes
+      // over everything so they are found at a glance.
+      const onTop = (this.mode.answer >= 0 && this.nodeColor(node) === HIGHLIGHT) ||
+                    (this.mode.eval && node.kind === 'element');
+      helper.material.depthTest = !onTop;
+      helper.renderOrder = onTop ? 1 : 0;
     }
     this.missed.visible = this.mode.eval;
   }

@@ -210,8 +210,10 @@ Eigen::AlignedBox3d BoxOfIndices(const PointCloud& scan, const std::vector<uint3
 
 PointSplit SplitPointBudget(size_t graph_points, size_t scan_points, size_t budget) {
   PointSplit split;
-  const size_t graph_cap =
-      scan_points > 0 ? std::max<size_t>(budget / 2, budget - scan_points) : budget;
+  // With a scan the graph gets at least half the budget, more when the scan is smaller.
+  const size_t graph_cap = scan_points == 0        ? budget
+                           : scan_points >= budget ? budget / 2
+                                                   : std::max(budget / 2, budget - scan_points);
   split.graph = std::min(graph_points, graph_cap);
   split.scan = std::min(scan_points, budget - split.graph);
   return split;
