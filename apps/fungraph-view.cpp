@@ -38,6 +38,14 @@ int main(int argc, char** argv) {
     job.out_html = out_path;
     const auto guard = app::LimitThreads(flags.threads);
     const auto summary = view::RunViewJob(job);
+    // Beside the page, named after it: a folder may hold pages of several scenes.
+    app::WriteConfigUsed(std::filesystem::path(out_path + ".config_used.json"), config, argc, argv,
+                         {{"graph", graph_path},
+                          {"scene", scene_path},
+                          {"answers", answers_path},
+                          {"eval", eval_path},
+                          {"out", out_path},
+                          {"points_budget", job.options.points_budget}});
     std::cout << summary.dump() << "\n";
   });
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole fungraph chain on a bundled synthetic scene, in a few minutes on 2 cores:
-# scene -> 2D dataset (+ SAHI slices) -> scene graph -> task answers -> SceneFun3D scores.
+# scene -> 2D dataset (+ SAHI slices) -> scene graph -> task answers -> SceneFun3D scores -> viewer.
 # Usage: scripts/demo.sh [OUT_DIR] [PRESET]      (defaults: /tmp/fungraph-demo, kitchen)
 # Env:   BUILD_DIR (default build), FRAMES (default 120), SIZE (default 640x480)
 set -euo pipefail
@@ -37,4 +37,7 @@ echo "== 5. scores against the scan ground truth =="
 "$BIN/fungraph-eval" queries --scenes "$OUT/scenes" --pred "$OUT/submission" \
   --out "$OUT/eval/queries.json"
 "$BIN/fungraph-eval" links --scenes "$OUT/scenes" --graphs "$OUT/graphs" --out "$OUT/eval/links.json"
-echo "== done: results in $OUT/eval (seg.md, queries.md, links.md) =="
+echo "== 6. browser viewer (one self-contained HTML file) =="
+"$BIN/fungraph-view" --graph "$OUT/graphs/$VISIT/graph.json" --scene "$OUT/scenes/$VISIT" \
+  --answers "$OUT/answers/$VISIT.json" --eval "$OUT/eval/links.json" --out "$OUT/view/$VISIT.html"
+echo "== done: results in $OUT/eval (seg.md, queries.md, links.md); open $OUT/view/$VISIT.html =="

@@ -11,7 +11,12 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3 python3-numpy python3-matplotlib ccache
+  chromium
 )
+# fungraph-view's three.js viewer is bundled at build time: the build runs `npm ci` on
+# viewer/package-lock.json (npm registry) and esbuild. Debian's nodejs + npm unless a node with
+# npm is installed already (e.g. NodeSource's nodejs, which ships npm and conflicts with Debian's).
+command -v npm >/dev/null 2>&1 || PACKAGES+=(nodejs npm)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -20,11 +20,11 @@ export function decodeBlock(block) {
   }
   const view = new DataView(bytes.buffer);
   const positions = new Float32Array(n * 3);
-  const scale = [0, 1, 2].map((k) => (block.box_max[k] - block.box_min[k]) / 65535);
-  for (let i = 0; i < n; ++i) {
-    for (let k = 0; k < 3; ++k) {
-      positions[3 * i + k] = block.box_min[k] + view.getUint16(6 * i + 2 * k, true) * scale[k];
-    }
+  const min = block.box_min;
+  const scale = [0, 1, 2].map((k) => (block.box_max[k] - min[k]) / 65535);
+  for (let i = 0, at = 0; i < 3 * n; ++i, at += 2) {
+    const k = i % 3;
+    positions[i] = min[k] + view.getUint16(at, true) * scale[k];
   }
   const colors = block.has_colors ? bytes.subarray(n * 6, n * 9) : null;
   return {positions, colors};

@@ -39,15 +39,14 @@ function makePoints(positions, colors, size) {
   return new THREE.Points(geometry, material);
 }
 
-// Linear-space float colours from sRGB bytes, as three.js expects for vertex colours.
+// Linear-space float colours from sRGB bytes, as three.js expects for vertex colours; a lookup
+// table, since a scan block has hundreds of thousands of points.
 function linearColors(rgbBytes, count, dim) {
-  const out = new Float32Array(count * 3);
+  const lut = new Float32Array(256);
   const c = new THREE.Color();
-  for (let i = 0; i < count; ++i) {
-    c.setRGB(rgbBytes[3 * i] / 255 * dim, rgbBytes[3 * i + 1] / 255 * dim,
-             rgbBytes[3 * i + 2] / 255 * dim, THREE.SRGBColorSpace);
-    out[3 * i] = c.r; out[3 * i + 1] = c.g; out[3 * i + 2] = c.b;
-  }
+  for (let v = 0; v < 256; ++v) lut[v] = c.setRGB(v / 255 * dim, 0, 0, THREE.SRGBColorSpace).r;
+  const out = new Float32Array(count * 3);
+  for (let i = 0; i < count * 3; ++i) out[i] = lut[rgbBytes[i]];
   return out;
 }
 
@@ -329,6 +328,7 @@ function applyHash(viewer) {
 }
 
 function main() {
+  document.body.dataset.scriptStartMs = performance.now().toFixed(0);
   let viewer;
   try {
     const meta = readMeta();
@@ -339,10 +339,15 @@ function main() {
       onNode: (id) => viewer.select(id),
     });
     viewer = new Viewer(meta);
+    document.body.dataset.sceneBuiltMs = performance.now().toFixed(0);
     applyHash(viewer);
     window.addEventListener('hashchange', () => applyHash(viewer));
     document.getElementById('missed-list').innerHTML = missedHtml(meta);
     window.fungraphViewer = viewer;
+    // Time from navigation start to the first frame finished on the GPU (docs/cli/view.md).
+    viewer.render();
+    viewer.renderer.getContext().finish();
+    document.body.dataset.firstFrameMs = performance.now().toFixed(0);
     // The first frame is drawn: tests and scripts wait for this title.
     requestAnimationFrame(() => {
       viewer.render();
