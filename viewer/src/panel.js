@@ -63,6 +63,8 @@ export function buildPanel(meta, on) {
   } else {
     html += '<div id="missed-list"></div>';
   }
+  // The selected node first: the task list can be long.
+  html += '<div id="node-info" class="node-info"></div>';
   if (meta.answers) {
     html += `<h3>tasks (${esc(meta.answers.grounder)})</h3><ol class="answers" start="0">` +
             meta.answers.answers.map((a, i) =>
@@ -70,7 +72,6 @@ export function buildPanel(meta, on) {
                 `<span class="small">${esc(a.node_ids.join(' ') || 'no answer')}</span></li>`).join('') +
             '</ol>';
   }
-  html += '<div id="node-info" class="node-info"></div>';
   panel.innerHTML = html;
   panel.addEventListener('click', (ev) => {
     const answer = ev.target.closest('.answer');
