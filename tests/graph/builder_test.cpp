@@ -650,7 +650,7 @@ TEST_F(SyntheticBuild, NoiseFreeOracleGivesAccurateElementNodesLinkedToTheirPare
   std::cout << "noise-free: AP25 " << s.ap25 << ", precision25 " << s.precision25 << ", matched "
             << s.matched << "/" << s.gt << ", " << s.predictions << " element nodes, parent checks "
             << s.parent_checks << "\n"
-            << r.report.ToJson().dump(1) << "\n";
+            << BuildReportJson(r.report).dump(1) << "\n";
   // The tiny preset's short camera path shows only some of its 5 elements in >= theta_num frames
   // with a box >= theta_area (200 px^2 at 960x720), so recall (and with it AP25) is bounded by what
   // the oracle emits; what the lifting controls is that every element node it makes is a real
@@ -732,7 +732,7 @@ TEST_F(SyntheticBuild, ObjectOnlyGraphsForTheConceptGraphsBaseline) {
   EXPECT_EQ(r.report.counts.segments_elements, 0u);
   EXPECT_GT(r.report.counts.objects_final, 0u);
   for (const auto& n : r.graph.nodes()) EXPECT_EQ(n.kind, NodeKind::kObject) << n.id;
-  EXPECT_EQ(r.report.ToJson()["detections"]["elements_dropped"],
+  EXPECT_EQ(BuildReportJson(r.report)["detections"]["elements_dropped"],
             r.report.detections.elements_dropped);
 }
 

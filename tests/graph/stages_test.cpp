@@ -295,6 +295,36 @@ TEST(MergeDecisions, BatchMergeGroupsTransitively) {
   EXPECT_EQ(DecideElementBatchMerge({a.View(""), a.View("")}, e).size(), 1u);
 }
 
+TEST(MergeDecisions, ObjectMergeRejectsDistantBoxesWithoutBuildingTheirGrid) {
+  ObjectMergeOptions o;
+  const Cloud seg(Line(0, 10), o.overlap_radius_m), far(Line(5, 10), o.overlap_radius_m);
+  int grids_built = 0;
+  MergeView lazy = far.View("cabinet");
+  lazy.grid = GridRef([&]() -> const PointGrid& {
+    ++grids_built;
+    return far.grid;
+  });
+  EXPECT_EQ(DecideObjectMerge(seg.View("cabinet"), {lazy}, o).candidate_idx, -1);
+  EXPECT_EQ(grids_built, 0);
+  // Another label: rejected by the semantic test, also before any grid.
+  MergeView near = seg.View("table");
+  near.grid = lazy.grid;
+  EXPECT_EQ(DecideObjectMerge(seg.View("cabinet"), {near}, o).candidate_idx, -1);
+  EXPECT_EQ(grids_built, 0);
+}
+
+TEST(MergeDecisions, ElementSurvivorIsUnderTheParentMostDetectionsChose) {
+  // Parent 4 has 2 + 3 = 5 detections, parent 1 has 4: the first member under 4 survives.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{1, 4}, {4, 2}, {-1, 9}, {4, 3}}),
+            1u);
+  // A tie goes to the older (lower) parent node.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{7, 2}, {3, 2}}), 1u);
+  // Orphans only: the first one.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{-1, 1}, {-1, 5}}), 0u);
+  // Orphan detections do not count towards a parent.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{-1, 9}, {2, 1}}), 1u);
+}
+
 TEST(MergeDecisions, VotesAndRunningMean) {
   EXPECT_EQ(MajorityLabel({{"cabinet", 2}, {"table", 3}}), "table");
   EXPECT_EQ(MajorityLabel({{"b", 2}, {"a", 2}}), "a");  // tie: alphabetical

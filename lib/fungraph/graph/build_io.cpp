@@ -79,11 +79,76 @@ void ForgetPreviousBuild(const fs::path& scene_out_dir) {
                 "cannot remove the previous report", ec.message());
 }
 
+nlohmann::json BuildReportJson(const BuildReport& r) {
+  nlohmann::json skipped_json = nlohmann::json::array();
+  for (const auto& s : r.skipped)
+    skipped_json.push_back({{"frame_id", s.frame_id}, {"path", s.path}, {"reason", s.reason}});
+  const auto& c = r.counts;
+  return {
+      {"format", "fungraph-build-report"},
+      {"version", 1},
+      {"scene_id", r.scene_id},
+      {"sequence", r.sequence},
+      {"detector", r.source},
+      {"threads", r.threads},
+      {"frames",
+       {{"in_sequence", r.frames_in_sequence},
+        {"selected", r.frames_selected},
+        {"used", r.frames_used},
+        {"skipped", r.skipped.size()},
+        {"skipped_list", skipped_json}}},
+      {"detections",
+       {{"in", r.detections.in},
+        {"outside_image", r.detections.outside_image},
+        {"elements_dropped", r.detections.elements_dropped},
+        {"low_confidence", r.detections.low_confidence},
+        {"low_confidence_objects", r.detections.low_confidence_objects},
+        {"low_confidence_elements", r.detections.low_confidence_elements},
+        {"too_large", r.detections.too_large},
+        {"kept", r.detections.kept},
+        {"elements_associated", r.elements_associated},
+        {"elements_orphan", r.elements_orphan},
+        {"elements_orphan_discarded", r.elements_orphan_discarded},
+        {"lift_failures", r.lift_failures}}},
+      {"segments", {{"objects", c.segments_objects}, {"elements", c.segments_elements}}},
+      {"merging",
+       {{"object_new_nodes", c.object_new},
+        {"object_merged", c.object_merged},
+        {"element_new_nodes", c.element_new},
+        {"element_merged", c.element_merged},
+        {"element_merge_targets", c.element_merge_targets},
+        {"batch_object_merges", c.batch_object_merges},
+        {"batch_element_merges", c.batch_element_merges}}},
+      {"nodes",
+       {{"objects_before_filter", c.objects_before_filter},
+        {"elements_before_filter", c.elements_before_filter},
+        {"objects_after_min_detections", c.objects_after_min_detections},
+        {"elements_after_min_detections", c.elements_after_min_detections},
+        {"elements_emptied_by_outlier_removal", c.elements_emptied_by_outlier_removal},
+        {"element_points_before_outlier_removal", c.element_points_before_outlier_removal},
+        {"element_points_after_outlier_removal", c.element_points_after_outlier_removal},
+        {"objects", c.objects_final},
+        {"elements", c.elements_final},
+        {"orphan_elements", c.orphan_elements_final}}},
+      {"edges", {{"has_part", c.has_part_edges}, {"spatial", c.spatial_edges}}},
+      {"seconds",
+       {{"load_cpu", r.seconds.load},
+        {"detect_cpu", r.seconds.detect},
+        {"filter_lift_cpu", r.seconds.filter_lift},
+        {"merge", r.seconds.merge},
+        {"batch_merge", c.batch_merge_seconds},
+        {"finish", r.seconds.finish},
+        {"wall", r.wall_seconds}}},
+      {"frames_per_second",
+       r.wall_seconds > 0 ? static_cast<double>(r.frames_used) / r.wall_seconds : 0.0},
+  };
+}
+
 void WriteBuildOutputs(const fs::path& scene_out_dir, const BuildResult& result,
                        const std::function<void()>& before_report) {
   io::WriteSceneGraph(scene_out_dir, result.graph);
   if (before_report) before_report();
-  io::WriteJsonAtomically(scene_out_dir / kBuildReportName, result.report.ToJson());
+  io::WriteJsonAtomically(scene_out_dir / kBuildReportName, BuildReportJson(result.report));
 }
 
 std::vector<fs::path> WriteRenders(const fs::path& scene_out_dir, const SceneGraph& graph,

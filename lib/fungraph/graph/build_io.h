@@ -4,7 +4,7 @@
 // a previous run already finished it (resumable output).
 //
 //   <out>/<scene_id>/graph.json, graph_points.ply, graph_llm.json   (io/graph_json.h)
-//   <out>/<scene_id>/build_report.json                                 (BuildReport::ToJson)
+//   <out>/<scene_id>/build_report.json                                 (BuildReportJson)
 //   <out>/<scene_id>/config_used.json                                  (written by the app)
 
 #include <filesystem>
@@ -50,6 +50,9 @@ bool IsBuildComplete(const std::filesystem::path& scene_out_dir, const nlohmann:
 
 // Removes a previous run's report (so an interrupted rebuild is never taken as finished).
 void ForgetPreviousBuild(const std::filesystem::path& scene_out_dir);
+// The build report as written to build_report.json (format fungraph-build-report, version 1).
+nlohmann::json BuildReportJson(const BuildReport& report);
+
 // Writes the graph files, calls `before_report` (the app writes config_used.json there), then the
 // report last: its presence marks a finished build.
 void WriteBuildOutputs(const std::filesystem::path& scene_out_dir, const BuildResult& result,

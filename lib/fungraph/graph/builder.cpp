@@ -159,8 +159,10 @@ struct SceneGraphBuilder::Node {
     }
     return *grid;
   }
+  // The node's grid is built only when a merge test needs it (GridRef).
   MergeView View(double cell) const {
-    return {&points, &Grid(cell), bbox, feature, MajorityLabel(votes)};
+    return {&points, GridRef([this, cell]() -> const PointGrid& { return Grid(cell); }), bbox,
+            feature, MajorityLabel(votes)};
   }
 };
 
@@ -253,23 +255,8 @@ int SceneGraphBuilder::AddObjectSegment(const Segment& s, DetectionId id) {
   const double r = options_.object_merge.overlap_radius_m;
   const PointGrid grid(s.points_m, r);
   const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, s.label};
-  std::vector<MergeView> candidates;
   std::vector<int> index;
-  const Eigen::AlignedBox3d& box = view.bbox_m;
-  for (size_t i = 0; i < nodes_.size(); ++i) {
-    const Node& n = *nodes_[i];
-    if (!n.alive || !n.is_object) continue;
-    // Cheap rejections before the node's grid is (re)built.
-    Eigen::AlignedBox3d grown = n.bbox;
-    grown.min().array() -= r;
-    grown.max().array() += r;
-    if (!grown.intersects(box)) continue;
-    if (detect::SemanticSimilarity(n.feature, MajorityLabel(n.votes), s.feature, s.label) <
-        options_.object_merge.min_semantic_similarity)
-      continue;
-    candidates.push_back(n.View(r));
-    index.push_back(static_cast<int>(i));
-  }
+  const std::vector<MergeView> candidates = LiveViews(/*objects=*/true, r, index);
   const ObjectMergeDecision d = DecideObjectMerge(view, candidates, options_.object_merge);
   if (d.candidate_idx < 0) {
     ++counts_.object_new;
@@ -280,6 +267,18 @@ int SceneGraphBuilder::AddObjectSegment(const Segment& s, DetectionId id) {
   const int target = index[static_cast<size_t>(d.candidate_idx)];
   MergeSegmentInto(*nodes_[static_cast<size_t>(target)], s, id);
   return target;
+}
+
+std::vector<MergeView> SceneGraphBuilder::LiveViews(bool objects, double radius_m,
+                                                    std::vector<int>& index) const {
+  std::vector<MergeView> views;
+  index.clear();
+  for (size_t i = 0; i < nodes_.size(); ++i)
+    if (nodes_[i]->alive && nodes_[i]->is_object == objects) {
+      index.push_back(static_cast<int>(i));
+      views.push_back(nodes_[i]->View(radius_m));
+    }
+  return views;
 }
 
 void SceneGraphBuilder::AddElementSegment(const Segment& s, DetectionId id, int parent_node) {
@@ -346,95 +345,93 @@ void SceneGraphBuilder::AddFrame(const FrameSegments& frame) {
 
 void SceneGraphBuilder::BatchMerge() {
   const auto t0 = Clock::now();
-  // Objects first.
-  {
-    const double r = options_.object_merge.overlap_radius_m;
-    std::vector<int> index;
-    std::vector<MergeView> views;
-    for (size_t i = 0; i < nodes_.size(); ++i)
-      if (nodes_[i]->alive && nodes_[i]->is_object) {
-        index.push_back(static_cast<int>(i));
-        views.push_back(nodes_[i]->View(r));
-      }
-    const auto groups = DecideObjectBatchMerge(views, options_.object_merge);
-    for (const auto& g : groups) {
-      Node& into = *nodes_[static_cast<size_t>(index[static_cast<size_t>(g[0])])];
-      for (size_t k = 1; k < g.size(); ++k) {
-        const int from_idx = index[static_cast<size_t>(g[k])];
-        MergeNodeInto(into, *nodes_[static_cast<size_t>(from_idx)]);
-        ++counts_.batch_object_merges;
-        for (auto& n : nodes_)  // the merged object's elements move to the survivor
-          if (n->alive && !n->is_object && n->parent == from_idx)
-            n->parent = index[static_cast<size_t>(g[0])];
-      }
-      // Denoise the merged cloud (paper: after each merge) with the object DBSCAN.
-      Denoise(into);
-    }
-  }
-  // Then elements. One physical element can end up in nodes under different parents when its
-  // frames disagreed on the parent (overlapping object boxes, an object missed in some frames);
-  // with batch_merge_across_parents such nodes merge too, and the survivor is under the parent
-  // most of their detections chose: an element has a single parent. Without it (the paper) only
-  // element nodes of the same parent (orphans with orphans) merge.
-  {
-    const double r = options_.element_merge.overlap_radius_m;
-    std::vector<int> index;
-    std::vector<MergeView> views;
-    for (size_t i = 0; i < nodes_.size(); ++i)
-      if (nodes_[i]->alive && !nodes_[i]->is_object) {
-        index.push_back(static_cast<int>(i));
-        views.push_back(nodes_[i]->View(r));
-      }
-    std::vector<std::vector<int>> groups;  // positions in `index`
-    if (options_.element_merge.batch_merge_across_parents) {
-      groups = DecideElementBatchMerge(views, options_.element_merge);
-    } else {
-      std::map<int, std::vector<int>> by_parent;  // parent node -> positions, ascending
-      for (size_t m = 0; m < index.size(); ++m)
-        by_parent[nodes_[static_cast<size_t>(index[m])]->parent].push_back(static_cast<int>(m));
-      for (const auto& [parent, members] : by_parent) {
-        if (members.size() < 2) continue;
-        std::vector<MergeView> sub;
-        for (int m : members) sub.push_back(views[static_cast<size_t>(m)]);
-        for (auto g : DecideElementBatchMerge(sub, options_.element_merge)) {
-          for (int& m : g) m = members[static_cast<size_t>(m)];
-          groups.push_back(std::move(g));
-        }
-      }
-    }
-    for (const auto& g : groups) {
-      std::map<int, int> detections_per_parent;
-      for (int m : g) {
-        const Node& n = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
-        if (n.parent >= 0) detections_per_parent[n.parent] += n.num_detections();
-      }
-      int parent = -1, best = 0;
-      for (const auto& [p, count] : detections_per_parent)
-        if (count > best) parent = p, best = count;  // ties: the older parent node
-      size_t survivor = static_cast<size_t>(g[0]);   // lowest index under that parent
-      for (int m : g)
-        if (nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])]->parent == parent) {
-          survivor = static_cast<size_t>(m);
-          break;
-        }
-      Node& into = *nodes_[static_cast<size_t>(index[survivor])];
-      for (int m : g) {
-        Node& from = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
-        if (static_cast<size_t>(m) == survivor || !from.alive) continue;
-        MergeNodeInto(into, from);
-        ++counts_.batch_element_merges;
-      }
-    }
-  }
+  BatchMergeObjects();
+  BatchMergeElements();
   counts_.batch_merge_seconds += Seconds(t0, Clock::now());
+}
+
+void SceneGraphBuilder::BatchMergeObjects() {
+  std::vector<int> index;
+  const std::vector<MergeView> views =
+      LiveViews(/*objects=*/true, options_.object_merge.overlap_radius_m, index);
+  for (const auto& g : DecideObjectBatchMerge(views, options_.object_merge)) {
+    const int into_idx = index[static_cast<size_t>(g[0])];
+    Node& into = *nodes_[static_cast<size_t>(into_idx)];
+    for (size_t k = 1; k < g.size(); ++k) {
+      const int from_idx = index[static_cast<size_t>(g[k])];
+      MergeNodeInto(into, *nodes_[static_cast<size_t>(from_idx)]);
+      ++counts_.batch_object_merges;
+      for (auto& n : nodes_)  // the merged object's elements move to the survivor
+        if (n->alive && !n->is_object && n->parent == from_idx) n->parent = into_idx;
+    }
+    // Denoise the merged cloud (paper: after each merge) with the object DBSCAN.
+    Denoise(into);
+  }
+}
+
+// One physical element can end up in nodes under different parents when its frames disagreed on
+// the parent (overlapping object boxes, an object missed in some frames); with
+// batch_merge_across_parents such nodes merge too, under the parent ChooseElementSurvivor picks:
+// an element has a single parent. Without it (the paper) only element nodes of the same parent
+// (orphans with orphans) merge.
+void SceneGraphBuilder::BatchMergeElements() {
+  std::vector<int> index;
+  const std::vector<MergeView> views =
+      LiveViews(/*objects=*/false, options_.element_merge.overlap_radius_m, index);
+  for (const auto& g : ElementBatchGroups(views, index)) {
+    std::vector<ElementGroupMember> members;
+    for (int m : g) {
+      const Node& n = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
+      members.push_back({n.parent, n.num_detections()});
+    }
+    const size_t survivor = static_cast<size_t>(g[ChooseElementSurvivor(members)]);
+    Node& into = *nodes_[static_cast<size_t>(index[survivor])];
+    for (int m : g) {
+      Node& from = *nodes_[static_cast<size_t>(index[static_cast<size_t>(m)])];
+      if (static_cast<size_t>(m) == survivor || !from.alive) continue;
+      MergeNodeInto(into, from);
+      ++counts_.batch_element_merges;
+    }
+  }
+}
+
+std::vector<std::vector<int>> SceneGraphBuilder::ElementBatchGroups(
+    const std::vector<MergeView>& views, const std::vector<int>& index) const {
+  if (options_.element_merge.batch_merge_across_parents)
+    return DecideElementBatchMerge(views, options_.element_merge);
+  std::map<int, std::vector<int>> by_parent;  // parent node -> positions, ascending
+  for (size_t m = 0; m < index.size(); ++m)
+    by_parent[nodes_[static_cast<size_t>(index[m])]->parent].push_back(static_cast<int>(m));
+  std::vector<std::vector<int>> groups;  // positions in `index`
+  for (const auto& [parent, members] : by_parent) {
+    if (members.size() < 2) continue;
+    std::vector<MergeView> sub;
+    for (int m : members) sub.push_back(views[static_cast<size_t>(m)]);
+    for (auto g : DecideElementBatchMerge(sub, options_.element_merge)) {
+      for (int& m : g) m = members[static_cast<size_t>(m)];
+      groups.push_back(std::move(g));
+    }
+  }
+  return groups;
 }
 
 SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementNamer* namer,
                                      const RelationProposer* relations) {
   BatchMerge();
+  FilterRareNodes();
+  RemoveElementOutliers();
+  SceneGraph graph = EmitNodes(scene_id);
+  NameElements(graph, namer);
+  AddEdges(graph, relations);
+  CountGraph(graph);
+  nodes_.clear();
+  return graph;
+}
+
+// theta_num: drop rarely seen nodes; elements of a dropped object become orphans.
+void SceneGraphBuilder::FilterRareNodes() {
   for (const auto& n : nodes_)
     if (n->alive) (n->is_object ? counts_.objects_before_filter : counts_.elements_before_filter)++;
-  // theta_num: drop rarely seen nodes; elements of a dropped object become orphans.
   const int min_det = options_.node_filter.min_detections;
   for (size_t i = 0; i < nodes_.size(); ++i) {
     Node& n = *nodes_[i];
@@ -449,7 +446,10 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
     if (n->alive)
       (n->is_object ? counts_.objects_after_min_detections
                     : counts_.elements_after_min_detections)++;
-  // Radius then statistical outlier removal on element nodes.
+}
+
+// Radius then statistical outlier removal on element nodes; an element left without points goes.
+void SceneGraphBuilder::RemoveElementOutliers() {
   const NodeFilterOptions& nf = options_.node_filter;
   for (auto& n : nodes_) {
     if (!n->alive || n->is_object) continue;
@@ -468,15 +468,19 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
     }
     n->Touch();
   }
-  // Build the graph: objects O1.. then elements F1.. in creation order.
+}
+
+// The live nodes as graph nodes: objects O1.. then elements F1.., each in creation order. Moves
+// the nodes' points and features into the graph.
+SceneGraph SceneGraphBuilder::EmitNodes(const std::string& scene_id) {
   SceneGraph graph;
   graph.scene_id = scene_id;
   std::map<int, std::string> id_of;
   int next_object = 1, next_element = 1;
-  for (int pass = 0; pass < 2; ++pass)
+  for (const bool objects : {true, false})
     for (size_t i = 0; i < nodes_.size(); ++i) {
       Node& n = *nodes_[i];
-      if (!n.alive || n.is_object != (pass == 0)) continue;
+      if (!n.alive || n.is_object != objects) continue;
       GraphNode g;
       g.id =
           n.is_object ? "O" + std::to_string(next_object++) : "F" + std::to_string(next_element++);
@@ -496,16 +500,26 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
       g.label_votes = n.votes;
       graph.AddNode(std::move(g));
     }
-  // Contextual element names.
+  return graph;
+}
+
+// Contextual element names: `namer`, or the rules when null.
+void SceneGraphBuilder::NameElements(SceneGraph& graph, const ElementNamer* namer) const {
   const RuleElementNamer rules(options_.relations.up_axis);
   const auto names = (namer ? namer : &rules)->Name(graph);
   for (auto& g : graph.mutable_nodes())
     if (g.kind == NodeKind::kElement && names.count(g.id)) g.label = names.at(g.id);
-  // Edges.
+}
+
+// has_part, then geometric relations, then the proposer's (when given and enabled).
+void SceneGraphBuilder::AddEdges(SceneGraph& graph, const RelationProposer* relations) const {
   for (auto& e : HasPartEdges(graph)) graph.AddEdge(std::move(e));
   for (auto& e : GeometricRelations(graph, options_.relations)) graph.AddEdge(std::move(e));
   if (relations && options_.relations.use_vlm)
     for (auto& e : relations->Propose(graph)) graph.AddEdge(std::move(e));
+}
+
+void SceneGraphBuilder::CountGraph(const SceneGraph& graph) {
   for (const auto& g : graph.nodes()) {
     if (g.kind == NodeKind::kObject)
       ++counts_.objects_final;
@@ -516,8 +530,6 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
   }
   for (const auto& e : graph.edges())
     (e.relation == "has_part" ? counts_.has_part_edges : counts_.spatial_edges)++;
-  nodes_.clear();
-  return graph;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -614,71 +626,6 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
   report.counts = builder.counts();
   report.wall_seconds = Seconds(t_start, Clock::now());
   return result;
-}
-
-nlohmann::json BuildReport::ToJson() const {
-  nlohmann::json skipped_json = nlohmann::json::array();
-  for (const auto& s : skipped)
-    skipped_json.push_back({{"frame_id", s.frame_id}, {"path", s.path}, {"reason", s.reason}});
-  const auto& c = counts;
-  return {
-      {"format", "fungraph-build-report"},
-      {"version", 1},
-      {"scene_id", scene_id},
-      {"sequence", sequence},
-      {"detector", source},
-      {"threads", threads},
-      {"frames",
-       {{"in_sequence", frames_in_sequence},
-        {"selected", frames_selected},
-        {"used", frames_used},
-        {"skipped", skipped.size()},
-        {"skipped_list", skipped_json}}},
-      {"detections",
-       {{"in", detections.in},
-        {"outside_image", detections.outside_image},
-        {"elements_dropped", detections.elements_dropped},
-        {"low_confidence", detections.low_confidence},
-        {"low_confidence_objects", detections.low_confidence_objects},
-        {"low_confidence_elements", detections.low_confidence_elements},
-        {"too_large", detections.too_large},
-        {"kept", detections.kept},
-        {"elements_associated", elements_associated},
-        {"elements_orphan", elements_orphan},
-        {"elements_orphan_discarded", elements_orphan_discarded},
-        {"lift_failures", lift_failures}}},
-      {"segments", {{"objects", c.segments_objects}, {"elements", c.segments_elements}}},
-      {"merging",
-       {{"object_new_nodes", c.object_new},
-        {"object_merged", c.object_merged},
-        {"element_new_nodes", c.element_new},
-        {"element_merged", c.element_merged},
-        {"element_merge_targets", c.element_merge_targets},
-        {"batch_object_merges", c.batch_object_merges},
-        {"batch_element_merges", c.batch_element_merges}}},
-      {"nodes",
-       {{"objects_before_filter", c.objects_before_filter},
-        {"elements_before_filter", c.elements_before_filter},
-        {"objects_after_min_detections", c.objects_after_min_detections},
-        {"elements_after_min_detections", c.elements_after_min_detections},
-        {"elements_emptied_by_outlier_removal", c.elements_emptied_by_outlier_removal},
-        {"element_points_before_outlier_removal", c.element_points_before_outlier_removal},
-        {"element_points_after_outlier_removal", c.element_points_after_outlier_removal},
-        {"objects", c.objects_final},
-        {"elements", c.elements_final},
-        {"orphan_elements", c.orphan_elements_final}}},
-      {"edges", {{"has_part", c.has_part_edges}, {"spatial", c.spatial_edges}}},
-      {"seconds",
-       {{"load_cpu", seconds.load},
-        {"detect_cpu", seconds.detect},
-        {"filter_lift_cpu", seconds.filter_lift},
-        {"merge", seconds.merge},
-        {"batch_merge", c.batch_merge_seconds},
-        {"finish", seconds.finish},
-        {"wall", wall_seconds}}},
-      {"frames_per_second",
-       wall_seconds > 0 ? static_cast<double>(frames_used) / wall_seconds : 0.0},
-  };
 }
 
 }  // namespace fungraph::graph

@@ -19,6 +19,7 @@
 #include "fungraph/graph/detection_filter.h"
 #include "fungraph/graph/labels.h"
 #include "fungraph/graph/lifting.h"
+#include "fungraph/graph/merge.h"
 #include "fungraph/graph/options.h"
 #include "fungraph/graph/relations.h"
 #include "fungraph/io/sequence.h"
@@ -67,10 +68,11 @@ class SceneGraphBuilder {
 
   // Merges one frame's segments into the nodes. Call in frame order.
   void AddFrame(const FrameSegments& frame);
-  // Batch merge of nodes with each other: objects first, then elements.
+  // Batch merge of nodes with each other: BatchMergeObjects, then BatchMergeElements.
   void BatchMerge();
-  // Final batch merge, node filter, outlier removal, labels (majority votes, `namer` for element
-  // names; rules when null) and edges (has_part + geometry, plus `relations` when given).
+  // The final stages: BatchMerge -> FilterRareNodes -> RemoveElementOutliers -> EmitNodes
+  // (majority labels) -> NameElements (`namer`; rules when null) -> AddEdges (has_part +
+  // geometry, plus `relations` when given).
   SceneGraph Finish(const std::string& scene_id, const ElementNamer* namer = nullptr,
                     const RelationProposer* relations = nullptr);
 
@@ -85,6 +87,19 @@ class SceneGraphBuilder {
   void Denoise(Node& n) const;  // keeps the largest DBSCAN cluster (lifting eps of its kind)
   int AddObjectSegment(const Segment& s, DetectionId id);
   void AddElementSegment(const Segment& s, DetectionId id, int parent_node);
+  // Views of the live object (or element) nodes; `index` gets their node indices.
+  std::vector<MergeView> LiveViews(bool objects, double radius_m, std::vector<int>& index) const;
+  void BatchMergeObjects();
+  void BatchMergeElements();
+  // Groups of positions in `views` to merge: across parents, or within each parent.
+  std::vector<std::vector<int>> ElementBatchGroups(const std::vector<MergeView>& views,
+                                                   const std::vector<int>& index) const;
+  void FilterRareNodes();
+  void RemoveElementOutliers();
+  SceneGraph EmitNodes(const std::string& scene_id);
+  void NameElements(SceneGraph& graph, const ElementNamer* namer) const;
+  void AddEdges(SceneGraph& graph, const RelationProposer* relations) const;
+  void CountGraph(const SceneGraph& graph);  // the final node and edge counts
 
   BuilderOptions options_;
   std::vector<std::unique_ptr<Node>> nodes_;
@@ -121,7 +136,6 @@ struct BuildReport {
   StageSeconds seconds;  // summed over threads for load/detect/filter_lift
   double wall_seconds = 0;
   int threads = 1;
-  nlohmann::json ToJson() const;
 };
 
 struct BuildResult {

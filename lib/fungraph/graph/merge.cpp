@@ -46,7 +46,7 @@ std::vector<std::vector<int>> Group(size_t n, Pass&& pass) {
 double ViewGeometricSimilarity(const MergeView& u, const MergeView& v, double radius_m) {
   if (!u.points || !v.points || u.points->empty() || v.points->empty()) return 0.0;
   if (!BoxesTouch(u.bbox_m, v.bbox_m, radius_m)) return 0.0;
-  return GeometricSimilarity(*u.points, *u.grid, *v.points, *v.grid, radius_m);
+  return GeometricSimilarity(*u.points, u.grid.get(), *v.points, v.grid.get(), radius_m);
 }
 
 ObjectMergeDecision DecideObjectMerge(const MergeView& segment,
@@ -55,7 +55,8 @@ ObjectMergeDecision DecideObjectMerge(const MergeView& segment,
   ObjectMergeDecision best;
   double best_sum = -1e300;
   for (size_t i = 0; i < candidates.size(); ++i) {
-    // Semantic first: it is cheap and rejects most candidates.
+    // Box and semantic first: they are cheap and reject most candidates before a grid is built.
+    if (!BoxesTouch(segment.bbox_m, candidates[i].bbox_m, options.overlap_radius_m)) continue;
     const double sem = Semantic(segment, candidates[i]);
     if (sem < options.min_semantic_similarity) continue;
     const double geo = ViewGeometricSimilarity(segment, candidates[i], options.overlap_radius_m);
@@ -94,6 +95,18 @@ std::vector<std::vector<int>> DecideElementBatchMerge(const std::vector<MergeVie
     return ViewGeometricSimilarity(nodes[i], nodes[j], options.overlap_radius_m) >=
            options.min_overlap;
   });
+}
+
+size_t ChooseElementSurvivor(std::span<const ElementGroupMember> group) {
+  std::map<int, int> detections_per_parent;
+  for (const ElementGroupMember& m : group)
+    if (m.parent >= 0) detections_per_parent[m.parent] += m.num_detections;
+  int parent = -1, best = 0;
+  for (const auto& [p, count] : detections_per_parent)
+    if (count > best) parent = p, best = count;  // ties: the older parent node
+  for (size_t k = 0; k < group.size(); ++k)
+    if (group[k].parent == parent) return k;
+  return 0;
 }
 
 std::string MajorityLabel(const std::map<std::string, int>& votes) {

@@ -1,14 +1,17 @@
 #pragma once
 // Node creation decisions (paper Sec. III-C, Node Creation) as pure functions: they read a
 // segment and candidate nodes and say where the segment goes; the builder applies the decision.
-//   objects:  S(u, v) >= theta_geo and semantic >= theta_sem; the candidate with the highest
-//             S + semantic wins (ties: the lower candidate index); none -> a new node.
+//   objects:  boxes within the overlap radius, semantic >= theta_sem and S(u, v) >= theta_geo
+//             (cheapest test first); the candidate with the highest S + semantic wins (ties: the
+//             lower candidate index); none -> a new node.
 //   elements: S(u, v) >= theta_geo2 against the element nodes of the parent object; the segment
 //             joins EVERY candidate that passes; none -> a new element node.
 //   batch:    pairs of nodes that pass the same tests are grouped (transitively); each group
-//             merges into its lowest index.
+//             merges into its lowest index; an element group survives in the node that
+//             ChooseElementSurvivor picks.
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <map>
 #include <span>
 #include <string>
@@ -19,11 +22,24 @@
 
 namespace fungraph::graph {
 
+// The overlap index of a view's points: a segment's own grid, or one a node builds on first use,
+// so that the box and semantic tests reject most candidates before any grid is built.
+class GridRef {
+ public:
+  GridRef(const PointGrid* fixed = nullptr) : fixed_(fixed) {}  // NOLINT: a grid converts
+  explicit GridRef(std::function<const PointGrid&()> build) : build_(std::move(build)) {}
+  const PointGrid& get() const { return fixed_ ? *fixed_ : build_(); }
+
+ private:
+  const PointGrid* fixed_ = nullptr;
+  std::function<const PointGrid&()> build_;
+};
+
 // What a merge test needs to know about a segment or a node. `grid` indexes `points` with a
 // cell of at least the overlap radius.
 struct MergeView {
   const Points* points = nullptr;
-  const PointGrid* grid = nullptr;
+  GridRef grid;
   Eigen::AlignedBox3d bbox_m;
   std::span<const float> feature;
   std::string label;
@@ -52,6 +68,18 @@ std::vector<std::vector<int>> DecideObjectBatchMerge(const std::vector<MergeView
                                                      const ObjectMergeOptions& options);
 std::vector<std::vector<int>> DecideElementBatchMerge(const std::vector<MergeView>& nodes,
                                                       const ElementMergeOptions& options);
+
+// One element node of a batch-merge group, in group order.
+struct ElementGroupMember {
+  int parent = -1;  // parent object node, -1 = orphan
+  int num_detections = 0;
+};
+
+// Position in `group` of the node that survives a batch merge of element nodes: the first member
+// under the parent most of the group's detections chose (ties: the lower parent node; no member
+// with a parent: the first orphan), so that the merged element keeps a single parent. 0 when no
+// member has that parent.
+size_t ChooseElementSurvivor(std::span<const ElementGroupMember> group);
 
 // Majority label of a vote table (ties: the alphabetically first); empty for no votes.
 std::string MajorityLabel(const std::map<std::string, int>& votes);
