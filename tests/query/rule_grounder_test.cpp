@@ -158,6 +158,31 @@ TEST(RuleGrounder, StovetopHeatIsEveryKnobInTheRow) {
   EXPECT_EQ(Ground(g, "Open the trash can").element_ids, Ids{"F20"});
 }
 
+TEST(RuleGrounder, SamePartRadiusAndPenaltiesAreOptions) {
+  const auto g = TestScene();
+  // Knobs 0.13 m apart: a 0.2 m same-part radius keeps the best knob's neighbour only, and the
+  // knobs left out are equally good, so the answer is a guess.
+  QueryOptions near;
+  near.same_part_radius_m = 0.2;
+  const auto two = Ground(g, "Adjust the stovetop's heat", near);
+  EXPECT_EQ(two.element_ids, (Ids{"F13", "F14"}));
+  near.guess_penalty = 1.0;
+  EXPECT_NEAR(two.confidence / Ground(g, "Adjust the stovetop's heat", near).confidence, 0.7,
+              1e-12);
+  // "fifth drawer" of three rows: the last row, at ordinal_overflow_penalty.
+  QueryOptions lenient;
+  lenient.ordinal_overflow_penalty = 1.0;
+  const auto fifth = Ground(g, "Open the fifth drawer of the dresser");
+  EXPECT_EQ(fifth.element_ids, (Ids{"F5", "F6"}));
+  EXPECT_NEAR(
+      fifth.confidence / Ground(g, "Open the fifth drawer of the dresser", lenient).confidence, 0.5,
+      1e-12);
+  // A wider tie margin takes the oven handle's score as equal to the knobs': a guess.
+  QueryOptions wide;
+  wide.tie_margin = 10;
+  EXPECT_LT(Ground(g, "Open the oven", wide).confidence, Ground(g, "Open the oven").confidence);
+}
+
 TEST(RuleGrounder, ScoresFollowTheDocumentedFormula) {
   const auto g = TestScene();
   QueryOptions o;
@@ -211,6 +236,7 @@ TEST(RuleGrounder, BadOptionsAreRejected) {
   QueryOptions o;
   o.level_tolerance_m = 0;
   o.up_axis = {0, 0};
+  o.guess_penalty = 1.5;
   try {
     RuleGrounder grounder(o);
     FAIL() << "expected an error";
@@ -218,6 +244,7 @@ TEST(RuleGrounder, BadOptionsAreRejected) {
     const std::string m = e.what();
     EXPECT_NE(m.find("query.level_tolerance_m"), std::string::npos) << m;
     EXPECT_NE(m.find("query.up_axis"), std::string::npos) << m;
+    EXPECT_NE(m.find("query.guess_penalty"), std::string::npos) << m;
     EXPECT_EQ(e.exit_code(), ExitCode::kBadConfig);
   }
 }

@@ -65,6 +65,12 @@ struct QueryOptions {
   double column_tolerance_m = 0.10;         // ... horizontally: one column
   double reference_distance_scale_m = 1.0;  // proximity score exp(-distance / scale)
   double min_confidence = 0.05;             // below: no answer (empty node ids)
+  // Scores closer than this are a tie: equally good candidates (a guess) and the same part.
+  double tie_margin = 0.05;
+  double guess_penalty = 0.7;                // confidence x this when an equal was left out
+  double ordinal_overflow_penalty = 0.5;     // ... for an ordinal beyond the number of rows
+  double affordance_mismatch_penalty = 0.5;  // score x this for an element of another affordance
+  double same_part_radius_m = 1.0;  // siblings on the answer's part lie within this horizontally
   // LLM grounder (OpenAI-compatible chat completions over plain http).
   std::string llm_url;    // "" = $FUNGRAPH_LLM_URL, else http://127.0.0.1:8000
   std::string llm_model;  // "" = $FUNGRAPH_LLM_MODEL, else gpt-4o

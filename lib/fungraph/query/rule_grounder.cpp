@@ -292,6 +292,20 @@ const NounRef* ObjectNoun(const ParsedTask& task) {
   return nullptr;
 }
 
+// The highest total (ties: the first).
+template <class Score>
+size_t BestIndex(const std::vector<Score>& scores) {
+  size_t best_idx = 0;
+  for (size_t i = 1; i < scores.size(); ++i)
+    if (scores[i].total > scores[best_idx].total) best_idx = i;
+  return best_idx;
+}
+
+// Confidence = score / the largest reachable score x penalty, in [0, 1].
+double Confidence(double score, double max_total, double penalty) {
+  return std::clamp(max_total > 0 ? score / max_total * penalty : 0.0, 0.0, 1.0);
+}
+
 }  // namespace
 
 std::vector<ObjectCandidateScore> RuleGrounder::ScoreObjects(const SceneGraph& graph,
@@ -334,10 +348,7 @@ GroundingAnswer RuleGrounder::GroundObjects(const SceneGraph& graph, const TaskQ
   if (noun) max_total += options_.object_weight;
   if (any(&ObjectCandidateScore::attribute)) max_total += options_.attribute_weight;
   if (any(&ObjectCandidateScore::reference)) max_total += options_.reference_weight;
-  size_t best_idx = 0;
-  for (size_t i = 1; i < scores.size(); ++i)
-    if (scores[i].total > scores[best_idx].total) best_idx = i;
-  const ObjectCandidateScore& best = scores[best_idx];
+  const ObjectCandidateScore& best = scores[BestIndex(scores)];
   if (max_total <= 0 || best.total <= 0) {
     answer.explanation = why.str() + "no object node matches the task.";
     return answer;
@@ -347,13 +358,14 @@ GroundingAnswer RuleGrounder::GroundObjects(const SceneGraph& graph, const TaskQ
   std::set<std::string> chosen;
   bool guessed = false;
   for (const auto& c : scores) {
-    if (c.total < best.total - 0.05) continue;
+    if (c.total < best.total - options_.tie_margin) continue;
     if (&c == &best || plural)
       chosen.insert(c.object_id);
     else
       guessed = true;
   }
-  double confidence = std::clamp(best.total / max_total * (guessed ? 0.7 : 1.0), 0.0, 1.0);
+  const double confidence =
+      Confidence(best.total, max_total, guessed ? options_.guess_penalty : 1.0);
   why << "best " << best.object_id << " '" << graph.get(best.object_id).label << "' score "
       << Fixed(best.total) << "/" << Fixed(max_total) << " (obj " << Fixed(best.object) << ", attr "
       << Fixed(best.attribute) << ", ref " << Fixed(best.reference) << ")";
@@ -411,11 +423,249 @@ std::vector<CandidateScore> RuleGrounder::Score(const SceneGraph& graph,
               options_.element_weight * c.element + options_.part_weight * c.part +
               options_.attribute_weight * c.attribute + options_.reference_weight * c.reference;
     // An element that cannot perform the action is a poor answer however well it is named.
-    if (!expected.empty() && c.affordance == 0) c.total *= 0.5;
+    if (!expected.empty() && c.affordance == 0) c.total *= options_.affordance_mismatch_penalty;
     scores.push_back(c);
   }
   return scores;
 }
+
+namespace {
+
+using Group = std::vector<const CandidateScore*>;
+
+// The largest score this task could reach: terms that were asked for and that some candidate
+// can satisfy (a colour no label mentions does not lower every confidence).
+double MaxReachableScore(const std::vector<CandidateScore>& scores, const ParsedTask& task,
+                         const QueryOptions& o) {
+  auto any = [&](double CandidateScore::*term) {
+    return std::any_of(scores.begin(), scores.end(),
+                       [&](const CandidateScore& c) { return c.*term > 0; });
+  };
+  double max_total = o.affordance_weight;
+  if (task.target) max_total += o.object_weight;
+  if (task.element) max_total += o.element_weight;
+  if (any(&CandidateScore::part)) max_total += o.part_weight;
+  if (any(&CandidateScore::attribute)) max_total += o.attribute_weight;
+  if (any(&CandidateScore::reference)) max_total += o.reference_weight;
+  return max_total;
+}
+
+// The candidates qualifiers choose from: within group_margin of the best, under the best one's
+// parent unless the task wants several.
+Group InitialGroup(const SceneGraph& graph, const std::vector<CandidateScore>& scores,
+                   const CandidateScore& best, bool want_all, const QueryOptions& o) {
+  const std::string& best_parent = graph.get(best.element_id).parent_id;
+  Group group;
+  for (const auto& c : scores) {
+    if (c.total < best.total - o.group_margin) continue;
+    if (!want_all && graph.get(c.element_id).parent_id != best_parent) continue;
+    group.push_back(&c);
+  }
+  return group;
+}
+
+// Right, as seen facing the group's object (its front; for parentless elements the group's
+// centroid stands in for the object).
+Eigen::Vector3d GroupRight(const SceneGraph& graph, const std::string& parent_id,
+                           const Group& group, const Eigen::Vector3d& up) {
+  Eigen::Vector3d front;
+  if (!parent_id.empty() && graph.has(parent_id)) {
+    front = ObjectFront(graph, parent_id, up);
+  } else {
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const auto* c : group) centroid += graph.get(c->element_id).center_m;
+    front = FrontToward(centroid / static_cast<double>(group.size()), SceneCentroid(graph), up);
+  }
+  return (-front).cross(up).normalized();
+}
+
+// First, last or middle of n rows/columns in their sorted order.
+long PickFirstLastMiddle(bool first, bool last, long n) {
+  if (first) return 0;
+  if (last) return n - 1;
+  return (n - 1) / 2;
+}
+
+// Narrows a group to rows (height clusters) and columns (lateral clusters) as the task's
+// qualifiers ask ("top", "left", "second from the bottom", "middle").
+class QualifierFilter {
+ public:
+  QualifierFilter(const SceneGraph& graph, Group group, const Eigen::Vector3d& up,
+                  const Eigen::Vector3d& right, const QueryOptions& options)
+      : graph_(graph), group_(std::move(group)), up_(up), right_(right), options_(options) {}
+
+  void Apply(const ParsedTask& task) {
+    Horizontal horizontal = task.horizontal;
+    if (task.vertical == Vertical::kMiddle && CountClusters(Axis::kHeight) < 2 &&
+        horizontal == Horizontal::kNone)
+      horizontal = Horizontal::kMiddle;  // "middle" of a single row means the middle column
+    const bool vertical_used = ApplyVertical(task.vertical);
+    const bool horizontal_used = ApplyHorizontal(horizontal);
+    if (task.ordinal != 0 && group_.size() > 1) ApplyOrdinal(task, vertical_used, horizontal_used);
+  }
+  const Group& group() const { return group_; }
+  const std::vector<std::string>& filters() const { return filters_; }
+  double penalty() const { return penalty_; }
+
+ private:
+  enum class Axis { kHeight, kLateral };
+
+  double Coord(Axis axis, const CandidateScore* c) const {
+    return graph_.get(c->element_id).center_m.dot(axis == Axis::kHeight ? up_ : right_);
+  }
+  std::vector<std::vector<size_t>> Clusters(Axis axis, bool descending) const {
+    std::vector<double> values;
+    for (const auto* c : group_) values.push_back(Coord(axis, c));
+    return Cluster1d(
+        values, axis == Axis::kHeight ? options_.level_tolerance_m : options_.column_tolerance_m,
+        descending);
+  }
+  size_t CountClusters(Axis axis) const { return Clusters(axis, false).size(); }
+
+  // Keeps the cluster (row or column) `pick` chooses among the clusters along `axis`.
+  template <class Pick>
+  void KeepCluster(Axis axis, bool descending, const std::string& name, Pick&& pick) {
+    const auto clusters = Clusters(axis, descending);
+    const long chosen = pick(static_cast<long>(clusters.size()));
+    Group kept;
+    for (size_t idx : clusters[static_cast<size_t>(chosen)]) kept.push_back(group_[idx]);
+    group_ = std::move(kept);
+    filters_.push_back(name + " " + std::to_string(chosen + 1) + "/" +
+                       std::to_string(clusters.size()));
+  }
+
+  bool ApplyVertical(Vertical v) {
+    if (v == Vertical::kNone || group_.size() <= 1) return false;
+    if (v == Vertical::kMiddle && CountClusters(Axis::kHeight) < 2) return false;
+    const std::string name = v == Vertical::kTop      ? "row top"
+                             : v == Vertical::kBottom ? "row bottom"
+                                                      : "row middle";
+    KeepCluster(Axis::kHeight, /*descending=*/true, name, [&](long n) {
+      return PickFirstLastMiddle(v == Vertical::kTop, v == Vertical::kBottom, n);
+    });
+    return true;
+  }
+
+  bool ApplyHorizontal(Horizontal h) {
+    if (h == Horizontal::kNone || group_.size() <= 1) return false;
+    const std::string name = h == Horizontal::kLeft    ? "column left"
+                             : h == Horizontal::kRight ? "column right"
+                                                       : "column middle";
+    KeepCluster(Axis::kLateral, /*descending=*/false, name, [&](long n) {
+      return PickFirstLastMiddle(h == Horizontal::kLeft, h == Horizontal::kRight, n);
+    });
+    return true;
+  }
+
+  void ApplyOrdinal(const ParsedTask& task, bool vertical_used, bool horizontal_used) {
+    OrdinalFrom from = task.ordinal_from;
+    if (from == OrdinalFrom::kDefault) {
+      // Drawers are counted from the top; a single row is counted from the left.
+      const bool rows = !vertical_used && CountClusters(Axis::kHeight) > 1;
+      from = rows ? OrdinalFrom::kTop : OrdinalFrom::kLeft;
+      if (horizontal_used && !vertical_used) from = OrdinalFrom::kTop;
+    }
+    const bool vertical_axis = from == OrdinalFrom::kTop || from == OrdinalFrom::kBottom;
+    const bool descending = from == OrdinalFrom::kTop || from == OrdinalFrom::kRight;
+    const std::string name = std::string("ordinal ") + std::to_string(task.ordinal) + " from " +
+                             (from == OrdinalFrom::kTop      ? "top"
+                              : from == OrdinalFrom::kBottom ? "bottom"
+                              : from == OrdinalFrom::kLeft   ? "left"
+                                                             : "right");
+    KeepCluster(vertical_axis ? Axis::kHeight : Axis::kLateral, descending, name,
+                [&](long n) -> long {
+                  if (task.ordinal < 0) return n - 1;
+                  if (task.ordinal > n) {
+                    // "third drawer" of two: take the last, with less confidence.
+                    penalty_ *= options_.ordinal_overflow_penalty;
+                    return n - 1;
+                  }
+                  return task.ordinal - 1;
+                });
+  }
+
+  const SceneGraph& graph_;
+  Group group_;
+  Eigen::Vector3d up_, right_;
+  const QueryOptions& options_;
+  std::vector<std::string> filters_;
+  double penalty_ = 1.0;
+};
+
+// What the qualifiers left of a group, the filters they applied ("row top 1/3") and the
+// confidence penalty they incurred.
+struct QualifiedGroup {
+  Group group;
+  std::vector<std::string> filters;
+  double penalty = 1.0;
+};
+
+QualifiedGroup FilterByQualifiers(const SceneGraph& graph, const ParsedTask& task, Group group,
+                                  const Eigen::Vector3d& up, const Eigen::Vector3d& right,
+                                  const QueryOptions& options) {
+  QualifierFilter filter(graph, std::move(group), up, right, options);
+  filter.Apply(task);
+  return {filter.group(), filter.filters(), filter.penalty()};
+}
+
+// The best remaining candidate.
+const CandidateScore* TopOf(const Group& group) {
+  const CandidateScore* top = group.front();
+  for (const auto* c : group)
+    if (c->total > top->total) top = c;
+  return top;
+}
+
+// `top` with the candidates on the same part: same parent, same row, within same_part_radius_m
+// horizontally and tie_margin in score (a drawer's two handles, a stovetop's row of knobs).
+Group SelectSamePart(const SceneGraph& graph, const Group& group, const CandidateScore* top,
+                     const Eigen::Vector3d& up, const QueryOptions& o) {
+  const GraphNode& t = graph.get(top->element_id);
+  Group selected;
+  for (const auto* c : group) {
+    const GraphNode& n = graph.get(c->element_id);
+    const bool same =
+        c == top || (!t.parent_id.empty() && n.parent_id == t.parent_id &&
+                     std::abs((n.center_m - t.center_m).dot(up)) <= o.level_tolerance_m &&
+                     HorizontalPart(n.center_m - t.center_m, up).norm() <= o.same_part_radius_m &&
+                     c->total >= top->total - o.tie_margin);
+    if (same) selected.push_back(c);
+  }
+  return selected;
+}
+
+// Equally good candidates left out make the answer a guess: others in the group that no
+// qualifier removed, or as good elements of another object.
+bool LeftOutAnEqual(const SceneGraph& graph, const std::vector<CandidateScore>& scores,
+                    const Group& group, const Group& selected, const CandidateScore* top,
+                    const std::string& best_parent, bool want_all, double tie_margin) {
+  for (const auto* c : group)
+    if (std::find(selected.begin(), selected.end(), c) == selected.end() &&
+        c->total >= top->total - tie_margin)
+      return true;
+  if (!want_all)
+    for (const auto& c : scores)
+      if (graph.get(c.element_id).parent_id != best_parent && c.total >= top->total - tie_margin)
+        return true;
+  return false;
+}
+
+void ExplainTop(std::ostringstream& why, const SceneGraph& graph, const CandidateScore& top,
+                double max_total, const std::vector<std::string>& filters) {
+  const GraphNode& node = graph.get(top.element_id);
+  why << "best " << top.element_id << " '" << node.label << "'";
+  if (!node.parent_id.empty()) why << " of " << node.parent_id;
+  why << " score " << Fixed(top.total) << "/" << Fixed(max_total) << " (aff "
+      << Fixed(top.affordance) << ", obj " << Fixed(top.object) << ", elem " << Fixed(top.element)
+      << ", part " << Fixed(top.part) << ", attr " << Fixed(top.attribute) << ", ref "
+      << Fixed(top.reference) << ")";
+  if (!filters.empty()) {
+    why << "; filters:";
+    for (const auto& f : filters) why << ' ' << f << ';';
+  }
+}
+
+}  // namespace
 
 GroundingAnswer RuleGrounder::GroundParsed(const SceneGraph& graph, const TaskQuery& query,
                                            const ParsedTask& task) const {
@@ -424,186 +674,28 @@ GroundingAnswer RuleGrounder::GroundParsed(const SceneGraph& graph, const TaskQu
   answer.description = query.description;
   std::ostringstream why;
   why << "parse: " << task.Summary() << ". ";
-
   const std::vector<CandidateScore> scores = Score(graph, task);
   if (scores.empty()) {
     answer.explanation = why.str() + "The graph has no functional-element nodes.";
     return answer;
   }
-  // The largest score this task could reach: terms that were asked for and that some candidate
-  // can satisfy (a colour no label mentions does not lower every confidence).
-  double max_total = options_.affordance_weight;
-  auto any = [&](double CandidateScore::*term) {
-    return std::any_of(scores.begin(), scores.end(),
-                       [&](const CandidateScore& c) { return c.*term > 0; });
-  };
-  if (task.target) max_total += options_.object_weight;
-  if (task.element) max_total += options_.element_weight;
-  if (any(&CandidateScore::part)) max_total += options_.part_weight;
-  if (any(&CandidateScore::attribute)) max_total += options_.attribute_weight;
-  if (any(&CandidateScore::reference)) max_total += options_.reference_weight;
-
-  size_t best_idx = 0;
-  for (size_t i = 1; i < scores.size(); ++i)
-    if (scores[i].total > scores[best_idx].total) best_idx = i;
-  const CandidateScore& best = scores[best_idx];
-  const GraphNode& best_node = graph.get(best.element_id);
-  const std::string best_parent = best_node.parent_id;
-
-  // The group qualifiers choose from.
-  std::vector<const CandidateScore*> group;
-  for (const auto& c : scores) {
-    if (c.total < best.total - options_.group_margin) continue;
-    if (!task.want_all && graph.get(c.element_id).parent_id != best_parent) continue;
-    group.push_back(&c);
-  }
-
+  const double max_total = MaxReachableScore(scores, task, options_);
+  const CandidateScore& best = scores[BestIndex(scores)];
+  const std::string best_parent = graph.get(best.element_id).parent_id;
   const Eigen::Vector3d up = UnitUp(options_);
-  Eigen::Vector3d front;
-  if (!best_parent.empty() && graph.has(best_parent)) {
-    front = ObjectFront(graph, best_parent, up);
-  } else {
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (const auto* c : group) centroid += graph.get(c->element_id).center_m;
-    front = FrontToward(centroid / static_cast<double>(group.size()), SceneCentroid(graph), up);
-  }
-  const Eigen::Vector3d right = (-front).cross(up).normalized();
-
-  double penalty = 1.0;
-  std::vector<std::string> filters;
-  auto height = [&](const CandidateScore* c) { return graph.get(c->element_id).center_m.dot(up); };
-  auto lateral = [&](const CandidateScore* c) {
-    return graph.get(c->element_id).center_m.dot(right);
-  };
-  // Keeps the cluster (row or column) chosen by `pick` among the clusters of `coord`.
-  auto keep_cluster = [&](auto coord, double tol, bool descending, const std::string& name,
-                          auto pick) {
-    std::vector<double> values;
-    for (const auto* c : group) values.push_back(coord(c));
-    const auto clusters = Cluster1d(values, tol, descending);
-    const long chosen = pick(static_cast<long>(clusters.size()));
-    std::vector<const CandidateScore*> kept;
-    for (size_t idx : clusters[static_cast<size_t>(chosen)]) kept.push_back(group[idx]);
-    group = kept;
-    filters.push_back(name + " " + std::to_string(chosen + 1) + "/" +
-                      std::to_string(clusters.size()));
-    return clusters.size();
-  };
-  auto count_clusters = [&](auto coord, double tol) {
-    std::vector<double> values;
-    for (const auto* c : group) values.push_back(coord(c));
-    return Cluster1d(values, tol, false).size();
-  };
-
-  bool vertical_used = false, horizontal_used = false;
-  Vertical vertical = task.vertical;
-  Horizontal horizontal = task.horizontal;
-  if (vertical == Vertical::kMiddle && count_clusters(height, options_.level_tolerance_m) < 2 &&
-      horizontal == Horizontal::kNone)
-    horizontal = Horizontal::kMiddle;  // "middle" of a single row means the middle column
-  if (vertical != Vertical::kNone && group.size() > 1) {
-    const size_t levels_before = count_clusters(height, options_.level_tolerance_m);
-    if (!(vertical == Vertical::kMiddle && levels_before < 2)) {
-      keep_cluster(height, options_.level_tolerance_m, /*descending=*/true,
-                   vertical == Vertical::kTop      ? "row top"
-                   : vertical == Vertical::kBottom ? "row bottom"
-                                                   : "row middle",
-                   [&](long n) -> long {
-                     if (vertical == Vertical::kTop) return 0;
-                     if (vertical == Vertical::kBottom) return n - 1;
-                     return (n - 1) / 2;
-                   });
-      vertical_used = true;
-    }
-  }
-  if (horizontal != Horizontal::kNone && group.size() > 1) {
-    keep_cluster(lateral, options_.column_tolerance_m, /*descending=*/false,
-                 horizontal == Horizontal::kLeft    ? "column left"
-                 : horizontal == Horizontal::kRight ? "column right"
-                                                    : "column middle",
-                 [&](long n) -> long {
-                   if (horizontal == Horizontal::kLeft) return 0;
-                   if (horizontal == Horizontal::kRight) return n - 1;
-                   return (n - 1) / 2;
-                 });
-    horizontal_used = true;
-  }
-  if (task.ordinal != 0 && group.size() > 1) {
-    OrdinalFrom from = task.ordinal_from;
-    if (from == OrdinalFrom::kDefault) {
-      // Drawers are counted from the top; a single row is counted from the left.
-      const bool rows = !vertical_used && count_clusters(height, options_.level_tolerance_m) > 1;
-      from = rows ? OrdinalFrom::kTop : OrdinalFrom::kLeft;
-      if (horizontal_used && !vertical_used) from = OrdinalFrom::kTop;
-    }
-    const bool vertical_axis = from == OrdinalFrom::kTop || from == OrdinalFrom::kBottom;
-    const bool descending = from == OrdinalFrom::kTop || from == OrdinalFrom::kRight;
-    auto pick = [&](long n) -> long {
-      if (task.ordinal < 0) return n - 1;
-      if (task.ordinal > n) {
-        penalty *= 0.5;  // "third drawer" of two: take the last, with less confidence
-        return n - 1;
-      }
-      return task.ordinal - 1;
-    };
-    const std::string name = std::string("ordinal ") + std::to_string(task.ordinal) + " from " +
-                             (from == OrdinalFrom::kTop      ? "top"
-                              : from == OrdinalFrom::kBottom ? "bottom"
-                              : from == OrdinalFrom::kLeft   ? "left"
-                                                             : "right");
-    if (vertical_axis)
-      keep_cluster(height, options_.level_tolerance_m, descending, name, pick);
-    else
-      keep_cluster(lateral, options_.column_tolerance_m, descending, name, pick);
-  }
-
-  // Selection: every remaining element for "both"/"all"/plurals; otherwise the best remaining
-  // element with the ones on the same part (same parent, same row, close by: a drawer's two
-  // handles, a stovetop's row of knobs).
-  const CandidateScore* top = group.front();
-  for (const auto* c : group)
-    if (c->total > top->total) top = c;
-  std::vector<const CandidateScore*> selected;
-  if (task.want_all) {
-    selected = group;
-  } else {
-    const GraphNode& t = graph.get(top->element_id);
-    for (const auto* c : group) {
-      const GraphNode& n = graph.get(c->element_id);
-      const bool same =
-          c == top || (!t.parent_id.empty() && n.parent_id == t.parent_id &&
-                       std::abs((n.center_m - t.center_m).dot(up)) <= options_.level_tolerance_m &&
-                       HorizontalPart(n.center_m - t.center_m, up).norm() <= 1.0 &&
-                       c->total >= top->total - 0.05);
-      if (same) selected.push_back(c);
-    }
-  }
-  // Equally good candidates left out make the answer a guess: others in the group that no
-  // qualifier removed, or as good elements of another object.
-  bool guessed = false;
-  for (const auto* c : group)
-    if (std::find(selected.begin(), selected.end(), c) == selected.end() &&
-        c->total >= top->total - 0.05)
-      guessed = true;
-  if (!task.want_all)
-    for (const auto& c : scores)
-      if (graph.get(c.element_id).parent_id != best_parent && c.total >= top->total - 0.05)
-        guessed = true;
-  if (guessed) penalty *= 0.7;
-
-  double confidence = max_total > 0 ? top->total / max_total * penalty : 0.0;
-  confidence = std::clamp(confidence, 0.0, 1.0);
-  why << "best " << top->element_id << " '" << graph.get(top->element_id).label << "'";
-  if (!graph.get(top->element_id).parent_id.empty())
-    why << " of " << graph.get(top->element_id).parent_id;
-  why << " score " << Fixed(top->total) << "/" << Fixed(max_total) << " (aff "
-      << Fixed(top->affordance) << ", obj " << Fixed(top->object) << ", elem "
-      << Fixed(top->element) << ", part " << Fixed(top->part) << ", attr " << Fixed(top->attribute)
-      << ", ref " << Fixed(top->reference) << ")";
-  if (!filters.empty()) {
-    why << "; filters:";
-    for (const auto& f : filters) why << ' ' << f << ';';
-  }
+  const Group initial = InitialGroup(graph, scores, best, task.want_all, options_);
+  const QualifiedGroup q = FilterByQualifiers(
+      graph, task, initial, up, GroupRight(graph, best_parent, initial, up), options_);
+  const Group& group = q.group;
+  // Every remaining element for "both"/"all"/plurals; otherwise the best one's part.
+  const CandidateScore* top = TopOf(group);
+  const Group selected = task.want_all ? group : SelectSamePart(graph, group, top, up, options_);
+  double penalty = q.penalty;
+  if (LeftOutAnEqual(graph, scores, group, selected, top, best_parent, task.want_all,
+                     options_.tie_margin))
+    penalty *= options_.guess_penalty;
+  const double confidence = Confidence(top->total, max_total, penalty);
+  ExplainTop(why, graph, *top, max_total, q.filters);
   if (confidence < options_.min_confidence) {
     why << "; confidence " << Fixed(confidence) << " below min_confidence: no answer";
     answer.explanation = why.str();

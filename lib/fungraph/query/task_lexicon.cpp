@@ -1,6 +1,7 @@
 #include "fungraph/query/task_lexicon.h"
 
 #include <set>
+#include <sstream>
 
 namespace fungraph::query::lexicon {
 namespace {
@@ -265,6 +266,98 @@ bool IsAttribute(const std::string& word) {
       "old",      "new",    "white-colored", "single",        "double",  "main",   "kitchen's",
       "sliding",  "base",   "corner",        "built-in",      "mirrored"};
   return kAttributes.count(word) > 0;
+}
+
+std::vector<std::string> SplitWords(const std::string& phrase) {
+  std::vector<std::string> words;
+  std::istringstream in(phrase);
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+const std::vector<Phrase>& Phrases() {
+  static const std::vector<Phrase> kPhrases = [] {
+    std::vector<Phrase> p;
+    auto add = [&](PhraseKind k, std::initializer_list<const char*> list, int value) {
+      for (const char* s : list) p.push_back({k, SplitWords(s), value});
+    };
+    using R = Relation;
+    add(PhraseKind::kRelation,
+        {"next to",     "beside",     "besides",     "by",          "near",        "nearby",
+         "close to",    "closest to", "nearest to",  "nearest",     "adjacent to", "behind",
+         "in front of", "opposite",   "opposite to", "across from", "from",        "at",
+         "facing",      "alongside",  "along",       "against"},
+        static_cast<int>(R::kNear));
+    add(PhraseKind::kRelation, {"above", "over"}, static_cast<int>(R::kAbove));
+    add(PhraseKind::kRelation, {"below", "under", "beneath", "underneath"},
+        static_cast<int>(R::kBelow));
+    add(PhraseKind::kRelation, {"on", "on top of", "atop", "onto", "upon"},
+        static_cast<int>(R::kOn));
+    add(PhraseKind::kRelation, {"with", "that has", "which has", "having"},
+        static_cast<int>(R::kNear));  // becomes kSupports when "on top" follows
+    add(PhraseKind::kRelation, {"between", "in between"}, static_cast<int>(R::kBetween));
+    add(PhraseKind::kRelation,
+        {"to the left of", "left of", "on the left side of", "on the left of", "at the left of",
+         "to the left side of", "left side of", "on the left hand side of", "left from"},
+        static_cast<int>(R::kLeftOf));
+    add(PhraseKind::kRelation,
+        {"to the right of", "right of", "on the right side of", "on the right of",
+         "at the right of", "to the right side of", "right side of", "on the right hand side of",
+         "right from"},
+        static_cast<int>(R::kRightOf));
+    add(PhraseKind::kInstrument, {"using", "with the help of", "via", "by using", "by means of"},
+        0);
+    add(PhraseKind::kVertical,
+        {"top", "upper", "uppermost", "topmost", "highest", "upmost", "higher", "top most",
+         "at the top", "on the top"},
+        static_cast<int>(Vertical::kTop));
+    add(PhraseKind::kVertical,
+        {"bottom", "lower", "lowest", "bottommost", "at the bottom", "on the bottom"},
+        static_cast<int>(Vertical::kBottom));
+    add(PhraseKind::kVertical, {"middle", "center", "centre", "central", "in the middle"},
+        static_cast<int>(Vertical::kMiddle));
+    add(PhraseKind::kHorizontal,
+        {"left", "leftmost", "left hand", "left-hand", "on the left", "to the left", "far left"},
+        static_cast<int>(Horizontal::kLeft));
+    add(PhraseKind::kHorizontal,
+        {"right", "rightmost", "right hand", "right-hand", "on the right", "to the right",
+         "far right"},
+        static_cast<int>(Horizontal::kRight));
+    const char* ordinals[][2] = {{"first", "1st"},  {"second", "2nd"}, {"third", "3rd"},
+                                 {"fourth", "4th"}, {"fifth", "5th"},  {"sixth", "6th"}};
+    for (int k = 0; k < 6; ++k) add(PhraseKind::kOrdinal, {ordinals[k][0], ordinals[k][1]}, k + 1);
+    add(PhraseKind::kOrdinal, {"last", "final"}, -1);
+    add(PhraseKind::kOrdinalFrom, {"from the top", "from top", "from above"},
+        static_cast<int>(OrdinalFrom::kTop));
+    add(PhraseKind::kOrdinalFrom, {"from the bottom", "from bottom", "from below"},
+        static_cast<int>(OrdinalFrom::kBottom));
+    add(PhraseKind::kOrdinalFrom, {"from the left", "from left"},
+        static_cast<int>(OrdinalFrom::kLeft));
+    add(PhraseKind::kOrdinalFrom, {"from the right", "from right"},
+        static_cast<int>(OrdinalFrom::kRight));
+    add(PhraseKind::kAll, {"both", "all", "every", "each", "all of the", "both of the"}, 0);
+    add(PhraseKind::kOneOf, {"one of", "any of", "either", "one of the", "a single"}, 0);
+    add(PhraseKind::kOnTop, {"on top", "on it", "on its top", "on top of it"}, 0);
+    return p;
+  }();
+  return kPhrases;
+}
+
+std::vector<AffordanceWeight> PartAffordances(const std::string& part) {
+  using A = Affordance;
+  if (part == "drawer") return {{A::kHookPull, 1}, {A::kPinchPull, 1}, {A::kHookTurn, 0.2}};
+  if (part == "door")
+    return {{A::kHookPull, 1},
+            {A::kPinchPull, 1},
+            {A::kHookTurn, 1},
+            {A::kTipPush, 0.5},
+            {A::kKeyPress, 0.3}};
+  if (part == "lid") return {{A::kHookPull, 1}, {A::kPinchPull, 1}, {A::kFootPush, 0.6}};
+  return {};
+}
+
+bool IsInstrument(const std::string& concept_name) {
+  return concept_name == "remote" || concept_name == "keyboard" || concept_name == "phone";
 }
 
 }  // namespace fungraph::query::lexicon

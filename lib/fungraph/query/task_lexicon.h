@@ -1,7 +1,8 @@
 #pragma once
 // The fixed vocabulary behind ParseTask and LabelMatch: verbs with the affordances they imply,
 // noun concepts (objects, parts, functional elements) with synonyms and broader concepts,
-// object-specific affordance priors ("open the bin" is a foot pedal), spatial words.
+// object-specific affordance priors ("open the bin" is a foot pedal), spatial and qualifier
+// phrases.
 // Internal to the query module; tests use it through task_parser.h.
 
 #include <string>
@@ -44,5 +45,33 @@ bool IsA(const std::string& name, const std::string& ancestor);
 // Words that carry no content for grounding (articles, "please", "device").
 bool IsStopWord(const std::string& word);
 bool IsAttribute(const std::string& word);  // colours, materials, sizes
+
+// Phrases the parser recognises besides nouns, in priority order for equal lengths.
+enum class PhraseKind {
+  kRelation,
+  kInstrument,
+  kVertical,
+  kHorizontal,
+  kOrdinal,
+  kOrdinalFrom,
+  kAll,
+  kOneOf,
+  kOnTop,
+};
+
+struct Phrase {
+  PhraseKind kind;
+  std::vector<std::string> words;
+  int value = 0;  // Relation / Vertical / Horizontal / ordinal / OrdinalFrom as int
+};
+
+const std::vector<Phrase>& Phrases();
+
+// Affordances a part noun implies ("drawer": pulled); empty for other nouns.
+std::vector<AffordanceWeight> PartAffordances(const std::string& part);
+// Objects that are tools when introduced by "with": "Turn on the TV with the remote".
+bool IsInstrument(const std::string& concept_name);
+// A phrase's words, split at white space.
+std::vector<std::string> SplitWords(const std::string& phrase);
 
 }  // namespace fungraph::query::lexicon

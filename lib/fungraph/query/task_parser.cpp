@@ -11,13 +11,10 @@ namespace fungraph::query {
 namespace {
 
 using lexicon::ConceptKind;
-
-std::vector<std::string> SplitWords(const std::string& phrase) {
-  std::vector<std::string> words;
-  std::istringstream in(phrase);
-  for (std::string w; in >> w;) words.push_back(w);
-  return words;
-}
+using lexicon::Phrase;
+using lexicon::PhraseKind;
+using lexicon::Phrases;
+using lexicon::SplitWords;
 
 // Token `t` equals lexicon word `w`, possibly as a regular plural. Sets `plural` when it was one.
 bool WordMatches(const std::string& t, const std::string& w, bool& plural) {
@@ -49,93 +46,6 @@ size_t MatchAt(const std::vector<std::string>& tokens, size_t i,
     plural = p;
   }
   return words.size();
-}
-
-// Phrases the parser recognises besides nouns, in priority order for equal lengths.
-enum class PhraseKind {
-  kRelation,
-  kInstrument,
-  kVertical,
-  kHorizontal,
-  kOrdinal,
-  kOrdinalFrom,
-  kAll,
-  kOneOf,
-  kOnTop,
-};
-
-struct Phrase {
-  PhraseKind kind;
-  std::vector<std::string> words;
-  int value = 0;  // Relation / Vertical / Horizontal / ordinal / OrdinalFrom as int
-};
-
-const std::vector<Phrase>& Phrases() {
-  static const std::vector<Phrase> kPhrases = [] {
-    std::vector<Phrase> p;
-    auto add = [&](PhraseKind k, std::initializer_list<const char*> list, int value) {
-      for (const char* s : list) p.push_back({k, SplitWords(s), value});
-    };
-    using R = Relation;
-    add(PhraseKind::kRelation,
-        {"next to",     "beside",     "besides",     "by",          "near",        "nearby",
-         "close to",    "closest to", "nearest to",  "nearest",     "adjacent to", "behind",
-         "in front of", "opposite",   "opposite to", "across from", "from",        "at",
-         "facing",      "alongside",  "along",       "against"},
-        static_cast<int>(R::kNear));
-    add(PhraseKind::kRelation, {"above", "over"}, static_cast<int>(R::kAbove));
-    add(PhraseKind::kRelation, {"below", "under", "beneath", "underneath"},
-        static_cast<int>(R::kBelow));
-    add(PhraseKind::kRelation, {"on", "on top of", "atop", "onto", "upon"},
-        static_cast<int>(R::kOn));
-    add(PhraseKind::kRelation, {"with", "that has", "which has", "having"},
-        static_cast<int>(R::kNear));  // becomes kSupports when "on top" follows
-    add(PhraseKind::kRelation, {"between", "in between"}, static_cast<int>(R::kBetween));
-    add(PhraseKind::kRelation,
-        {"to the left of", "left of", "on the left side of", "on the left of", "at the left of",
-         "to the left side of", "left side of", "on the left hand side of", "left from"},
-        static_cast<int>(R::kLeftOf));
-    add(PhraseKind::kRelation,
-        {"to the right of", "right of", "on the right side of", "on the right of",
-         "at the right of", "to the right side of", "right side of", "on the right hand side of",
-         "right from"},
-        static_cast<int>(R::kRightOf));
-    add(PhraseKind::kInstrument, {"using", "with the help of", "via", "by using", "by means of"},
-        0);
-    add(PhraseKind::kVertical,
-        {"top", "upper", "uppermost", "topmost", "highest", "upmost", "higher", "top most",
-         "at the top", "on the top"},
-        static_cast<int>(Vertical::kTop));
-    add(PhraseKind::kVertical,
-        {"bottom", "lower", "lowest", "bottommost", "at the bottom", "on the bottom"},
-        static_cast<int>(Vertical::kBottom));
-    add(PhraseKind::kVertical, {"middle", "center", "centre", "central", "in the middle"},
-        static_cast<int>(Vertical::kMiddle));
-    add(PhraseKind::kHorizontal,
-        {"left", "leftmost", "left hand", "left-hand", "on the left", "to the left", "far left"},
-        static_cast<int>(Horizontal::kLeft));
-    add(PhraseKind::kHorizontal,
-        {"right", "rightmost", "right hand", "right-hand", "on the right", "to the right",
-         "far right"},
-        static_cast<int>(Horizontal::kRight));
-    const char* ordinals[][2] = {{"first", "1st"},  {"second", "2nd"}, {"third", "3rd"},
-                                 {"fourth", "4th"}, {"fifth", "5th"},  {"sixth", "6th"}};
-    for (int k = 0; k < 6; ++k) add(PhraseKind::kOrdinal, {ordinals[k][0], ordinals[k][1]}, k + 1);
-    add(PhraseKind::kOrdinal, {"last", "final"}, -1);
-    add(PhraseKind::kOrdinalFrom, {"from the top", "from top", "from above"},
-        static_cast<int>(OrdinalFrom::kTop));
-    add(PhraseKind::kOrdinalFrom, {"from the bottom", "from bottom", "from below"},
-        static_cast<int>(OrdinalFrom::kBottom));
-    add(PhraseKind::kOrdinalFrom, {"from the left", "from left"},
-        static_cast<int>(OrdinalFrom::kLeft));
-    add(PhraseKind::kOrdinalFrom, {"from the right", "from right"},
-        static_cast<int>(OrdinalFrom::kRight));
-    add(PhraseKind::kAll, {"both", "all", "every", "each", "all of the", "both of the"}, 0);
-    add(PhraseKind::kOneOf, {"one of", "any of", "either", "one of the", "a single"}, 0);
-    add(PhraseKind::kOnTop, {"on top", "on it", "on its top", "on top of it"}, 0);
-    return p;
-  }();
-  return kPhrases;
 }
 
 struct ConceptPhrase {
@@ -199,11 +109,6 @@ NounRef MakeNoun(const std::vector<std::string>& tokens, size_t i, const Concept
   return n;
 }
 
-// Objects that are tools when introduced by "with": "Turn on the TV with the remote".
-bool IsInstrument(const std::string& concept_name) {
-  return concept_name == "remote" || concept_name == "keyboard" || concept_name == "phone";
-}
-
 // The next lexicon concept at or after token `i`, skipping articles, qualifiers and attributes;
 // nullptr when a relation or the end comes first.
 const lexicon::Concept* NextConcept(const std::vector<std::string>& tokens, size_t i) {
@@ -231,26 +136,13 @@ void AddWeights(std::map<Affordance, double>& into, const std::vector<Affordance
   for (const auto& aw : w) into[aw.affordance] = std::max(into[aw.affordance], aw.weight);
 }
 
-std::vector<AffordanceWeight> PartAffordances(const std::string& part) {
-  using A = Affordance;
-  if (part == "drawer") return {{A::kHookPull, 1}, {A::kPinchPull, 1}, {A::kHookTurn, 0.2}};
-  if (part == "door")
-    return {{A::kHookPull, 1},
-            {A::kPinchPull, 1},
-            {A::kHookTurn, 1},
-            {A::kTipPush, 0.5},
-            {A::kKeyPress, 0.3}};
-  if (part == "lid") return {{A::kHookPull, 1}, {A::kPinchPull, 1}, {A::kFootPush, 0.6}};
-  return {};
-}
-
 // Combines the verb's affordances with what the element (or part) noun and the object imply.
 std::vector<AffordanceWeight> ExpectedAffordances(const ParsedTask& t,
                                                   const std::vector<AffordanceWeight>& verb) {
   std::map<Affordance, double> weights;
   std::vector<AffordanceWeight> hints;
   if (t.element) hints = ElementAffordances(t.element->concept_name);
-  if (hints.empty() && t.part) hints = PartAffordances(t.part->concept_name);
+  if (hints.empty() && t.part) hints = lexicon::PartAffordances(t.part->concept_name);
   if (!verb.empty() && !hints.empty()) {
     // Both agree: product, rescaled so the best is 1. Disagreement (product all zero): the
     // noun wins, since "press the knob" names the element more reliably than the verb.
@@ -417,212 +309,252 @@ std::string ParsedTask::Summary() const {
   return out.str();
 }
 
-ParsedTask ParseTask(const std::string& text) {
-  ParsedTask t;
-  t.text = text;
-  const std::vector<std::string> tokens = Tokenize(text);
-  std::vector<bool> used(tokens.size(), false);
+namespace {
+
+// ParseTask's state over one description: the tokens left to right, what they have said so far.
+class TaskParser {
+ public:
+  explicit TaskParser(const std::string& text) : tokens_(Tokenize(text)), used_(tokens_.size()) {
+    t_.text = text;
+  }
+
+  ParsedTask Run() {
+    ParseVerb();
+    for (size_t i = 0; i < tokens_.size();) i = ParseAt(i);
+    Finish();
+    return std::move(t_);
+  }
+
+ private:
+  enum class State { kMain, kReference, kInstrument };
 
   // 1. The verb: the first content word (SceneFun3D descriptions are imperatives), with its
   //    particle right after it or at the end ("turn the light on").
-  size_t start = 0;
-  while (start < tokens.size() &&
-         (tokens[start] == "please" || tokens[start] == "now" || tokens[start] == "can" ||
-          tokens[start] == "you" || tokens[start] == "go" || tokens[start] == "and"))
-    used[start++] = true;
-  std::vector<AffordanceWeight> verb_weights;
-  if (start < tokens.size()) {
-    const std::string& w = tokens[start];
-    const lexicon::Verb* chosen = nullptr;
-    size_t particle_idx = tokens.size();
+  void ParseVerb() {
+    size_t start = 0;
+    while (start < tokens_.size() &&
+           (tokens_[start] == "please" || tokens_[start] == "now" || tokens_[start] == "can" ||
+            tokens_[start] == "you" || tokens_[start] == "go" || tokens_[start] == "and"))
+      used_[start++] = true;
+    if (start >= tokens_.size()) return;
+    size_t particle_idx = tokens_.size();
+    const lexicon::Verb* chosen = VerbAt(start, particle_idx);
+    if (!chosen) return;
+    t_.verb = chosen->name;
+    verb_weights_ = chosen->affordances;
+    used_[start] = true;
+    if (particle_idx < tokens_.size()) used_[particle_idx] = true;
+    // "step on the pedal": the preposition belongs to the verb.
+    if (chosen->name == "step on" && start + 1 < tokens_.size() && tokens_[start + 1] == "on")
+      used_[start + 1] = true;
+  }
+
+  // The lexicon verb whose first word is tokens_[start] (and whose particle, if any, follows it
+  // or ends the text, at `particle_idx`).
+  const lexicon::Verb* VerbAt(size_t start, size_t& particle_idx) const {
+    const std::string& w = tokens_[start];
     for (const auto& v : lexicon::Verbs()) {
       if (std::find(v.first.begin(), v.first.end(), w) == v.first.end()) continue;
-      if (!v.particle.empty()) {
-        size_t p = tokens.size();
-        if (start + 1 < tokens.size() && tokens[start + 1] == v.particle)
-          p = start + 1;
-        else if (start + 2 < tokens.size() && tokens.back() == v.particle)
-          p = tokens.size() - 1;
-        if (p == tokens.size()) continue;
-        chosen = &v;
-        particle_idx = p;
-        break;
-      }
-      chosen = &v;
-      break;
+      if (v.particle.empty()) return &v;
+      size_t p = tokens_.size();
+      if (start + 1 < tokens_.size() && tokens_[start + 1] == v.particle)
+        p = start + 1;
+      else if (start + 2 < tokens_.size() && tokens_.back() == v.particle)
+        p = tokens_.size() - 1;
+      if (p == tokens_.size()) continue;
+      particle_idx = p;
+      return &v;
     }
-    if (chosen) {
-      t.verb = chosen->name;
-      verb_weights = chosen->affordances;
-      used[start] = true;
-      if (particle_idx < tokens.size()) used[particle_idx] = true;
-      // "step on the pedal": the preposition belongs to the verb.
-      if (chosen->name == "step on" && start + 1 < tokens.size() && tokens[start + 1] == "on")
-        used[start + 1] = true;
-    }
+    return nullptr;
   }
 
   // 2. Left to right: nouns, qualifiers, relations. Nouns before any relation describe the
   //    target; after a relation they are its references; after "using" they are the instrument.
-  enum class State { kMain, kReference, kInstrument } state = State::kMain;
-  bool reference_has_noun = false;
-  bool one_of = false;
-  bool with_relation = false;  // the current reference came from "with"
-  size_t last_target_end = std::string::npos;
-  bool after_of = false;  // an "of" followed the part/element noun: "drawer of the ..."
-  for (size_t i = 0; i < tokens.size();) {
-    if (used[i]) {
-      ++i;
-      continue;
-    }
-    if (tokens[i] == "of" && state == State::kMain && (t.part || t.element) && !t.target) {
-      after_of = true;
-      ++i;
-      continue;
+  //    Returns the position after what token i started.
+  size_t ParseAt(size_t i) {
+    if (used_[i]) return i + 1;
+    if (tokens_[i] == "of" && state_ == State::kMain && (t_.part || t_.element) && !t_.target) {
+      after_of_ = true;
+      return i + 1;
     }
     // Longest phrase or noun at i; nouns win ties (so "top" in "on top of" stays a relation).
     const Phrase* best_phrase = nullptr;
     size_t best_len = 0;
     for (const auto& p : Phrases()) {
       bool plural = false;
-      const size_t n = MatchAt(tokens, i, p.words, plural);
+      const size_t n = MatchAt(tokens_, i, p.words, plural);
       if (n > best_len && !plural) {
         best_len = n;
         best_phrase = &p;
       }
     }
-    const ConceptMatch cm = LongestConceptAt(tokens, i);
+    const ConceptMatch cm = LongestConceptAt(tokens_, i);
     if (cm.length > 0 && cm.length >= best_len) {
-      const auto kind = cm.concept_ptr->kind;
-      NounRef noun = MakeNoun(tokens, i, cm);
-      if (kind == ConceptKind::kRoom || kind == ConceptKind::kFiller) {
-        // carries no grounding information
-      } else if (state == State::kReference && kind == ConceptKind::kElement && !t.element &&
-                 noun.concept_name != "socket") {
-        // "the number pad of the keyboard": an element noun names what to act on.
-        t.element = noun;
-      } else if (state == State::kReference) {
-        auto& ref = t.references.back();
-        const size_t max_nouns = ref.relation == Relation::kBetween ? 2 : (with_relation ? 4 : 1);
-        if (ref.nouns.size() < max_nouns) ref.nouns.push_back(noun);
-        reference_has_noun = true;
-      } else {
-        if (kind == ConceptKind::kObject) {
-          if (state == State::kInstrument) {
-            if (t.target && !t.goal) t.goal = t.target;
-            t.target = noun;
-          } else if (!t.target) {
-            t.target = noun;
-          } else if (last_target_end == i) {
-            // Compound "toilet paper holder"-like: the first noun becomes a modifier.
-            t.attributes.push_back(t.target->phrase);
-            t.target = noun;
-          }
-          last_target_end = i + cm.length;
-        } else if (kind == ConceptKind::kPart) {
-          if (!t.part || state == State::kInstrument) t.part = noun;
-        } else if (kind == ConceptKind::kElement) {
-          const bool socket_for_plug = t.verb == "plug in" && noun.concept_name == "socket";
-          if (!t.element || state == State::kInstrument || socket_for_plug) t.element = noun;
-          // "Plug the phone charger into the socket": the phone is what is plugged, not the
-          // object acted on.
-          if (socket_for_plug && t.target && !t.goal) {
-            t.goal = t.target;
-            t.target.reset();
-          }
-        }
-        if (noun.plural && kind != ConceptKind::kObject) t.want_all = true;
-        if (noun.plural && kind == ConceptKind::kObject && !t.part && !t.element) t.want_all = true;
-      }
-      i += cm.length;
-      continue;
+      TakeNoun(i, cm);
+      return i + cm.length;
     }
     if (best_phrase) {
-      switch (best_phrase->kind) {
-        case PhraseKind::kRelation: {
-          with_relation = best_phrase->words.front() == "with" ||
-                          best_phrase->words.back() == "has" || best_phrase->words[0] == "having";
-          // "with the foot pedal", "with the remote": a tool, not a neighbour.
-          if (with_relation && best_phrase->words.size() == 1) {
-            const lexicon::Concept* next = NextConcept(tokens, i + best_len);
-            if (next && (next->kind == ConceptKind::kElement || IsInstrument(next->name))) {
-              state = State::kInstrument;
-              after_of = false;
-              break;
-            }
-          }
-          t.references.push_back({static_cast<Relation>(best_phrase->value), {}});
-          state = State::kReference;
-          reference_has_noun = false;
-          break;
-        }
-        case PhraseKind::kInstrument:
-          state = State::kInstrument;
-          after_of = false;
-          break;
-        case PhraseKind::kOnTop:
-          if (state == State::kReference && with_relation) {
-            t.references.back().relation = Relation::kSupports;
-          } else if (t.vertical == Vertical::kNone) {
-            t.vertical = Vertical::kTop;
-          }
-          break;
-        case PhraseKind::kVertical:
-        case PhraseKind::kHorizontal:
-        case PhraseKind::kOrdinal:
-        case PhraseKind::kOrdinalFrom:
-          // Inside a reference, before its noun, a qualifier describes the reference: ignore.
-          if (state == State::kReference && !reference_has_noun) break;
-          // "the top drawer of the left nightstand": "left" names the nightstand; keep it as a
-          // word to find in labels.
-          if (after_of && state == State::kMain && best_phrase->kind != PhraseKind::kOrdinalFrom) {
-            t.attributes.push_back(Join(tokens, i, i + best_len));
-            break;
-          }
-          if (best_phrase->kind == PhraseKind::kVertical) {
-            const auto v = static_cast<Vertical>(best_phrase->value);
-            if (v == Vertical::kMiddle && t.vertical != Vertical::kNone)
-              t.horizontal = Horizontal::kMiddle;  // "top middle drawer"
-            else if (t.vertical == Vertical::kNone)
-              t.vertical = v;
-          } else if (best_phrase->kind == PhraseKind::kHorizontal) {
-            if (t.horizontal == Horizontal::kNone)
-              t.horizontal = static_cast<Horizontal>(best_phrase->value);
-          } else if (best_phrase->kind == PhraseKind::kOrdinal) {
-            t.ordinal = best_phrase->value;
-          } else {
-            t.ordinal_from = static_cast<OrdinalFrom>(best_phrase->value);
-          }
-          break;
-        case PhraseKind::kAll:
-          if (state != State::kReference) t.want_all = true;
-          break;
-        case PhraseKind::kOneOf:
-          one_of = true;
-          break;
-      }
-      i += best_len;
-      continue;
+      TakePhrase(i, best_len, *best_phrase);
+      return i + best_len;
     }
-    const std::string& w = tokens[i];
+    const std::string& w = tokens_[i];
     if (lexicon::IsAttribute(w)) {
-      if (state != State::kReference) t.attributes.push_back(w);
+      if (state_ != State::kReference) t_.attributes.push_back(w);
     } else if (!lexicon::IsStopWord(w)) {
-      t.unknown_words.push_back(w);
+      t_.unknown_words.push_back(w);
     }
-    ++i;
+    return i + 1;
   }
-  // Drop references whose noun the lexicon did not know.
-  std::erase_if(t.references, [](const SpatialReference& r) { return r.nouns.empty(); });
-  if (one_of) t.want_all = false;
-  // "Open the door": the part is what is acted on.
-  if (!t.target && t.part && t.part->concept_name != "part") {
-    t.target = t.part;
-    t.target_from_part = true;
+
+  void TakeNoun(size_t i, const ConceptMatch& cm) {
+    const auto kind = cm.concept_ptr->kind;
+    NounRef noun = MakeNoun(tokens_, i, cm);
+    if (kind == ConceptKind::kRoom || kind == ConceptKind::kFiller) return;  // no information
+    if (state_ == State::kReference && kind == ConceptKind::kElement && !t_.element &&
+        noun.concept_name != "socket") {
+      // "the number pad of the keyboard": an element noun names what to act on.
+      t_.element = noun;
+    } else if (state_ == State::kReference) {
+      auto& ref = t_.references.back();
+      const size_t max_nouns = ref.relation == Relation::kBetween ? 2 : (with_relation_ ? 4 : 1);
+      if (ref.nouns.size() < max_nouns) ref.nouns.push_back(noun);
+      reference_has_noun_ = true;
+    } else {
+      if (kind == ConceptKind::kObject)
+        TakeObjectNoun(i, cm.length, noun);
+      else if (kind == ConceptKind::kPart && (!t_.part || state_ == State::kInstrument))
+        t_.part = noun;
+      else if (kind == ConceptKind::kElement)
+        TakeElementNoun(noun);
+      if (noun.plural && kind != ConceptKind::kObject) t_.want_all = true;
+      if (noun.plural && kind == ConceptKind::kObject && !t_.part && !t_.element)
+        t_.want_all = true;
+    }
   }
-  t.affordances = ExpectedAffordances(t, verb_weights);
-  return t;
-}
+
+  void TakeObjectNoun(size_t i, size_t length, const NounRef& noun) {
+    if (state_ == State::kInstrument) {
+      if (t_.target && !t_.goal) t_.goal = t_.target;
+      t_.target = noun;
+    } else if (!t_.target) {
+      t_.target = noun;
+    } else if (last_target_end_ == i) {
+      // Compound "toilet paper holder"-like: the first noun becomes a modifier.
+      t_.attributes.push_back(t_.target->phrase);
+      t_.target = noun;
+    }
+    last_target_end_ = i + length;
+  }
+
+  void TakeElementNoun(const NounRef& noun) {
+    const bool socket_for_plug = t_.verb == "plug in" && noun.concept_name == "socket";
+    if (!t_.element || state_ == State::kInstrument || socket_for_plug) t_.element = noun;
+    // "Plug the phone charger into the socket": the phone is what is plugged, not the object
+    // acted on.
+    if (socket_for_plug && t_.target && !t_.goal) {
+      t_.goal = t_.target;
+      t_.target.reset();
+    }
+  }
+
+  void TakePhrase(size_t i, size_t len, const Phrase& phrase) {
+    switch (phrase.kind) {
+      case PhraseKind::kRelation:
+        TakeRelation(i, len, phrase);
+        break;
+      case PhraseKind::kInstrument:
+        state_ = State::kInstrument;
+        after_of_ = false;
+        break;
+      case PhraseKind::kOnTop:
+        if (state_ == State::kReference && with_relation_)
+          t_.references.back().relation = Relation::kSupports;
+        else if (t_.vertical == Vertical::kNone)
+          t_.vertical = Vertical::kTop;
+        break;
+      case PhraseKind::kVertical:
+      case PhraseKind::kHorizontal:
+      case PhraseKind::kOrdinal:
+      case PhraseKind::kOrdinalFrom:
+        TakeQualifier(i, len, phrase);
+        break;
+      case PhraseKind::kAll:
+        if (state_ != State::kReference) t_.want_all = true;
+        break;
+      case PhraseKind::kOneOf:
+        one_of_ = true;
+        break;
+    }
+  }
+
+  void TakeRelation(size_t i, size_t len, const Phrase& phrase) {
+    with_relation_ = phrase.words.front() == "with" || phrase.words.back() == "has" ||
+                     phrase.words[0] == "having";
+    // "with the foot pedal", "with the remote": a tool, not a neighbour.
+    if (with_relation_ && phrase.words.size() == 1) {
+      const lexicon::Concept* next = NextConcept(tokens_, i + len);
+      if (next && (next->kind == ConceptKind::kElement || lexicon::IsInstrument(next->name))) {
+        state_ = State::kInstrument;
+        after_of_ = false;
+        return;
+      }
+    }
+    t_.references.push_back({static_cast<Relation>(phrase.value), {}});
+    state_ = State::kReference;
+    reference_has_noun_ = false;
+  }
+
+  void TakeQualifier(size_t i, size_t len, const Phrase& phrase) {
+    // Inside a reference, before its noun, a qualifier describes the reference: ignore.
+    if (state_ == State::kReference && !reference_has_noun_) return;
+    // "the top drawer of the left nightstand": "left" names the nightstand; keep it as a word to
+    // find in labels.
+    if (after_of_ && state_ == State::kMain && phrase.kind != PhraseKind::kOrdinalFrom) {
+      t_.attributes.push_back(Join(tokens_, i, i + len));
+      return;
+    }
+    if (phrase.kind == PhraseKind::kVertical) {
+      const auto v = static_cast<Vertical>(phrase.value);
+      if (v == Vertical::kMiddle && t_.vertical != Vertical::kNone)
+        t_.horizontal = Horizontal::kMiddle;  // "top middle drawer"
+      else if (t_.vertical == Vertical::kNone)
+        t_.vertical = v;
+    } else if (phrase.kind == PhraseKind::kHorizontal) {
+      if (t_.horizontal == Horizontal::kNone) t_.horizontal = static_cast<Horizontal>(phrase.value);
+    } else if (phrase.kind == PhraseKind::kOrdinal) {
+      t_.ordinal = phrase.value;
+    } else {
+      t_.ordinal_from = static_cast<OrdinalFrom>(phrase.value);
+    }
+  }
+
+  void Finish() {
+    // Drop references whose noun the lexicon did not know.
+    std::erase_if(t_.references, [](const SpatialReference& r) { return r.nouns.empty(); });
+    if (one_of_) t_.want_all = false;
+    // "Open the door": the part is what is acted on.
+    if (!t_.target && t_.part && t_.part->concept_name != "part") {
+      t_.target = t_.part;
+      t_.target_from_part = true;
+    }
+    t_.affordances = ExpectedAffordances(t_, verb_weights_);
+  }
+
+  const std::vector<std::string> tokens_;
+  std::vector<bool> used_;
+  ParsedTask t_;
+  std::vector<AffordanceWeight> verb_weights_;
+  State state_ = State::kMain;
+  bool reference_has_noun_ = false;
+  bool one_of_ = false;
+  bool with_relation_ = false;  // the current reference came from "with"
+  size_t last_target_end_ = std::string::npos;
+  bool after_of_ = false;  // an "of" followed the part/element noun: "drawer of the ..."
+};
+
+}  // namespace
+
+ParsedTask ParseTask(const std::string& text) { return TaskParser(text).Run(); }
 
 std::string ConceptOf(const std::string& phrase) {
   const auto tokens = Tokenize(phrase);
