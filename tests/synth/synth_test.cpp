@@ -335,6 +335,37 @@ TEST(SynthDeterminism, SameSeedGivesIdenticalFilesWithOneOrTwoThreads) {
             ReadBytes(c / "900001" / "900001_laser_scan.ply"));
 }
 
+// Every preset, with a portrait (sky Left) video, lowres assets and instance images: the files
+// are the same bytes with 1 and 3 threads (seed streams per item, not per thread).
+TEST(SynthDeterminism, EveryPresetIsByteIdenticalWithOneOrThreeThreads) {
+  for (const std::string& preset : synth::PresetNames()) {
+    synth::SynthOptions options;
+    options.preset = preset;
+    options.frames = 2;
+    options.size = "160x120";
+    options.videos = 2;
+    options.left_videos = 1;
+    options.lowres = true;
+    options.instance_images = true;
+    TempDir a, b;
+    {
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      synth::GenerateScene(options, a.path());
+    }
+    {
+      tbb::global_control three(tbb::global_control::max_allowed_parallelism, 3);
+      synth::GenerateScene(options, b.path());
+    }
+    const auto fa = AllFiles(a.path()), fb = AllFiles(b.path());
+    ASSERT_EQ(fa.size(), fb.size()) << preset;
+    EXPECT_GT(fa.size(), 20u) << preset;
+    for (const auto& [name, bytes] : fa) {
+      ASSERT_TRUE(fb.count(name)) << preset << ": " << name;
+      EXPECT_TRUE(bytes == fb.at(name)) << preset << ": " << name;
+    }
+  }
+}
+
 void ExpectConfigError(const synth::SynthOptions& o, const std::string& needle) {
   TempDir dir;
   try {

@@ -113,6 +113,31 @@ ResolvedSynthOptions ResolveSynthOptions(const SynthOptions& options) {
 
 namespace {
 
+// Seed streams (Rng(seed, stream)): one per purpose, plus the item index where there are many,
+// so that every draw is independent of thread count and of the other draws.
+constexpr uint64_t kLaserFrameStream = 0xfa40ull;
+constexpr uint64_t kArkitFrameStream = 0xa4c17ull;           // + video index
+constexpr uint64_t kVideoStream = 0x1d00ull;                 // + video index: intrinsics, clock
+constexpr uint64_t kAnnotationIdStream = 0xa0000000ull;      // + element index
+constexpr uint64_t kExcludeIdStream = 0xb0000000ull;         // + object index
+constexpr uint64_t kDescriptionIdStream = 0xc0000000ull;     // + task index
+constexpr uint64_t kMotionIdStream = 0xd0000000ull;          // + element index
+constexpr uint64_t kBoxUidStream = 0x3d000000ull;            // + video * 10000 + object
+constexpr uint64_t kHiresRenderNoiseStream = 0xf000000ull;   // + video * 100000 + frame
+constexpr uint64_t kHiresDepthNoiseStream = 0xe000000ull;    // + video * 100000 + frame
+constexpr uint64_t kLowresRenderNoiseStream = 0xf800000ull;  // + video * 1000000 + frame
+constexpr uint64_t kLowresDepthNoiseStream = 0xe800000ull;   // + video * 1000000 + frame
+
+// Camera and sensor constants of the simulated iPad capture.
+constexpr double kFocalPerWidthMin = 0.74, kFocalPerWidthMax = 0.78;  // fx = fy = width * U(..)
+constexpr double kPrincipalJitter = 0.01;  // cx, cy: centre +- this share of the image size
+constexpr int kClockStartMinMs = 500000, kClockStartMaxMs = 5000000;  // ARKit uptime at start
+constexpr double kLowresWidthPx = 256.0;          // ARKit lowres_wide: 256 x 192
+constexpr double kLowresStartOffset_s = 0.0042;   // the lowres stream starts after the hires
+constexpr float kLowresSensorNoise = 3.0f;        // lowres image noise (RenderRequest units)
+constexpr double kLowresDepthNoiseAbs_m = 0.002;  // lowres depth noise, 1 sigma, absolute
+constexpr double kArkitOriginJitter_m = 0.05;     // ARKit origin: the start position +- this
+
 // Deterministic RFC-4122-shaped (version 4) id from a seeded stream.
 std::string Uuid(uint64_t seed, uint64_t stream) {
   Rng rng(seed, stream);
@@ -127,7 +152,7 @@ std::string Uuid(uint64_t seed, uint64_t stream) {
 
 // Faro-like frame: the room sits tens of metres from the scanner origin, rotated about z.
 Isometry3d LaserFromRoom(uint64_t seed) {
-  Rng rng(seed, 0xfa40ull);
+  Rng rng(seed, kLaserFrameStream);
   Isometry3d t = Isometry3d::Identity();
   t.linear() = Eigen::AngleAxisd(rng.Uniform(0, 2 * M_PI), Vector3d::UnitZ()).toRotationMatrix();
   t.translation() = Vector3d(rng.Uniform(-40, 40), rng.Uniform(-40, 40), rng.Uniform(88, 92));
@@ -136,16 +161,17 @@ Isometry3d LaserFromRoom(uint64_t seed) {
 
 // ARKit world frame of a video: y up (gravity), origin where the capture started, random yaw.
 Isometry3d ArkitFromRoom(uint64_t seed, int video_idx, const Vector3d& start_room) {
-  Rng rng(seed, 0xa4c17ull + static_cast<uint64_t>(video_idx));
+  Rng rng(seed, kArkitFrameStream + static_cast<uint64_t>(video_idx));
   Eigen::Matrix3d y_up;
   y_up << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // room z (up) -> ARKit y
   const Eigen::Matrix3d yaw =
       Eigen::AngleAxisd(rng.Uniform(0, 2 * M_PI), Vector3d::UnitY()).toRotationMatrix();
   Isometry3d t = Isometry3d::Identity();
   t.linear() = yaw * y_up;
-  t.translation() =
-      -(t.linear() * start_room) +
-      Vector3d(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
+  t.translation() = -(t.linear() * start_room) +
+                    Vector3d(rng.Uniform(-kArkitOriginJitter_m, kArkitOriginJitter_m),
+                             rng.Uniform(-kArkitOriginJitter_m, kArkitOriginJitter_m),
+                             rng.Uniform(-kArkitOriginJitter_m, kArkitOriginJitter_m));
   return t;
 }
 
@@ -198,14 +224,26 @@ Rgb8 AlbedoRgb8(const Material& m) {
   return {q(m.albedo_rgb.x()), q(m.albedo_rgb.y()), q(m.albedo_rgb.z())};
 }
 
-}  // namespace
+// Scan points of each object and each element (by index), in scan order.
+struct ScanOwners {
+  std::vector<std::vector<uint32_t>> object_points, element_points;
+};
 
-fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite) {
-  const ResolvedSynthOptions ro = ResolveSynthOptions(raw_options);
-  const SynthOptions& opt = ro.options;
-  const uint64_t seed = opt.seed;
-  const std::string& visit = opt.visit_id;
-  const fs::path visit_dir = root / visit;
+ScanOwners PointsByOwner(const SampledScan& scan, const SceneModel& model) {
+  ScanOwners owners;
+  owners.object_points.resize(model.objects.size());
+  owners.element_points.resize(model.elements.size());
+  for (size_t i = 0; i < scan.owners.size(); ++i) {
+    const Owner& o = scan.owners[i];
+    if (o.idx == UINT32_MAX) continue;
+    (o.is_element ? owners.element_points : owners.object_points)[o.idx].push_back(
+        static_cast<uint32_t>(i));
+  }
+  return owners;
+}
+
+// Refuses to replace anything but an earlier synthetic scene; leaves `visit_dir` empty.
+void PrepareVisitDir(const fs::path& visit_dir, bool overwrite) {
   if (fs::exists(visit_dir) && fs::is_directory(visit_dir) && !fs::is_empty(visit_dir)) {
     if (!overwrite)
       throw Error(ErrorKind::kOutput, visit_dir.string(), "output folder exists and is not empty",
@@ -217,42 +255,38 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
     fs::remove_all(visit_dir);
   }
   io::PrepareOutputDir(visit_dir, overwrite);
+}
 
-  // --- Scene model and laser scan -------------------------------------------------------------
-  SceneModel model = BuildPreset(opt.preset, seed);
+// The laser scan (<visit>_laser_scan.ply in the Faro frame) and its crop mask.
+SampledScan WriteScan(const SceneModel& model, const ResolvedSynthOptions& ro,
+                      const Isometry3d& laser_from_room, const std::string& prefix) {
   ScanOptions scan_opt;
   scan_opt.spacing_m = ro.scan_spacing_m;
-  scan_opt.element_spacing_m = opt.element_scan_spacing_m;
-  scan_opt.noise_m = opt.scan_noise_m;
-  const SampledScan scan = SampleScan(model, scan_opt, seed);
-  const Isometry3d laser_from_room = LaserFromRoom(seed);
-  const std::string prefix = (visit_dir / visit).string();
-  {
-    PointCloud cloud;
-    cloud.positions.reserve(scan.points_room.size());
-    for (const auto& p : scan.points_room) cloud.positions.push_back(laser_from_room * p);
-    cloud.colors_rgb = scan.colors_rgb;
-    io::WritePly(prefix + "_laser_scan.ply", cloud);
-    std::vector<uint8_t> keep(scan.points_room.size(), 1);
-    for (size_t i = scan.outside_begin; i < keep.size(); ++i) keep[i] = 0;
-    io::WriteNpyMask(prefix + "_crop_mask.npy", keep);
-  }
-  LogInfo("synth: " + opt.preset + " scene, " + std::to_string(scan.points_room.size()) +
-          " scan points, " + std::to_string(model.elements.size()) + " elements");
+  scan_opt.element_spacing_m = ro.options.element_scan_spacing_m;
+  scan_opt.noise_m = ro.options.scan_noise_m;
+  SampledScan scan = SampleScan(model, scan_opt, ro.options.seed);
+  PointCloud cloud;
+  cloud.positions.reserve(scan.points_room.size());
+  for (const auto& p : scan.points_room) cloud.positions.push_back(laser_from_room * p);
+  cloud.colors_rgb = scan.colors_rgb;
+  io::WritePly(prefix + "_laser_scan.ply", cloud);
+  std::vector<uint8_t> keep(scan.points_room.size(), 1);
+  for (size_t i = scan.outside_begin; i < keep.size(); ++i) keep[i] = 0;
+  io::WriteNpyMask(prefix + "_crop_mask.npy", keep);
+  return scan;
+}
 
-  // --- Annotations, descriptions, motions, ground truth ----------------------------------------
-  const size_t n_obj = model.objects.size(), n_el = model.elements.size();
-  std::vector<std::vector<uint32_t>> obj_points(n_obj), el_points(n_el);
-  for (size_t i = 0; i < scan.owners.size(); ++i) {
-    const Owner& o = scan.owners[i];
-    if (o.idx == UINT32_MAX) continue;
-    (o.is_element ? el_points : obj_points)[o.idx].push_back(static_cast<uint32_t>(i));
-  }
+// One annotation per element (its points plus, for an element sharing with another, the other's
+// points within share_radius: a knob on a handle's plate) and one exclude region per excluded
+// object. The first annotations are the elements', in element order.
+SceneAnnotations BuildAnnotations(const SceneModel& model, const SampledScan& scan,
+                                  const ScanOwners& owners, uint64_t seed,
+                                  const std::string& visit) {
+  const auto& el_points = owners.element_points;
   std::vector<std::vector<uint32_t>> annotated = el_points;
-  for (size_t e = 0; e < n_el; ++e) {
+  for (size_t e = 0; e < model.elements.size(); ++e) {
     const ElementSpec& spec = model.elements[e];
     if (spec.shares_with < 0) continue;
-    // Points of the other element within share_radius of this element's own points.
     const double r2 = spec.share_radius_m * spec.share_radius_m;
     for (uint32_t q : el_points[spec.shares_with]) {
       for (uint32_t p : el_points[e])
@@ -265,35 +299,45 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
   }
   SceneAnnotations annotations;
   annotations.visit_id = visit;
-  std::vector<std::string> annot_ids(n_el);
-  for (size_t e = 0; e < n_el; ++e) {
-    annot_ids[e] = Uuid(seed, 0xa0000000ull + e);
-    annotations.annotations.push_back({annot_ids[e], annotated[e], model.elements[e].label});
-  }
-  for (size_t o = 0; o < n_obj; ++o)
+  for (size_t e = 0; e < model.elements.size(); ++e)
+    annotations.annotations.push_back(
+        {Uuid(seed, kAnnotationIdStream + e), annotated[e], model.elements[e].label});
+  for (size_t o = 0; o < model.objects.size(); ++o)
     if (model.objects[o].is_exclude)
       annotations.annotations.push_back(
-          {Uuid(seed, 0xb0000000ull + o), obj_points[o], Affordance::kExclude});
-  io::WriteAnnotations(prefix + "_annotations.json", annotations);
+          {Uuid(seed, kExcludeIdStream + o), owners.object_points[o], Affordance::kExclude});
+  return annotations;
+}
 
+io::SceneDescriptions BuildDescriptions(const SceneModel& model,
+                                        const std::vector<std::string>& annot_ids, uint64_t seed,
+                                        const std::string& visit) {
   io::SceneDescriptions descriptions;
   descriptions.visit_id = visit;
   for (size_t k = 0; k < model.tasks.size(); ++k) {
     TaskDescription d;
-    d.desc_id = Uuid(seed, 0xc0000000ull + k);
+    d.desc_id = Uuid(seed, kDescriptionIdStream + k);
     for (int e : model.tasks[k].elements) d.annot_ids.push_back(annot_ids[e]);
     d.text = model.tasks[k].text;
     descriptions.descriptions.push_back(std::move(d));
   }
-  io::WriteDescriptions(prefix + "_descriptions.json", descriptions);
+  return descriptions;
+}
 
+// One motion per element with points: its direction in the laser frame and, as its origin, the
+// scan point nearest the model's origin (on the parent when the motion is the parent's: a door's
+// hinge).
+io::SceneMotions BuildMotions(const SceneModel& model, const SampledScan& scan,
+                              const ScanOwners& owners, const std::vector<std::string>& annot_ids,
+                              const Isometry3d& laser_from_room, uint64_t seed,
+                              const std::string& visit) {
   io::SceneMotions motions;
   motions.visit_id = visit;
-  for (size_t e = 0; e < n_el; ++e) {
+  for (size_t e = 0; e < model.elements.size(); ++e) {
     const ElementSpec& spec = model.elements[e];
     const auto& candidates = spec.motion.origin_on_parent && spec.parent_object >= 0
-                                 ? obj_points[spec.parent_object]
-                                 : el_points[e];
+                                 ? owners.object_points[spec.parent_object]
+                                 : owners.element_points[e];
     if (candidates.empty()) continue;
     uint32_t best = candidates.front();
     double best_d = 1e30;
@@ -302,30 +346,36 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
       if (d < best_d) best_d = d, best = p;
     }
     Motion m;
-    m.motion_id = Uuid(seed, 0xd0000000ull + e);
+    m.motion_id = Uuid(seed, kMotionIdStream + e);
     m.annot_id = annot_ids[e];
     m.motion_type = spec.motion.type;
     m.motion_dir = laser_from_room.linear() * spec.motion.dir_room.normalized();
     m.motion_origin_idx = best;
     motions.motions.push_back(m);
   }
-  io::WriteMotions(prefix + "_motions.json", motions);
+  return motions;
+}
 
+// synthetic_gt/ground_truth.json without its videos (GenerateScene adds them as it renders).
+io::SyntheticGroundTruth BuildGroundTruth(const SceneModel& model, const ScanOwners& owners,
+                                          const std::vector<std::string>& annot_ids,
+                                          const Isometry3d& laser_from_room,
+                                          const SynthOptions& opt) {
   io::SyntheticGroundTruth gt;
-  gt.visit_id = visit;
+  gt.visit_id = opt.visit_id;
   gt.preset = opt.preset;
-  gt.seed = seed;
+  gt.seed = opt.seed;
   gt.laser_from_room = laser_from_room;
-  for (size_t o = 0; o < n_obj; ++o) {
+  for (size_t o = 0; o < model.objects.size(); ++o) {
     io::SyntheticObject so;
     so.object_id = model.objects[o].object_id;
     so.label = model.objects[o].label;
     so.box.world_from_box = laser_from_room * model.objects[o].box_room.world_from_box;
     so.box.extent_m = model.objects[o].box_room.extent_m;
-    so.scan_indices = obj_points[o];
+    so.scan_indices = owners.object_points[o];
     gt.objects.push_back(std::move(so));
   }
-  for (size_t e = 0; e < n_el; ++e) {
+  for (size_t e = 0; e < model.elements.size(); ++e) {
     const ElementSpec& spec = model.elements[e];
     io::SyntheticElement se;
     se.annot_id = annot_ids[e];
@@ -335,172 +385,252 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
     se.name = spec.name;
     gt.elements.push_back(std::move(se));
   }
+  return gt;
+}
 
-  // --- Videos -----------------------------------------------------------------------------------
-  const RenderScene render_scene = RenderScene::FromModel(model);
+// Landscape intrinsics of video v's device: focal length and principal point jittered.
+PinholeIntrinsics DeviceIntrinsics(const ResolvedSynthOptions& ro, Rng& rng) {
+  PinholeIntrinsics k;
+  k.width = ro.width;
+  k.height = ro.height;
+  k.fx = k.fy = ro.width * rng.Uniform(kFocalPerWidthMin, kFocalPerWidthMax);
+  k.cx = 0.5 * (ro.width - 1) + rng.Uniform(-kPrincipalJitter, kPrincipalJitter) * ro.width;
+  k.cy = 0.5 * (ro.height - 1) + rng.Uniform(-kPrincipalJitter, kPrincipalJitter) * ro.height;
+  return k;
+}
+
+// The rotated (sky-up) image of a sky-Left capture.
+PinholeIntrinsics PortraitIntrinsics(const PinholeIntrinsics& k) {
+  PinholeIntrinsics hk = k;
+  hk.width = k.height;
+  hk.height = k.width;
+  hk.fx = k.fy;
+  hk.fy = k.fx;
+  hk.cx = k.height - 1 - k.cy;
+  hk.cy = k.cx;
+  return hk;
+}
+
+// Every video's id, cameras, path, ARKit frame and frame times; the last left_videos are
+// portrait (sky Left).
+std::vector<VideoPlan> PlanVideos(const SceneModel& model, const ResolvedSynthOptions& ro) {
+  const SynthOptions& opt = ro.options;
   std::vector<VideoPlan> plans;
-  size_t total_frames = 0;
   for (int v = 0; v < ro.videos; ++v) {
     const double duration_s = ro.frames / opt.fps;
-    Rng rng(seed, 0x1d00ull + static_cast<uint64_t>(v));
+    Rng rng(opt.seed, kVideoStream + static_cast<uint64_t>(v));
     char vid[16];
-    std::snprintf(vid, sizeof(vid), "%s%02d", visit.c_str(), 10 + v);
-    PinholeIntrinsics k;
-    k.width = ro.width;
-    k.height = ro.height;
-    k.fx = k.fy = ro.width * rng.Uniform(0.74, 0.78);
-    k.cx = 0.5 * (ro.width - 1) + rng.Uniform(-0.01, 0.01) * ro.width;
-    k.cy = 0.5 * (ro.height - 1) + rng.Uniform(-0.01, 0.01) * ro.height;
+    std::snprintf(vid, sizeof(vid), "%s%02d", opt.visit_id.c_str(), 10 + v);
+    const PinholeIntrinsics k = DeviceIntrinsics(ro, rng);
     const bool portrait = v >= ro.videos - ro.left_videos;
-    PinholeIntrinsics hk = k;
-    if (portrait) {  // the rotated (sky-up) image of a sky-Left capture
-      hk.width = k.height;
-      hk.height = k.width;
-      hk.fx = k.fy;
-      hk.fy = k.fx;
-      hk.cx = k.height - 1 - k.cy;
-      hk.cy = k.cx;
-    }
-    CameraPath path(model, seed, v, duration_s);
+    CameraPath path(model, opt.seed, v, duration_s);
     VideoPlan plan{vid,
                    portrait,
                    k,
-                   hk,
-                   k.Scaled(256.0 / k.width),
+                   portrait ? PortraitIntrinsics(k) : k,
+                   k.Scaled(kLowresWidthPx / k.width),
                    path,
-                   ArkitFromRoom(seed, v, path.RoomFromCam(0).translation()),
+                   ArkitFromRoom(opt.seed, v, path.RoomFromCam(0).translation()),
                    {},
                    {},
                    0};
     // Device clock: starts at a random whole millisecond, like ARKit's uptime stamps.
-    plan.t0_s = static_cast<double>(rng.Int(500000, 5000000)) / 1000.0;
+    plan.t0_s = static_cast<double>(rng.Int(kClockStartMinMs, kClockStartMaxMs)) / 1000.0;
     for (int f = 0; f < ro.frames; ++f) plan.hires_t.push_back(f / opt.fps);
     if (opt.lowres) {
-      const double offset_s = 0.0042;  // the lowres stream starts a little after the hires one
-      const int n_low = static_cast<int>(std::floor((duration_s - offset_s) * opt.lowres_fps)) + 1;
-      for (int f = 0; f < n_low; ++f) plan.lowres_t.push_back(offset_s + f / opt.lowres_fps);
+      const int n_low =
+          static_cast<int>(std::floor((duration_s - kLowresStartOffset_s) * opt.lowres_fps)) + 1;
+      for (int f = 0; f < n_low; ++f)
+        plan.lowres_t.push_back(kLowresStartOffset_s + f / opt.lowres_fps);
     }
-    total_frames += plan.hires_t.size() + plan.lowres_t.size();
     plans.push_back(std::move(plan));
   }
+  return plans;
+}
 
+// What a stream's renderer needs besides its plan.
+struct StreamContext {
+  const SynthOptions& opt;
+  const RenderScene& scene;
+  const Isometry3d& laser_from_room;
+  const fs::path& visit_dir;
+  const fs::path& video_dir;
+  size_t video_idx;
+  Progress& progress;
+};
+
+// Device (landscape) camera in the room at time t: the upright path camera, rotated back for a
+// portrait capture.
+Isometry3d RoomFromDevice(const VideoPlan& plan, double t) {
+  Isometry3d upright = plan.path.RoomFromCam(t);
+  if (plan.portrait) upright.linear() = upright.linear() * DeviceFromPortrait().transpose();
+  return upright;
+}
+
+// The hires camera: the device camera, as the rotated (sky-up) image sees it.
+Isometry3d RoomFromHires(const VideoPlan& plan, double t) {
+  Isometry3d device = RoomFromDevice(plan, t);
+  if (plan.portrait) device.linear() = device.linear() * DeviceFromPortrait();
+  return device;
+}
+
+// Whole milliseconds of the device clock, so names and traj rows agree exactly.
+double HiresStamp(const VideoPlan& plan, double t) {
+  return (std::round((plan.t0_s + t) * 1000.0)) / 1000.0;
+}
+
+// hires_wide (JPEG), hires_depth (noisy), intrinsics, instance images and hires_poses.traj
+// (laser frame, with pose drift).
+void RenderHiresStream(const VideoPlan& plan, const StreamContext& c) {
+  const SynthOptions& opt = c.opt;
+  const size_t v = c.video_idx;
+  for (const char* sub : {"hires_wide", "hires_depth", "hires_wide_intrinsics"})
+    fs::create_directories(c.video_dir / sub);
+  std::vector<io::TrajPose> poses(plan.hires_t.size());
+  tbb::parallel_for(size_t{0}, plan.hires_t.size(), [&](size_t f) {
+    thread_local RenderBuffers buffers;
+    const double t = plan.hires_t[f];
+    const std::string ts = TimestampText(HiresStamp(plan, t));
+    const Isometry3d room_from_cam = RoomFromHires(plan, t);
+    RenderRequest req;
+    req.instance = opt.instance_images;
+    req.noise_seed = Rng(opt.seed, kHiresRenderNoiseStream + v * 100000 + f).NextU64();
+    RenderOutput out;
+    RenderFrame(c.scene, plan.hires_k, room_from_cam.inverse(), req, buffers, out);
+    const std::string base = plan.video_id + "_" + ts;
+    io::WriteColorImage(c.video_dir / "hires_wide" / (base + ".jpg"), out.bgr, opt.jpeg_quality);
+    io::WriteDepthPngMm(c.video_dir / "hires_depth" / (base + ".png"),
+                        Noisy(out.depth_m, opt.seed, kHiresDepthNoiseStream + v * 100000 + f,
+                              opt.depth_noise_m, 0));
+    io::WritePincam(c.video_dir / "hires_wide_intrinsics" / (base + ".pincam"), plan.hires_k);
+    if (opt.instance_images)
+      io::WriteSyntheticInstanceImage(c.visit_dir, plan.video_id, ts, out.instance);
+    Isometry3d laser_from_cam = c.laser_from_room * room_from_cam;
+    if (opt.pose_noise_deg > 0 || opt.pose_noise_m > 0)
+      laser_from_cam = laser_from_cam * PoseDrift(opt.seed, static_cast<int>(v), t,
+                                                  opt.pose_noise_deg, opt.pose_noise_m);
+    poses[f].timestamp_text = ts;
+    poses[f].timestamp_s = HiresStamp(plan, t);
+    poses[f].cam_from_world = laser_from_cam.inverse();
+    c.progress.Advance();
+  });
+  io::WriteTraj(c.video_dir / "hires_poses.traj", poses);
+}
+
+// lowres (ARKit) frames: device camera, ARKit frame, noisy depth, lowres_poses.traj.
+void RenderLowresStream(const VideoPlan& plan, const StreamContext& c) {
+  const SynthOptions& opt = c.opt;
+  const size_t v = c.video_idx;
+  for (const char* sub : {"lowres_wide", "lowres_depth", "lowres_wide_intrinsics"})
+    fs::create_directories(c.video_dir / sub);
+  std::vector<io::TrajPose> poses(plan.lowres_t.size());
+  tbb::parallel_for(size_t{0}, plan.lowres_t.size(), [&](size_t f) {
+    thread_local RenderBuffers buffers;
+    const double t = plan.lowres_t[f];
+    const double clock = plan.t0_s + t;
+    const std::string ts = TimestampText(clock);
+    const Isometry3d room_from_cam = RoomFromDevice(plan, t);
+    RenderRequest req;
+    req.instance = false;
+    req.noise_seed = Rng(opt.seed, kLowresRenderNoiseStream + v * 1000000 + f).NextU64();
+    req.sensor_noise = kLowresSensorNoise;
+    RenderOutput out;
+    RenderFrame(c.scene, plan.lowres_k, room_from_cam.inverse(), req, buffers, out);
+    const std::string base = plan.video_id + "_" + ts;
+    io::WriteColorImage(c.video_dir / "lowres_wide" / (base + ".png"), out.bgr);
+    io::WriteDepthPngMm(c.video_dir / "lowres_depth" / (base + ".png"),
+                        Noisy(out.depth_m, opt.seed, kLowresDepthNoiseStream + v * 1000000 + f,
+                              kLowresDepthNoiseAbs_m, opt.lowres_depth_noise));
+    // ARKit names some intrinsics files 1 ms off the frame; truncation reproduces that.
+    io::WritePincam(c.video_dir / "lowres_wide_intrinsics" /
+                        (plan.video_id + "_" + TruncatedTimestampText(clock) + ".pincam"),
+                    plan.lowres_k);
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.6f", clock);
+    poses[f].timestamp_text = text;
+    poses[f].timestamp_s = clock;
+    poses[f].cam_from_world = (plan.arkit_from_room * room_from_cam).inverse();
+    c.progress.Advance();
+  });
+  io::WriteTraj(c.video_dir / "lowres_poses.traj", poses);
+}
+
+// The video's ARKit-side files: <video>_transform.npy (ARKit from laser), the 3dod object boxes
+// (furniture) and the ARKit mesh (room and furniture without the small functional elements:
+// ARKit's reconstruction does not resolve centimetre details), all in the ARKit frame.
+void WriteArkitAssets(const VideoPlan& plan, const SceneModel& model,
+                      const Isometry3d& laser_from_room, uint64_t seed, size_t v,
+                      const fs::path& vdir) {
+  const Isometry3d arkit_from_laser = plan.arkit_from_room * laser_from_room.inverse();
+  io::WriteNpyMatrix4d(vdir / (plan.video_id + "_transform.npy"), arkit_from_laser.matrix());
+  std::vector<ObjectBox> boxes;
+  for (size_t o = 0; o < model.objects.size(); ++o) {
+    if (!model.objects[o].in_3dod) continue;
+    ObjectBox b;
+    b.uid = Uuid(seed, kBoxUidStream + v * 10000 + o);
+    b.label = model.objects[o].label;
+    b.box.world_from_box = plan.arkit_from_room * model.objects[o].box_room.world_from_box;
+    b.box.extent_m = model.objects[o].box_room.extent_m;
+    boxes.push_back(b);
+  }
+  io::Write3dodAnnotation(vdir / (plan.video_id + "_3dod_annotation.json"), boxes);
+  io::TriangleMesh mesh;
+  for (const Triangle& t : model.triangles) {
+    if (t.owner.is_element) continue;
+    const int base = static_cast<int>(mesh.vertices.positions.size());
+    for (const Vector3d* p : {&t.a, &t.b, &t.c}) {
+      mesh.vertices.positions.push_back(plan.arkit_from_room * *p);
+      mesh.vertices.colors_rgb.push_back(AlbedoRgb8(model.materials[t.material_idx]));
+    }
+    mesh.triangles.emplace_back(base, base + 1, base + 2);
+  }
+  io::WritePlyMesh(vdir / (plan.video_id + "_arkit_mesh.ply"), mesh);
+}
+
+}  // namespace
+
+// WriteScan -> BuildAnnotations / BuildDescriptions / BuildMotions / BuildGroundTruth ->
+// PlanVideos -> per video RenderHiresStream, RenderLowresStream, WriteArkitAssets -> the ground
+// truth with its videos.
+fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite) {
+  const ResolvedSynthOptions ro = ResolveSynthOptions(raw_options);
+  const SynthOptions& opt = ro.options;
+  const uint64_t seed = opt.seed;
+  const std::string& visit = opt.visit_id;
+  const fs::path visit_dir = root / visit;
+  PrepareVisitDir(visit_dir, overwrite);
+
+  const SceneModel model = BuildPreset(opt.preset, seed);
+  const Isometry3d laser_from_room = LaserFromRoom(seed);
+  const std::string prefix = (visit_dir / visit).string();
+  const SampledScan scan = WriteScan(model, ro, laser_from_room, prefix);
+  LogInfo("synth: " + opt.preset + " scene, " + std::to_string(scan.points_room.size()) +
+          " scan points, " + std::to_string(model.elements.size()) + " elements");
+
+  const ScanOwners owners = PointsByOwner(scan, model);
+  const SceneAnnotations annotations = BuildAnnotations(model, scan, owners, seed, visit);
+  io::WriteAnnotations(prefix + "_annotations.json", annotations);
+  std::vector<std::string> annot_ids;  // per element: the first annotations
+  for (size_t e = 0; e < model.elements.size(); ++e)
+    annot_ids.push_back(annotations.annotations[e].annot_id);
+  io::WriteDescriptions(prefix + "_descriptions.json",
+                        BuildDescriptions(model, annot_ids, seed, visit));
+  io::WriteMotions(prefix + "_motions.json",
+                   BuildMotions(model, scan, owners, annot_ids, laser_from_room, seed, visit));
+  io::SyntheticGroundTruth gt = BuildGroundTruth(model, owners, annot_ids, laser_from_room, opt);
+
+  const RenderScene render_scene = RenderScene::FromModel(model);
+  const std::vector<VideoPlan> plans = PlanVideos(model, ro);
+  size_t total_frames = 0;
+  for (const VideoPlan& plan : plans) total_frames += plan.hires_t.size() + plan.lowres_t.size();
   Progress progress("frames", total_frames);
   for (size_t v = 0; v < plans.size(); ++v) {
     const VideoPlan& plan = plans[v];
     const fs::path vdir = visit_dir / plan.video_id;
-    for (const char* sub : {"hires_wide", "hires_depth", "hires_wide_intrinsics"})
-      fs::create_directories(vdir / sub);
-    if (opt.lowres)
-      for (const char* sub : {"lowres_wide", "lowres_depth", "lowres_wide_intrinsics"})
-        fs::create_directories(vdir / sub);
-    const auto room_from_device = [&](double t) {
-      Isometry3d upright = plan.path.RoomFromCam(t);
-      if (plan.portrait) upright.linear() = upright.linear() * DeviceFromPortrait().transpose();
-      return upright;
-    };
-    const auto room_from_hires = [&](double t) {
-      Isometry3d device = room_from_device(t);
-      if (plan.portrait) device.linear() = device.linear() * DeviceFromPortrait();
-      return device;
-    };
-    const auto stamp = [&](double t) {
-      // Whole milliseconds of the device clock, so names and traj rows agree exactly.
-      return (std::round((plan.t0_s + t) * 1000.0)) / 1000.0;
-    };
-    // Hires frames.
-    std::vector<io::TrajPose> hires_poses(plan.hires_t.size());
-    tbb::parallel_for(size_t{0}, plan.hires_t.size(), [&](size_t f) {
-      thread_local RenderBuffers buffers;
-      const double t = plan.hires_t[f];
-      const std::string ts = TimestampText(stamp(t));
-      const Isometry3d room_from_cam = room_from_hires(t);
-      RenderRequest req;
-      req.instance = opt.instance_images;
-      req.noise_seed = Rng(seed, 0xf000000ull + v * 100000 + f).NextU64();
-      RenderOutput out;
-      RenderFrame(render_scene, plan.hires_k, room_from_cam.inverse(), req, buffers, out);
-      const std::string base = plan.video_id + "_" + ts;
-      io::WriteColorImage(vdir / "hires_wide" / (base + ".jpg"), out.bgr, opt.jpeg_quality);
-      io::WriteDepthPngMm(
-          vdir / "hires_depth" / (base + ".png"),
-          Noisy(out.depth_m, seed, 0xe000000ull + v * 100000 + f, opt.depth_noise_m, 0));
-      io::WritePincam(vdir / "hires_wide_intrinsics" / (base + ".pincam"), plan.hires_k);
-      if (opt.instance_images)
-        io::WriteSyntheticInstanceImage(visit_dir, plan.video_id, ts, out.instance);
-      Isometry3d laser_from_cam = laser_from_room * room_from_cam;
-      if (opt.pose_noise_deg > 0 || opt.pose_noise_m > 0)
-        laser_from_cam = laser_from_cam * PoseDrift(seed, static_cast<int>(v), t,
-                                                    opt.pose_noise_deg, opt.pose_noise_m);
-      hires_poses[f].timestamp_text = ts;
-      hires_poses[f].timestamp_s = stamp(t);
-      hires_poses[f].cam_from_world = laser_from_cam.inverse();
-      progress.Advance();
-    });
-    io::WriteTraj(vdir / "hires_poses.traj", hires_poses);
-
-    // Lowres (ARKit) frames: device camera, ARKit frame, noisy depth.
-    if (opt.lowres) {
-      std::vector<io::TrajPose> lowres_poses(plan.lowres_t.size());
-      tbb::parallel_for(size_t{0}, plan.lowres_t.size(), [&](size_t f) {
-        thread_local RenderBuffers buffers;
-        const double t = plan.lowres_t[f];
-        const double clock = plan.t0_s + t;
-        const std::string ts = TimestampText(clock);
-        const Isometry3d room_from_cam = room_from_device(t);
-        RenderRequest req;
-        req.instance = false;
-        req.noise_seed = Rng(seed, 0xf800000ull + v * 1000000 + f).NextU64();
-        req.sensor_noise = 3.0f;
-        RenderOutput out;
-        RenderFrame(render_scene, plan.lowres_k, room_from_cam.inverse(), req, buffers, out);
-        const std::string base = plan.video_id + "_" + ts;
-        io::WriteColorImage(vdir / "lowres_wide" / (base + ".png"), out.bgr);
-        io::WriteDepthPngMm(vdir / "lowres_depth" / (base + ".png"),
-                            Noisy(out.depth_m, seed, 0xe800000ull + v * 1000000 + f, 0.002,
-                                  opt.lowres_depth_noise));
-        // ARKit names some intrinsics files 1 ms off the frame; truncation reproduces that.
-        io::WritePincam(vdir / "lowres_wide_intrinsics" /
-                            (plan.video_id + "_" + TruncatedTimestampText(clock) + ".pincam"),
-                        plan.lowres_k);
-        char text[32];
-        std::snprintf(text, sizeof(text), "%.6f", clock);
-        lowres_poses[f].timestamp_text = text;
-        lowres_poses[f].timestamp_s = clock;
-        lowres_poses[f].cam_from_world = (plan.arkit_from_room * room_from_cam).inverse();
-        progress.Advance();
-      });
-      io::WriteTraj(vdir / "lowres_poses.traj", lowres_poses);
-    }
-    const Isometry3d arkit_from_laser = plan.arkit_from_room * laser_from_room.inverse();
-    io::WriteNpyMatrix4d(vdir / (plan.video_id + "_transform.npy"), arkit_from_laser.matrix());
-
-    // 3dod object boxes (furniture) in the ARKit frame.
-    std::vector<ObjectBox> boxes;
-    for (size_t o = 0; o < n_obj; ++o) {
-      if (!model.objects[o].in_3dod) continue;
-      ObjectBox b;
-      b.uid = Uuid(seed, 0x3d000000ull + v * 10000 + o);
-      b.label = model.objects[o].label;
-      b.box.world_from_box = plan.arkit_from_room * model.objects[o].box_room.world_from_box;
-      b.box.extent_m = model.objects[o].box_room.extent_m;
-      boxes.push_back(b);
-    }
-    io::Write3dodAnnotation(vdir / (plan.video_id + "_3dod_annotation.json"), boxes);
-
-    // ARKit mesh: the room and furniture without the small functional elements (ARKit's
-    // reconstruction does not resolve centimetre details), in the ARKit frame.
-    io::TriangleMesh mesh;
-    for (const Triangle& t : model.triangles) {
-      if (t.owner.is_element) continue;
-      const int base = static_cast<int>(mesh.vertices.positions.size());
-      for (const Vector3d* p : {&t.a, &t.b, &t.c}) {
-        mesh.vertices.positions.push_back(plan.arkit_from_room * *p);
-        mesh.vertices.colors_rgb.push_back(AlbedoRgb8(model.materials[t.material_idx]));
-      }
-      mesh.triangles.emplace_back(base, base + 1, base + 2);
-    }
-    io::WritePlyMesh(vdir / (plan.video_id + "_arkit_mesh.ply"), mesh);
-
+    const StreamContext context{opt, render_scene, laser_from_room, visit_dir, vdir, v, progress};
+    RenderHiresStream(plan, context);
+    if (opt.lowres) RenderLowresStream(plan, context);
+    WriteArkitAssets(plan, model, laser_from_room, seed, v, vdir);
     gt.videos.push_back({plan.video_id, plan.portrait ? SkyDirection::kLeft : SkyDirection::kUp,
                          plan.hires_t.size(), plan.lowres_t.size()});
   }
