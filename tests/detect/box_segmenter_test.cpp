@@ -60,21 +60,6 @@ TEST(BoxSegmenter, NoValidDepthGivesNoMaskAndSizesAreScaled) {
   EXPECT_EQ(MaskIoU(mask, Rect(40, 30, {10, 8, 10, 10})), 1.0);
 }
 
-TEST(BoxSegmenter, FillMissingMasksOnlyWhereAbsent) {
-  Frame frame;
-  frame.depth_m = WallAndObject();
-  FrameDetections dets;
-  dets.image_width = 40;
-  dets.image_height = 30;
-  Detection with_mask, without;
-  with_mask.box_px = without.box_px = {6.5, 4.5, 22.5, 20.5};
-  with_mask.mask = Rect(40, 30, {0, 0, 2, 2});
-  dets.detections = {with_mask, without};
-  EXPECT_EQ(FillMissingMasks(dets, frame, {}), 1u);
-  EXPECT_EQ(cv::countNonZero(dets.detections[0].mask), 4);
-  EXPECT_EQ(cv::countNonZero(dets.detections[1].mask), 100);
-}
-
 TEST(MaskIoU, ByHand) {
   const cv::Mat a = Rect(10, 10, {0, 0, 4, 4}), b = Rect(10, 10, {2, 0, 4, 4});
   EXPECT_DOUBLE_EQ(MaskIoU(a, b), 8.0 / 24.0);

@@ -98,9 +98,14 @@ TEST(Association, ElementGoesToTheSmallestObjectContainingItFully) {
       Det(DetectionKind::kElement, "hook_pull", 0.9, {60, 60, 70, 70}),  // in the unit only
       Det(DetectionKind::kElement, "tip_push", 0.9, {95, 50, 105, 60}),  // half out: orphan
   };
-  EXPECT_EQ(AssociateElements(d, o), (std::vector<int>{-1, -1, 1, 0, -1}));
+  const auto best = [&] {
+    std::vector<int> parent;
+    for (const auto& c : ElementParentCandidates(d, o)) parent.push_back(c.empty() ? -1 : c[0]);
+    return parent;
+  };
+  EXPECT_EQ(best(), (std::vector<int>{-1, -1, 1, 0, -1}));
   o.min_fraction_inside = 0.5;  // now half inside is enough
-  EXPECT_EQ(AssociateElements(d, o)[4], 0);
+  EXPECT_EQ(best()[4], 0);
 }
 
 TEST(Association, CandidatesBestFirstAndTheTouchingOneWins) {

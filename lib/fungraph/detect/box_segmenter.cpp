@@ -124,18 +124,6 @@ cv::Mat SegmentBoxFromDepth(const cv::Mat& depth_m, const Box2d& box_px, int wid
   return mask;
 }
 
-size_t FillMissingMasks(FrameDetections& detections, const Frame& frame,
-                        const BoxSegmenterOptions& options) {
-  size_t made = 0;
-  for (Detection& d : detections.detections) {
-    if (!d.mask.empty()) continue;
-    d.mask = SegmentBoxFromDepth(frame.depth_m, d.box_px, detections.image_width,
-                                 detections.image_height, options);
-    made += !d.mask.empty();
-  }
-  return made;
-}
-
 double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
   if (a.empty() && b.empty()) return 0.0;
   if (a.empty() || b.empty()) return 0.0;

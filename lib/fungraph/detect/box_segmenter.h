@@ -38,11 +38,6 @@ struct BoxSegmenterOptions {
 cv::Mat SegmentBoxFromDepth(const cv::Mat& depth_m, const Box2d& box_px, int width, int height,
                             const BoxSegmenterOptions& options);
 
-// Gives every detection without a mask one from SegmentBoxFromDepth (detections whose box holds
-// no valid depth keep an empty mask). Returns how many masks were made.
-size_t FillMissingMasks(FrameDetections& detections, const Frame& frame,
-                        const BoxSegmenterOptions& options);
-
 // Intersection over union of two CV_8UC1 masks of the same size (0 when both are empty).
 double MaskIoU(const cv::Mat& a, const cv::Mat& b);
 

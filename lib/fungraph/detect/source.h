@@ -6,7 +6,8 @@
 //   dnn    - a Darknet or ONNX YOLO-family model through OpenCV DNN (detect/dnn_detector.h)
 // The builder creates one source per video with MakeDetectionSource(), calls CheckFrames() once
 // with the sequence's frame ids, then Detect() per frame, possibly from several threads. Masks a
-// source leaves empty can be made with detect::FillMissingMasks (box_segmenter.h); similarity of
+// source leaves empty are made at lifting by the builder's segmenter (graph::DepthBoxSegmenter,
+// which calls detect::SegmentBoxFromDepth of box_segmenter.h); similarity of
 // detections without features is detect::SemanticSimilarity (similarity.h).
 
 #include <cstddef>

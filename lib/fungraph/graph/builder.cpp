@@ -30,23 +30,14 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 // ---------------------------------------------------------------------------------------------
 // Per frame
 
-FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
-                           const BuilderOptions& options, const BoxSegmenter& segmenter,
-                           int frame_position, LiftMemo* lift_memo) {
-  FrameSegments out;
-  out.frame_id = frame.info.frame_id;
-  if (detections.frame_id != frame.info.frame_id)
-    ThrowBadInput(detections.frame_id, "detections belong to another frame", detections.frame_id,
-                  "expected frame '" + frame.info.frame_id + "'");
-  const int w = frame.info.intrinsics.width, h = frame.info.intrinsics.height;
-  FilteredDetections filtered = FilterDetections(detections.detections, w, h, options.filter);
-  out.filter = filtered.counts;
-  std::vector<Detection>& kept = filtered.kept;
-  for (Detection& d : kept)
-    if (d.kind == DetectionKind::kElement && !d.affordance) d.affordance = FindAffordance(d.label);
-  const std::vector<std::vector<int>> candidates =
-      ElementParentCandidates(kept, options.association);
-  // Lift, remembering where each detection's segment landed.
+namespace {
+
+// Lifts the kept detections into out.segments (memoised when `lift_memo` is given); returns, per
+// kept detection, the index of its segment (-1: the lift failed, counted by outcome).
+std::vector<int> LiftKept(const Frame& frame, const FilteredDetections& filtered,
+                          const BuilderOptions& options, const BoxSegmenter& segmenter,
+                          int frame_position, LiftMemo* lift_memo, FrameSegments& out) {
+  const std::vector<Detection>& kept = filtered.kept;
   std::vector<int> segment_of(kept.size(), -1);
   for (size_t i = 0; i < kept.size(); ++i) {
     const size_t detection_idx = filtered.kept_index[i];
@@ -64,9 +55,15 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
     segment_of[i] = static_cast<int>(out.segments.size());
     out.segments.push_back(std::move(r.segment));
   }
-  // Parent: the lifted candidate the element touches (association.h); an element none of whose
-  // candidate objects lifted becomes an orphan of this frame. Grids are built once per object.
-  const double contact_m = options.association.contact_radius_m;
+  return segment_of;
+}
+
+// Parent: the lifted candidate the element touches (association.h); an element none of whose
+// candidate objects lifted becomes an orphan of this frame. Grids are built once per object.
+void AttachElementsToParents(const std::vector<Detection>& kept,
+                             const std::vector<std::vector<int>>& candidates,
+                             const std::vector<int>& segment_of, double contact_m,
+                             FrameSegments& out) {
   std::vector<std::unique_ptr<PointGrid>> grids(out.segments.size());
   for (size_t i = 0; i < kept.size(); ++i) {
     if (kept[i].kind != DetectionKind::kElement || segment_of[i] < 0) continue;
@@ -91,25 +88,50 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
     out.segments[static_cast<size_t>(segment_of[i])].parent_idx = p;
     (p >= 0 ? out.elements_associated : out.elements_orphan)++;
   }
-  grids.clear();
+}
+
+// Removes the element segments without a parent, renumbering the parents of the others.
+void DropOrphanElements(FrameSegments& out) {
+  std::vector<int> new_idx(out.segments.size(), -1);
+  std::vector<Segment> kept_segments;
+  for (size_t i = 0; i < out.segments.size(); ++i) {
+    const Segment& s = out.segments[i];
+    if (s.kind == DetectionKind::kElement && s.parent_idx < 0) {
+      ++out.elements_orphan_discarded;
+      continue;
+    }
+    new_idx[i] = static_cast<int>(kept_segments.size());
+    kept_segments.push_back(std::move(out.segments[i]));
+  }
+  for (Segment& s : kept_segments)
+    if (s.parent_idx >= 0) s.parent_idx = new_idx[static_cast<size_t>(s.parent_idx)];
+  out.segments = std::move(kept_segments);
+}
+
+}  // namespace
+
+FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections,
+                           const BuilderOptions& options, const BoxSegmenter& segmenter,
+                           int frame_position, LiftMemo* lift_memo) {
+  FrameSegments out;
+  out.frame_id = frame.info.frame_id;
+  if (detections.frame_id != frame.info.frame_id)
+    ThrowBadInput(detections.frame_id, "detections belong to another frame", detections.frame_id,
+                  "expected frame '" + frame.info.frame_id + "'");
+  const int w = frame.info.intrinsics.width, h = frame.info.intrinsics.height;
+  FilteredDetections filtered = FilterDetections(detections.detections, w, h, options.filter);
+  out.filter = filtered.counts;
+  for (Detection& d : filtered.kept)
+    if (d.kind == DetectionKind::kElement && !d.affordance) d.affordance = FindAffordance(d.label);
+  const std::vector<std::vector<int>> candidates =
+      ElementParentCandidates(filtered.kept, options.association);
+  const std::vector<int> segment_of =
+      LiftKept(frame, filtered, options, segmenter, frame_position, lift_memo, out);
+  AttachElementsToParents(filtered.kept, candidates, segment_of,
+                          options.association.contact_radius_m, out);
   for (Segment& s : out.segments) Points().swap(s.contact_points_m);  // not needed past here
   // The paper discards elements without a parent; fungraph keeps them as orphans by default.
-  if (!options.association.keep_orphan_elements && out.elements_orphan > 0) {
-    std::vector<int> new_idx(out.segments.size(), -1);
-    std::vector<Segment> kept_segments;
-    for (size_t i = 0; i < out.segments.size(); ++i) {
-      const Segment& s = out.segments[i];
-      if (s.kind == DetectionKind::kElement && s.parent_idx < 0) {
-        ++out.elements_orphan_discarded;
-        continue;
-      }
-      new_idx[i] = static_cast<int>(kept_segments.size());
-      kept_segments.push_back(std::move(out.segments[i]));
-    }
-    for (Segment& s : kept_segments)
-      if (s.parent_idx >= 0) s.parent_idx = new_idx[static_cast<size_t>(s.parent_idx)];
-    out.segments = std::move(kept_segments);
-  }
+  if (!options.association.keep_orphan_elements && out.elements_orphan > 0) DropOrphanElements(out);
   return out;
 }
 
@@ -535,12 +557,37 @@ void SceneGraphBuilder::CountGraph(const SceneGraph& graph) {
 // ---------------------------------------------------------------------------------------------
 // Whole sequence
 
-BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::DetectionSource& source,
-                            const BuilderOptions& options, const BuildSettings& settings) {
-  const auto t_start = Clock::now();
+namespace {
+
+// Every frame_stride-th frame, at most max_frames.
+std::vector<size_t> SelectFrames(const io::Sequence& sequence, const BuildSettings& settings) {
   if (settings.frame_stride < 1)
     throw Error(ErrorKind::kUsage, {}, "--frame-stride must be >= 1",
                 std::to_string(settings.frame_stride));
+  std::vector<size_t> frame_idx;
+  for (size_t i = 0; i < sequence.size(); i += static_cast<size_t>(settings.frame_stride)) {
+    if (settings.max_frames > 0 && frame_idx.size() >= settings.max_frames) break;
+    frame_idx.push_back(i);
+  }
+  return frame_idx;
+}
+
+// Adds one processed frame's counts to the report.
+void CountFrame(const FrameSegments& f, BuildReport& report) {
+  report.detections += f.filter;
+  report.elements_associated += f.elements_associated;
+  report.elements_orphan += f.elements_orphan;
+  report.elements_orphan_discarded += f.elements_orphan_discarded;
+  for (const auto& [why, n] : f.lift_failures) report.lift_failures[why] += n;
+  ++report.frames_used;
+}
+
+}  // namespace
+
+BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::DetectionSource& source,
+                            const BuilderOptions& options, const BuildSettings& settings) {
+  const auto t_start = Clock::now();
+  const std::vector<size_t> frame_idx = SelectFrames(sequence, settings);
   BuildResult result;
   BuildReport& report = result.report;
   report.scene_id = settings.scene_id;
@@ -551,11 +598,6 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
   report.threads = static_cast<int>(std::min<size_t>(
       static_cast<size_t>(tbb::this_task_arena::max_concurrency()),
       tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
-  std::vector<size_t> frame_idx;
-  for (size_t i = 0; i < sequence.size(); i += static_cast<size_t>(settings.frame_stride)) {
-    if (settings.max_frames > 0 && frame_idx.size() >= settings.max_frames) break;
-    frame_idx.push_back(i);
-  }
   report.frames_selected = frame_idx.size();
   std::vector<std::string> ids;
   for (size_t i : frame_idx) ids.push_back(sequence.info(i).frame_id);
@@ -606,14 +648,8 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
         report.skipped.push_back(*failed[k]);
         continue;
       }
-      const FrameSegments& f = *results[k];
-      report.detections += f.filter;
-      report.elements_associated += f.elements_associated;
-      report.elements_orphan += f.elements_orphan;
-      report.elements_orphan_discarded += f.elements_orphan_discarded;
-      for (const auto& [why, n] : f.lift_failures) report.lift_failures[why] += n;
-      builder.AddFrame(f);
-      ++report.frames_used;
+      CountFrame(*results[k], report);
+      builder.AddFrame(*results[k]);
     }
     report.seconds.merge += Seconds(t_merge, Clock::now());
   }

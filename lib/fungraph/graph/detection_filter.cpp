@@ -74,13 +74,4 @@ std::vector<std::vector<int>> ElementParentCandidates(const std::vector<Detectio
   return candidates;
 }
 
-std::vector<int> AssociateElements(const std::vector<Detection>& detections,
-                                   const AssociationOptions& options) {
-  std::vector<int> parent(detections.size(), -1);
-  const auto candidates = ElementParentCandidates(detections, options);
-  for (size_t i = 0; i < detections.size(); ++i)
-    if (!candidates[i].empty()) parent[i] = candidates[i].front();
-  return parent;
-}
-
 }  // namespace fungraph::graph

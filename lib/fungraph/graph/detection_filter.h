@@ -38,14 +38,10 @@ struct FilteredDetections {
 FilteredDetections FilterDetections(const std::vector<Detection>& detections, int image_width,
                                     int image_height, const DetectionFilterOptions& options);
 
-// For each detection, the index of the object detection its element is attached to, or -1 (for
-// objects, and for elements no object box contains by at least min_fraction_inside). Among
-// several containing objects the one containing the largest fraction wins, then the smallest box
-// (the most specific object: an oven inside a kitchen unit), then the lower index.
-std::vector<int> AssociateElements(const std::vector<Detection>& detections,
-                                   const AssociationOptions& options);
 // All object detections whose box holds an element's box by at least min_fraction_inside, best
-// first by the rule above (empty for objects and unattached elements).
+// first: the one containing the largest fraction, then the smallest box (the most specific
+// object: an oven inside a kitchen unit), then the lower index (empty for objects and unattached
+// elements).
 std::vector<std::vector<int>> ElementParentCandidates(const std::vector<Detection>& detections,
                                                       const AssociationOptions& options);
 
