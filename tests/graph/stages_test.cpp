@@ -98,9 +98,14 @@ TEST(Association, ElementGoesToTheSmallestObjectContainingItFully) {
       Det(DetectionKind::kElement, "hook_pull", 0.9, {60, 60, 70, 70}),  // in the unit only
       Det(DetectionKind::kElement, "tip_push", 0.9, {95, 50, 105, 60}),  // half out: orphan
   };
-  EXPECT_EQ(AssociateElements(d, o), (std::vector<int>{-1, -1, 1, 0, -1}));
+  const auto best = [&] {
+    std::vector<int> parent;
+    for (const auto& c : ElementParentCandidates(d, o)) parent.push_back(c.empty() ? -1 : c[0]);
+    return parent;
+  };
+  EXPECT_EQ(best(), (std::vector<int>{-1, -1, 1, 0, -1}));
   o.min_fraction_inside = 0.5;  // now half inside is enough
-  EXPECT_EQ(AssociateElements(d, o)[4], 0);
+  EXPECT_EQ(best()[4], 0);
 }
 
 TEST(Association, CandidatesBestFirstAndTheTouchingOneWins) {
@@ -293,6 +298,36 @@ TEST(MergeDecisions, BatchMergeGroupsTransitively) {
   EXPECT_TRUE(DecideObjectBatchMerge({a.View("x"), b.View("y")}, o).empty());
   ElementMergeOptions e;
   EXPECT_EQ(DecideElementBatchMerge({a.View(""), a.View("")}, e).size(), 1u);
+}
+
+TEST(MergeDecisions, ObjectMergeRejectsDistantBoxesWithoutBuildingTheirGrid) {
+  ObjectMergeOptions o;
+  const Cloud seg(Line(0, 10), o.overlap_radius_m), far(Line(5, 10), o.overlap_radius_m);
+  int grids_built = 0;
+  MergeView lazy = far.View("cabinet");
+  lazy.grid = GridRef([&]() -> const PointGrid& {
+    ++grids_built;
+    return far.grid;
+  });
+  EXPECT_EQ(DecideObjectMerge(seg.View("cabinet"), {lazy}, o).candidate_idx, -1);
+  EXPECT_EQ(grids_built, 0);
+  // Another label: rejected by the semantic test, also before any grid.
+  MergeView near = seg.View("table");
+  near.grid = lazy.grid;
+  EXPECT_EQ(DecideObjectMerge(seg.View("cabinet"), {near}, o).candidate_idx, -1);
+  EXPECT_EQ(grids_built, 0);
+}
+
+TEST(MergeDecisions, ElementSurvivorIsUnderTheParentMostDetectionsChose) {
+  // Parent 4 has 2 + 3 = 5 detections, parent 1 has 4: the first member under 4 survives.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{1, 4}, {4, 2}, {-1, 9}, {4, 3}}),
+            1u);
+  // A tie goes to the older (lower) parent node.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{7, 2}, {3, 2}}), 1u);
+  // Orphans only: the first one.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{-1, 1}, {-1, 5}}), 0u);
+  // Orphan detections do not count towards a parent.
+  EXPECT_EQ(ChooseElementSurvivor(std::vector<ElementGroupMember>{{-1, 9}, {2, 1}}), 1u);
 }
 
 TEST(MergeDecisions, VotesAndRunningMean) {
