@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 using nlohmann::json;
 
@@ -24,8 +25,8 @@ const std::vector<std::string>& MetricNames() {
 }
 
 json ParseValue(const std::string& s) {
-  const json v = json::parse(s, nullptr, false);
-  if (!v.is_discarded() && (v.is_number() || v.is_boolean())) return v;
+  const json v = TryParseJson(s).value_or(nullptr);
+  if (v.is_number() || v.is_boolean()) return v;
   return s;
 }
 

@@ -3,6 +3,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "fungraph/core/json_parse.h"
+
 namespace fungraph {
 namespace {
 
@@ -64,26 +66,26 @@ std::optional<nlohmann::json> ParseOverrideValue(const std::string& text,
   }
   if (like.is_array()) {
     // Comma-separated list, or a JSON array.
-    auto parsed = nlohmann::json::parse(text, nullptr, false);
-    if (parsed.is_array()) return parsed;
+    auto parsed = TryParseJson(text);
+    if (parsed && parsed->is_array()) return parsed;
     nlohmann::json list = nlohmann::json::array();
     std::stringstream in(text);
     std::string item;
     const bool numbers = !like.empty() && like.front().is_number();
     while (std::getline(in, item, ',')) {
       if (numbers) {
-        auto n = nlohmann::json::parse(item, nullptr, false);
-        if (!n.is_number()) return std::nullopt;
-        list.push_back(n);
+        auto n = TryParseJson(item);
+        if (!n || !n->is_number()) return std::nullopt;
+        list.push_back(*n);
       } else {
         list.push_back(item);
       }
     }
     return list;
   }
-  auto parsed = nlohmann::json::parse(text, nullptr, false);
-  if (parsed.is_discarded() || !parsed.is_number()) return std::nullopt;
-  if (like.is_number_integer() && !parsed.is_number_integer()) return std::nullopt;
+  auto parsed = TryParseJson(text);
+  if (!parsed || !parsed->is_number()) return std::nullopt;
+  if (like.is_number_integer() && !parsed->is_number_integer()) return std::nullopt;
   return parsed;
 }
 
@@ -95,7 +97,8 @@ std::string JoinNames(const std::vector<std::string>& names) {
 
 void ThrowViolations(const std::string& source, const std::string& group,
                      const std::vector<std::string>& violations) {
-  std::string what = std::to_string(violations.size()) + " invalid option(s) in group '" + group + "':";
+  std::string what =
+      std::to_string(violations.size()) + " invalid option(s) in group '" + group + "':";
   for (const auto& v : violations) what += "\n  " + v;
   throw Error(ErrorKind::kConfig, source, what);
 }
@@ -103,11 +106,21 @@ void ThrowViolations(const std::string& source, const std::string& group,
 }  // namespace detail
 
 Config Config::FromFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) ThrowMissingInput(path, "pass an existing JSON config, e.g. configs/paper.json");
-  nlohmann::json root = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false,
-                                              /*ignore_comments=*/true);
-  if (root.is_discarded()) ThrowConfig(path.string(), "not valid JSON");
+  const char* hint = "pass an existing JSON config, e.g. configs/paper.json";
+  if (std::filesystem::is_directory(path))
+    throw Error(ErrorKind::kMissingInput, path.string(), "--config names a folder, not a file", {},
+                hint);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowMissingInput(path, hint);
+  std::ostringstream text;
+  try {
+    text << in.rdbuf();
+  } catch (const std::ios_base::failure& e) {
+    throw Error(ErrorKind::kMissingInput, path.string(), "cannot read", e.what(), hint);
+  }
+  // Config problems are configuration errors (exit 6), malformed JSON included.
+  nlohmann::json root = ParseJsonText(text.str(), path.string(),
+                                      {.kind = ErrorKind::kConfig, .ignore_comments = true});
   return FromJson(std::move(root), path.string());
 }
 

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/core/progress.h"
 #include "fungraph/core/random.h"
@@ -145,7 +146,10 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
                 std::to_string(fingerprints.size()) + " fingerprints",
                 "re-run `project` with one config for every shard");
   // Classes must match the scene stage's (labels of other classes were not recorded).
-  const auto fp = nlohmann::json::parse(*fingerprints.begin());
+  const auto fp = ParseJsonText(*fingerprints.begin(), scenes_dir.string() + " (fingerprint)");
+  if (!fp.is_object() || !fp.contains("classes"))
+    ThrowBadInput(scenes_dir.string(), "scene results have a fingerprint without classes",
+                  BriefJson(fp));
   if (fp.at("classes") != nlohmann::json(options.classes))
     ThrowConfig(scenes_dir.string(), "dataset.classes differs from the scene stage's",
                 nlohmann::json(options.classes).dump(),

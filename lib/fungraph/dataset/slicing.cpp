@@ -7,6 +7,7 @@
 #include <map>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 namespace fungraph::dataset {
 
@@ -149,12 +150,12 @@ std::vector<Polygon2d> AnnotationGeometry(const io::CocoAnnotation& a, const std
         ThrowBadInput(source,
                       "annotation " + std::to_string(a.id) +
                           ": a segmentation polygon must be a flat list of >= 3 (x, y) pairs",
-                      flat.dump().substr(0, 80));
+                      BriefJson(flat, 80));
       Polygon2d poly;
       for (size_t i = 0; i < flat.size(); i += 2) {
         if (!flat[i].is_number() || !flat[i + 1].is_number())
           ThrowBadInput(source, "annotation " + std::to_string(a.id) + ": non-numeric coordinate",
-                        flat[i].dump() + ", " + flat[i + 1].dump());
+                        BriefJson(flat[i]) + ", " + BriefJson(flat[i + 1]));
         poly.push_back({flat[i].get<double>(), flat[i + 1].get<double>()});
       }
       if (poly.size() > 1 && poly.back() == poly.front()) poly.pop_back();  // closing point

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/coco.h"
 #include "fungraph/io/files.h"
 
@@ -18,7 +19,7 @@ using nlohmann::json;
 
 [[noreturn]] void Bad(const std::string& where, const std::string& what, const json& value,
                       const std::string& hint = {}) {
-  ThrowBadInput(where, what, value.is_string() ? value.get<std::string>() : value.dump(), hint);
+  ThrowBadInput(where, what, value.is_string() ? value.get<std::string>() : BriefJson(value), hint);
 }
 
 const json& Require(const json& j, const char* key, const std::string& where) {
@@ -93,7 +94,7 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
     for (int i = 0; i < 4; ++i) {
       e[i] = FiniteNumber(exact[i], where, "box_px coordinate");
       if (!(std::abs(e[i] + 0.5 - b[i]) <= 1e-6))
-        Bad(where, "box_px must equal box - 0.5", exact, "box is " + box.dump());
+        Bad(where, "box_px must equal box - 0.5", exact, "box is " + BriefJson(box));
     }
     out.box_px = {std::max(-0.5, e[0]), std::max(-0.5, e[1]), std::min(width - 0.5, e[2]),
                   std::min(height - 0.5, e[3])};
@@ -238,12 +239,7 @@ DetectionsFile ParseDetections(std::istream& in, const std::string& source) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
     const std::string where = source + ":" + std::to_string(line_no);
-    json j;
-    try {
-      j = json::parse(line);
-    } catch (const json::parse_error& e) {
-      ThrowBadInput(where, "not valid JSON", line.substr(0, 80), e.what());
-    }
+    const json j = ParseJsonText(line, where);
     if (!have_header) {
       out.header = HeaderFromJson(j, where);
       have_header = true;
@@ -275,8 +271,9 @@ DetectionsFile ReadDetectionsFile(const std::filesystem::path& path) {
 
 void WriteDetectionsFile(const std::filesystem::path& path, const DetectionsFile& file) {
   // Serialise first so that a bad mask throws before anything is written.
-  std::string text = HeaderToJson(file.header).dump() + "\n";
-  for (const FrameDetections& f : file.frames) text += FrameToJson(f, path.string()).dump() + "\n";
+  std::string text = DumpJson(HeaderToJson(file.header)) + "\n";
+  for (const FrameDetections& f : file.frames)
+    text += DumpJson(FrameToJson(f, path.string())) + "\n";
   io::WriteTextAtomically(path, text);
 }
 

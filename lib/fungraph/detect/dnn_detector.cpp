@@ -11,6 +11,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 namespace fungraph::detect {
 namespace fs = std::filesystem;
@@ -221,6 +222,7 @@ std::vector<std::string> ReadClassNames(const fs::path& path) {
       ThrowBadInput(path.string() + ":" + std::to_string(first_empty),
                     "empty class name before the last class", name,
                     "class indices would shift; remove the blank line");
+    RequireUtf8(name, path.string() + ":" + std::to_string(line_no), "class name");
     names.push_back(name);
   }
   if (names.empty()) ThrowBadInput(path, "no class names", "", "expected one name per line");

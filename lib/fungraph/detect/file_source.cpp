@@ -4,6 +4,7 @@
 #include <unordered_set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 namespace fungraph::detect {
 
@@ -18,12 +19,7 @@ FileDetectionSource::FileDetectionSource(std::filesystem::path path) : path_(std
     ++line_no;
     if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::string where = path_.string() + ":" + std::to_string(line_no);
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      ThrowBadInput(where, "not valid JSON", text.substr(0, 80), e.what());
-    }
+    nlohmann::json j = ParseJsonText(text, where);
     if (!have_header) {
       header_ = HeaderFromJson(j, where);
       have_header = true;

@@ -1,5 +1,6 @@
 #include "fungraph/detect/recording_source.h"
 
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/files.h"
 
 namespace fungraph::detect {
@@ -29,10 +30,10 @@ DetectionsFile RecordingSource::Recorded(DetectionsHeader header) const {
 
 void RecordingSource::Write(const std::filesystem::path& path,
                             const DetectionsHeader& header) const {
-  std::string text = HeaderToJson(header).dump() + "\n";
+  std::string text = DumpJson(HeaderToJson(header)) + "\n";
   {
     const std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [idx, line] : frames_) text += line.dump() + "\n";
+    for (const auto& [idx, line] : frames_) text += DumpJson(line) + "\n";
   }
   io::WriteTextAtomically(path, text);
 }

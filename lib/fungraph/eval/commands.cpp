@@ -8,6 +8,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/eval/coco_eval.h"
 #include "fungraph/eval/grounding_success.h"
@@ -397,11 +398,11 @@ GroundingByVisit ReadGroundingInputs(const fs::path& path, std::vector<std::stri
       for (const auto& [visit, per_desc] : j.items()) {
         if (!per_desc.is_object())
           ThrowBadInput(f, "expected {\"<desc_id>\": [node ids]} for visit " + visit,
-                        per_desc.dump().substr(0, 200));
+                        BriefJson(per_desc, 200));
         for (const auto& [desc_id, node_ids] : per_desc.items()) {
           if (!node_ids.is_array())
             ThrowBadInput(f, "expected a list of node ids for " + visit + "/" + desc_id,
-                          node_ids.dump());
+                          BriefJson(node_ids));
           GroundedUnit u;
           u.source = f.string();
           for (const auto& id : node_ids)

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 namespace fungraph::graph {
 namespace {
@@ -125,7 +126,7 @@ std::string ParseChatCompletionsResponse(const nlohmann::json& response,
       !response["choices"][0]["message"].contains("content") ||
       !response["choices"][0]["message"]["content"].is_string())
     ThrowBadInput(source, "not a chat-completions response: expected choices[0].message.content",
-                  response.dump().substr(0, 200));
+                  BriefJson(response, 200));
   return response["choices"][0]["message"]["content"].get<std::string>();
 }
 
@@ -145,7 +146,7 @@ std::vector<ChatMessage> ElementNamingPrompt(const SceneGraph& graph,
            "You name the functional elements of an object in a 3D scene graph. Answer only with a "
            "JSON object mapping each element id to a short, concrete name that uses the object's "
            "context (e.g. \"freezer handle\", \"oven knob\", \"light switch\")."},
-          {"user", user.dump()}};
+          {"user", DumpJson(user)}};
 }
 
 std::map<std::string, std::string> ChatElementNamer::Name(const SceneGraph& graph) const {
@@ -153,8 +154,9 @@ std::map<std::string, std::string> ChatElementNamer::Name(const SceneGraph& grap
   for (const GraphNode& o : graph.nodes()) {
     if (o.kind != NodeKind::kObject || graph.ChildrenOf(o.id).empty()) continue;
     const std::string reply = client_.Complete(ElementNamingPrompt(graph, o.id));
-    const nlohmann::json answer = nlohmann::json::parse(reply, nullptr, /*allow_exceptions=*/false);
-    if (!answer.is_object()) continue;  // unusable reply: keep the rule names
+    const auto parsed = TryParseJson(reply);
+    if (!parsed || !parsed->is_object()) continue;  // unusable reply: keep the rule names
+    const nlohmann::json& answer = *parsed;
     for (const std::string& id : graph.ChildrenOf(o.id))
       if (answer.contains(id) && answer[id].is_string() && !answer[id].get<std::string>().empty())
         names[id] = answer[id].get<std::string>();
@@ -165,7 +167,7 @@ std::map<std::string, std::string> ChatElementNamer::Name(const SceneGraph& grap
 std::string RuleChatClient::Complete(const std::vector<ChatMessage>& messages) const {
   for (const ChatMessage& m : messages) {
     if (m.role != "user") continue;
-    const nlohmann::json q = nlohmann::json::parse(m.content, nullptr, false);
+    const nlohmann::json q = TryParseJson(m.content).value_or(nullptr);
     if (!q.is_object() || !q.contains("object") || !q.contains("elements")) continue;
     const std::string label = q["object"].value("label", "");
     nlohmann::json answer = nlohmann::json::object();
@@ -173,7 +175,7 @@ std::string RuleChatClient::Complete(const std::vector<ChatMessage>& messages) c
       const auto a = FindAffordance(e.value("affordance", ""));
       answer[e.value("id", "")] = a ? RuleElementName(label, *a) : "element";
     }
-    return answer.dump();
+    return DumpJson(answer);
   }
   return "{}";
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 namespace fungraph::io {
 namespace fs = std::filesystem;
@@ -17,11 +18,12 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
   if (path.has_parent_path()) {
     std::error_code ec;
     fs::create_directories(path.parent_path(), ec);
-    if (ec) throw Error(ErrorKind::kOutput, path.parent_path().string(), "cannot create folder",
-                        ec.message());
+    if (ec)
+      throw Error(ErrorKind::kOutput, path.parent_path().string(), "cannot create folder",
+                  ec.message());
   }
-  const fs::path tmp = path.string() + ".tmp-" + std::to_string(getpid()) + "-" +
-                       std::to_string(counter++);
+  const fs::path tmp =
+      path.string() + ".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
   try {
     {
       std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
@@ -32,8 +34,9 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
     }
     std::error_code ec;
     fs::rename(tmp, path, ec);
-    if (ec) throw Error(ErrorKind::kOutput, path.string(), "cannot rename temporary file into place",
-                        ec.message());
+    if (ec)
+      throw Error(ErrorKind::kOutput, path.string(), "cannot rename temporary file into place",
+                  ec.message());
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
@@ -47,7 +50,7 @@ void WriteTextAtomically(const fs::path& path, const std::string& text) {
 
 void WriteJsonAtomically(const fs::path& path, const nlohmann::json& j, int indent) {
   WriteFileAtomically(path, [&](std::ostream& out) {
-    out << j.dump(indent < 0 ? -1 : indent);
+    out << DumpJson(j, indent < 0 ? -1 : indent);
     out << "\n";
   });
 }
@@ -56,22 +59,26 @@ std::string ReadTextFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in || fs::is_directory(path)) ThrowMissingInput(path);
   std::ostringstream s;
-  s << in.rdbuf();
+  try {
+    s << in.rdbuf();
+  } catch (const std::ios_base::failure& e) {  // libstdc++ throws on EIO and the like
+    throw Error(ErrorKind::kMissingInput, path.string(), "cannot read", e.what());
+  }
   return s.str();
 }
 
 nlohmann::json ParseJson(std::istream& in, const std::string& source) {
+  std::ostringstream s;
   try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    ThrowBadInput(source, "not valid JSON", "byte " + std::to_string(e.byte), e.what());
+    s << in.rdbuf();
+  } catch (const std::ios_base::failure& e) {
+    throw Error(ErrorKind::kMissingInput, source, "cannot read", e.what());
   }
+  return ParseJsonText(s.str(), source);
 }
 
 nlohmann::json ReadJsonFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in || fs::is_directory(path)) ThrowMissingInput(path);
-  return ParseJson(in, path.string());
+  return ParseJsonText(ReadTextFile(path), path.string());
 }
 
 void PrepareOutputDir(const fs::path& dir, bool overwrite) {

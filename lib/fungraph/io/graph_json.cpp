@@ -4,6 +4,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/ply.h"
 
@@ -22,7 +23,7 @@ json Vec3Mm(const Eigen::Vector3d& v) {
 
 [[noreturn]] void Bad(const std::string& source, const std::string& what, const json& value,
                       const std::string& hint = {}) {
-  ThrowBadInput(source, what, value.dump(), hint);
+  ThrowBadInput(source, what, BriefJson(value), hint);
 }
 
 Eigen::Vector3d ParseVec3(const json& j, const std::string& source, const std::string& field) {

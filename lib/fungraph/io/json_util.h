@@ -6,14 +6,12 @@
 #include <string>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 
 namespace fungraph::io::detail {
 
-// The value as JSON text, cut to 80 characters for error messages.
-inline std::string Brief(const nlohmann::json& j) {
-  std::string s = j.dump();
-  return s.size() > 80 ? s.substr(0, 80) + "..." : s;
-}
+// The value as JSON text, cut to 80 characters for error messages (bounded recursion).
+inline std::string Brief(const nlohmann::json& j) { return BriefJson(j, 80); }
 
 // obj[key]; throws kBadInput naming `source` and `where` if obj is not an object or lacks key.
 inline const nlohmann::json& RequireField(const nlohmann::json& obj, const char* key,

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/parse_util.h"
 
@@ -112,6 +113,8 @@ Header ParseHeader(std::istream& in, const std::string& source) {
     const std::string_view key = tokens[0];
     if (key == "end_header") break;
     if (key == "comment" || key == "obj_info") continue;
+    // Names of elements and properties reach error messages, which reach JSON reports.
+    RequireUtf8(line, source, "PLY header line " + std::to_string(line_no));
     if (key == "format") {
       if (tokens.size() < 2) bad("missing format name");
       h.format_name = std::string(tokens[1]);

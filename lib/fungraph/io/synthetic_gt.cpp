@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
 
@@ -35,11 +36,12 @@ json IsometryToJson(const Eigen::Isometry3d& t) {
 }
 
 Eigen::Isometry3d IsometryFromJson(const json& j, const fs::path& file, const std::string& what) {
-  if (!j.is_array() || j.size() != 4) ThrowBadInput(file, what + " must be a 4x4 array", j.dump());
+  if (!j.is_array() || j.size() != 4)
+    ThrowBadInput(file, what + " must be a 4x4 array", BriefJson(j));
   Eigen::Matrix4d m;
   for (int r = 0; r < 4; ++r) {
     if (!j[r].is_array() || j[r].size() != 4)
-      ThrowBadInput(file, what + " must be a 4x4 array", j.dump());
+      ThrowBadInput(file, what + " must be a 4x4 array", BriefJson(j));
     for (int c = 0; c < 4; ++c) m(r, c) = j[r][c].get<double>();
   }
   Eigen::Isometry3d t;
@@ -111,7 +113,7 @@ SyntheticGroundTruth ReadSyntheticGroundTruth(const fs::path& visit_dir) {
       obj.box.world_from_box = IsometryFromJson(o.at("world_from_box"), path, "world_from_box");
       const auto& ext = o.at("extent_m");
       if (!ext.is_array() || ext.size() != 3)
-        ThrowBadInput(path, "extent_m must have 3 numbers", ext.dump());
+        ThrowBadInput(path, "extent_m must have 3 numbers", BriefJson(ext));
       obj.box.extent_m = {ext[0].get<double>(), ext[1].get<double>(), ext[2].get<double>()};
       obj.scan_indices = o.at("scan_indices").get<std::vector<uint32_t>>();
       gt.objects.push_back(std::move(obj));

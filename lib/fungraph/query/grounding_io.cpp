@@ -1,6 +1,7 @@
 #include "fungraph/query/grounding_io.h"
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/scenefun3d_json.h"
@@ -12,12 +13,12 @@ std::vector<std::string> StringList(const nlohmann::json& a, const std::string& 
                                     const std::string& source, const std::string& desc_id) {
   if (!a.is_array())
     ThrowBadInput(source, "answer '" + desc_id + "': '" + field + "' must be a list of strings",
-                  a.dump());
+                  BriefJson(a));
   std::vector<std::string> out;
   for (const auto& v : a) {
     if (!v.is_string())
       ThrowBadInput(source, "answer '" + desc_id + "': '" + field + "' must be a list of strings",
-                    v.dump());
+                    BriefJson(v));
     out.push_back(v.get<std::string>());
   }
   return out;
@@ -48,17 +49,17 @@ GroundingResult GroundingFromJson(const nlohmann::json& j, const std::string& so
   if (!j.is_object() || j.value("format", std::string()) != kGroundingFormat)
     ThrowBadInput(
         source, "not a grounding file",
-        j.is_object() && j.contains("format") ? j["format"].dump() : std::string("no format"),
+        j.is_object() && j.contains("format") ? BriefJson(j["format"]) : std::string("no format"),
         std::string("expected \"format\": \"") + kGroundingFormat + "\"");
   if (!j.contains("version") || !j["version"].is_number_integer() ||
       j["version"].get<int>() != kGroundingFormatVersion)
     ThrowBadInput(source, "unsupported grounding file version",
-                  j.contains("version") ? j["version"].dump() : "none",
+                  j.contains("version") ? BriefJson(j["version"]) : "none",
                   "this build reads version " + std::to_string(kGroundingFormatVersion));
   GroundingResult r;
   if (!j.contains("scene_id") || !j["scene_id"].is_string())
     ThrowBadInput(source, "'scene_id' must be a string",
-                  j.contains("scene_id") ? j["scene_id"].dump() : "missing");
+                  j.contains("scene_id") ? BriefJson(j["scene_id"]) : "missing");
   r.scene_id = j["scene_id"].get<std::string>();
   r.grounder = j.value("grounder", std::string());
   // Files written before answer kinds existed hold element answers.
@@ -67,16 +68,16 @@ GroundingResult GroundingFromJson(const nlohmann::json& j, const std::string& so
     if (!k.is_string() ||
         (k.get<std::string>() != kAnswerElements && k.get<std::string>() != kAnswerObjects))
       ThrowBadInput(
-          source, "unknown 'answer_kind'", k.dump(),
+          source, "unknown 'answer_kind'", BriefJson(k),
           std::string("expected \"") + kAnswerElements + "\" or \"" + kAnswerObjects + "\"");
     r.answer_kind = k.get<std::string>();
   }
   if (!j.contains("answers") || !j["answers"].is_array())
     ThrowBadInput(source, "'answers' must be a list",
-                  j.contains("answers") ? j["answers"].dump() : "missing");
+                  j.contains("answers") ? BriefJson(j["answers"]) : "missing");
   for (const auto& a : j["answers"]) {
     if (!a.is_object() || !a.contains("desc_id") || !a["desc_id"].is_string())
-      ThrowBadInput(source, "an answer needs a string 'desc_id'", a.dump().substr(0, 200));
+      ThrowBadInput(source, "an answer needs a string 'desc_id'", BriefJson(a, 200));
     GroundingAnswer g;
     g.desc_id = a["desc_id"].get<std::string>();
     g.description = a.value("description", std::string());
@@ -88,11 +89,11 @@ GroundingResult GroundingFromJson(const nlohmann::json& j, const std::string& so
         StringList(a.value("object_ids", nlohmann::json::array()), "object_ids", source, g.desc_id);
     if (!a.contains("confidence") || !a["confidence"].is_number())
       ThrowBadInput(source, "answer '" + g.desc_id + "': 'confidence' must be a number",
-                    a.contains("confidence") ? a["confidence"].dump() : "missing");
+                    a.contains("confidence") ? BriefJson(a["confidence"]) : "missing");
     g.confidence = a["confidence"].get<double>();
     if (g.confidence < 0 || g.confidence > 1)
       ThrowBadInput(source, "answer '" + g.desc_id + "': confidence outside [0, 1]",
-                    a["confidence"].dump());
+                    BriefJson(a["confidence"]));
     g.explanation = a.value("explanation", std::string());
     r.answers.push_back(std::move(g));
   }

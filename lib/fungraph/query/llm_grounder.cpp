@@ -6,6 +6,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/graph_json.h"
 
 namespace fungraph::query {
@@ -55,8 +56,8 @@ nlohmann::json FirstJsonObject(const std::string& text) {
       else if (c == '{')
         ++depth;
       else if (c == '}' && --depth == 0) {
-        const auto j = nlohmann::json::parse(text.substr(start, i - start + 1), nullptr, false);
-        if (j.is_object()) return j;
+        const auto j = TryParseJson(text.substr(start, i - start + 1));
+        if (j && j->is_object()) return *j;
         break;
       }
     }
@@ -96,13 +97,14 @@ nlohmann::json BuildChatRequest(const SceneGraph& graph, const std::string& task
       {{{"role", "system"},
         {"content", options.answer_kind == kAnswerObjects ? kSystemPromptObjects : kSystemPrompt}},
        {{"role", "user"},
-        {"content", "Scene graph:\n" + io::CompactGraphJson(graph).dump() + "\n\nTask: " + task}}});
+        {"content",
+         "Scene graph:\n" + DumpJson(io::CompactGraphJson(graph)) + "\n\nTask: " + task}}});
   return request;
 }
 
 LlmReply ParseChatResponse(const std::string& body, const std::string& source) {
-  const auto j = nlohmann::json::parse(body, nullptr, false);
-  if (j.is_discarded() || !j.is_object())
+  const nlohmann::json j = TryParseJson(body).value_or(nullptr);
+  if (!j.is_object())
     ThrowBadInput(source, "LLM response is not JSON", body.substr(0, 200),
                   "expected an OpenAI chat-completions response");
   if (!j.contains("choices") || !j["choices"].is_array() || j["choices"].empty() ||
@@ -153,7 +155,7 @@ GroundingAnswer LlmGrounder::Ground(const SceneGraph& graph, const TaskQuery& qu
   request.headers["Content-Type"] = "application/json";
   request.headers["Accept"] = "application/json";
   if (!endpoint_.api_key.empty()) request.headers["Authorization"] = "Bearer " + endpoint_.api_key;
-  request.body = BuildChatRequest(graph, query.description, endpoint_.model, options_).dump();
+  request.body = DumpJson(BuildChatRequest(graph, query.description, endpoint_.model, options_));
   const HttpResponse response =
       HttpSend(ParseHttpUrl(endpoint_.url), request, options_.llm_timeout_s);
   if (response.status < 200 || response.status > 299)

@@ -1,6 +1,7 @@
 #include "fungraph/query/run_queries.h"
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/io/graph_json.h"
 #include "fungraph/query/grounding_io.h"
@@ -12,6 +13,7 @@ GroundingResult RunQueryJob(const QueryJob& job, const QueryOptions& options) {
     throw Error(ErrorKind::kUsage, {}, "give exactly one of --task and --descriptions",
                 job.task.empty() ? "neither" : "both");
   if (job.out.empty()) throw Error(ErrorKind::kUsage, {}, "--out is required");
+  RequireUtf8(job.task, "--task", "task text");  // it goes into the answers and the LLM request
   const SceneGraph graph = io::ReadSceneGraph(job.graph_json);
   std::vector<TaskQuery> queries;
   if (!job.task.empty())
