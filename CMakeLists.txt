@@ -18,6 +18,7 @@ endif()
 option(FUNGRAPH_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(FUNGRAPH_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(FUNGRAPH_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(FUNGRAPH_FUZZ "Build the libFuzzer targets of fuzz/ (clang; ASan + UBSan; scripts/fuzz.sh)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
@@ -56,6 +57,9 @@ endfunction()
 
 add_subdirectory(lib/fungraph)
 add_subdirectory(apps)
+if(FUNGRAPH_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(FUNGRAPH_BUILD_TESTS)
   enable_testing()

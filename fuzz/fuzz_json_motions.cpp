@@ -1,0 +1,8 @@
+// libFuzzer target: SceneFun3D motions JSON.
+#include "fuzz_common.h"
+#include "fungraph/io/scenefun3d_json.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const auto path = fungraph::fuzz::WriteInput(data, size, "motions.json");
+  return fungraph::fuzz::Expect([&] { fungraph::io::ReadMotionsFile(path); });
+}
