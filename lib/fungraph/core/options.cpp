@@ -97,8 +97,7 @@ std::string JoinNames(const std::vector<std::string>& names) {
 
 void ThrowViolations(const std::string& source, const std::string& group,
                      const std::vector<std::string>& violations) {
-  std::string what =
-      std::to_string(violations.size()) + " invalid option(s) in group '" + group + "':";
+  std::string what = std::to_string(violations.size()) + " invalid option(s) in group '" + group + "':";
   for (const auto& v : violations) what += "\n  " + v;
   throw Error(ErrorKind::kConfig, source, what);
 }

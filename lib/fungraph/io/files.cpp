@@ -18,12 +18,11 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
   if (path.has_parent_path()) {
     std::error_code ec;
     fs::create_directories(path.parent_path(), ec);
-    if (ec)
-      throw Error(ErrorKind::kOutput, path.parent_path().string(), "cannot create folder",
-                  ec.message());
+    if (ec) throw Error(ErrorKind::kOutput, path.parent_path().string(), "cannot create folder",
+                        ec.message());
   }
-  const fs::path tmp =
-      path.string() + ".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  const fs::path tmp = path.string() + ".tmp-" + std::to_string(getpid()) + "-" +
+                       std::to_string(counter++);
   try {
     {
       std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
@@ -34,9 +33,8 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
     }
     std::error_code ec;
     fs::rename(tmp, path, ec);
-    if (ec)
-      throw Error(ErrorKind::kOutput, path.string(), "cannot rename temporary file into place",
-                  ec.message());
+    if (ec) throw Error(ErrorKind::kOutput, path.string(), "cannot rename temporary file into place",
+                        ec.message());
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
