@@ -219,7 +219,7 @@ inline double LoadAsDouble(const char* p, Type t, bool swap) {
 inline uint8_t ToColor(double v, Type t) {
   if (t == Type::kFloat32 || t == Type::kFloat64) {
     const double s = std::round(v * 255.0);
-    return static_cast<uint8_t>(s < 0 ? 0 : (s > 255 ? 255 : s));
+    return static_cast<uint8_t>(!(s > 0) ? 0 : (s > 255 ? 255 : s));  // NaN -> 0 (no UB cast)
   }
   if (t == Type::kUInt16 || t == Type::kInt16) v /= 257.0;
   return static_cast<uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : std::lround(v)));
@@ -299,6 +299,16 @@ std::vector<char> ReadRest(std::istream& in) {
   return data;
 }
 
+// A list count read as a double (any PLY type may hold it) -> size_t; rejects NaN, negative,
+// fractional and absurd counts (above 2^32, the largest a uint count holds) before the cast,
+// which is undefined behaviour out of range, and before count * size can overflow.
+size_t ListCount(double count_d, const std::string& source, const std::string& what) {
+  if (!(count_d >= 0) || count_d != std::floor(count_d) || count_d > 4294967296.0)
+    ThrowBadInput(source, "bad list count in " + what, std::to_string(count_d),
+                  "expected an integer in [0, 2^32]");
+  return static_cast<size_t>(count_d);
+}
+
 // Binary walker over elements with list properties (slow path; fixed-stride data never uses it).
 struct BinaryCursor {
   const char* p;
@@ -322,7 +332,7 @@ struct BinaryCursor {
       const double count_d = LoadAsDouble(p, prop.count_type, swap);
       p += TypeSize(prop.count_type);
       if (count_d < 0) ThrowBadInput(source, "negative list count in element '" + e.name + "'");
-      const size_t count = static_cast<size_t>(count_d);
+      const size_t count = ListCount(count_d, source, "element '" + e.name + "'");
       Need(count * TypeSize(prop.type), "element '" + e.name + "'");
       if (list_out && !list_taken) {
         list_out->push_back(static_cast<int64_t>(count));
@@ -467,7 +477,7 @@ PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source,
             if (prop.is_list) {
               cursor.Need(TypeSize(prop.count_type), vertex_what);
               const size_t count =
-                  static_cast<size_t>(LoadAsDouble(cursor.p, prop.count_type, swap));
+                  ListCount(LoadAsDouble(cursor.p, prop.count_type, swap), source, vertex_what);
               cursor.p += TypeSize(prop.count_type);
               cursor.Need(count * TypeSize(prop.type), vertex_what);
               cursor.p += count * TypeSize(prop.type);
@@ -553,10 +563,7 @@ PlyData ReadAscii(std::istream& in, const Header& h, const std::string& source, 
       for (size_t k = 0; k < element.properties.size(); ++k) {
         const Property& prop = element.properties[k];
         if (prop.is_list) {
-          const double count_d = number(what);
-          if (count_d < 0 || count_d != std::floor(count_d))
-            ThrowBadInput(source, "bad list count in " + what, std::to_string(count_d));
-          const size_t count = static_cast<size_t>(count_d);
+          const size_t count = ListCount(number(what), source, what);
           const bool take = is_face && !list_taken;
           if (take) polygon.push_back(static_cast<int64_t>(count));
           for (size_t c = 0; c < count; ++c) {
