@@ -73,6 +73,10 @@ add_seed json_annotations "$SHARED/data/scenefun3d-dev-json/annotations_dev.json
 add_seed json_descriptions "$SHARED/data/scenefun3d-dev-json/descriptions_dev.json"
 add_seed json_coco "$SHARED/data/sahi-terrain1/terrain1_coco.json"
 
+# Targets whose readers take paths write each input under $TMPDIR/fungraph-fuzz-<pid>/.
+export TMPDIR=$BUILD/tmp
+rm -rf "$TMPDIR"
+mkdir -p "$TMPDIR"
 failed=0
 printf '%-20s %10s %10s %s\n' target execs/s runs result
 for t in "${TARGETS[@]}"; do
@@ -97,4 +101,5 @@ for t in "${TARGETS[@]}"; do
   printf '%-20s %10s %10s %s\n' "$t" "${rate:-0}" "${runs:-0}" "$result"
   [ "$result" = ok ] || grep -m3 -E 'ERROR|runtime error|terminate|SUMMARY' "$log" || true
 done
+rm -rf "$TMPDIR"
 exit $failed
