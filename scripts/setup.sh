@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3 python3-numpy python3-matplotlib ccache
   chromium
+  clang libclang-rt-14-dev
 )
 # fungraph-view's three.js viewer is bundled at build time: the build runs `npm ci` on
 # viewer/package-lock.json (npm registry) and esbuild. Debian's nodejs + npm unless a node with
