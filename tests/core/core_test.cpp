@@ -37,6 +37,20 @@ TEST(Affordance, UnknownLabelListsTheValidOnes) {
   }
 }
 
+TEST(Affordance, ClassesNeverIncludeExclude) {
+  EXPECT_EQ(ValidAffordanceNames(),
+            "rotate, key_press, tip_push, hook_pull, pinch_pull, hook_turn, foot_push, plug_in, "
+            "unplug");
+  // Annotations may say exclude; the hint offers it apart from the classes.
+  try {
+    ParseAffordance("hook_push", "a.json");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("unplug (or exclude"), std::string::npos) << message;
+  }
+}
+
 TEST(Camera, ProjectAndBackProjectAreInverse) {
   const PinholeIntrinsics k{640, 480, 585, 585, 320, 240};
   const Eigen::Vector3d p(0.3, -0.2, 1.7);

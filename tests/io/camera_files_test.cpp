@@ -72,6 +72,18 @@ TEST(Traj, NonFiniteAndGarbageNumbersNameFileLineAndToken) {
               ErrorKind::kMissingInput, {"/nonexistent/hires_poses.traj"});
 }
 
+TEST(Traj, EmptyFilesAndAbsurdValuesAreBadInput) {
+  std::istringstream empty("# only a comment\n\n");
+  ExpectError([&] { ReadTraj(empty, "hires_poses.traj"); }, ErrorKind::kBadInput,
+              {"hires_poses.traj", "no pose rows"});
+  std::istringstream far("1.0 0 0 0 1e300 0 0\n");
+  ExpectError([&] { ReadTraj(far, "hires_poses.traj"); }, ErrorKind::kBadInput,
+              {"hires_poses.traj:1", "column 5", "1e300"});
+  // The timestamp column is not a coordinate: large values are fine.
+  std::istringstream late("2000000000.5 0 0 0 1 2 3\n");
+  EXPECT_EQ(ReadTraj(late, "t.traj").size(), 1u);
+}
+
 TEST(Pincam, ParsesAndRoundTrips) {
   std::istringstream in("1920 1440 1439.5 1440.25 959.5 719.75\n");
   const PinholeIntrinsics k = ReadPincam(in, "a.pincam");

@@ -87,5 +87,21 @@ TEST(ColorImage, PngRoundTripsExactlyJpegApproximately) {
               {"a.bmpx", ".bmpx"});
 }
 
+TEST(ColorImage, TruncatedJpegIsBadInputAndDetected) {
+  fungraph::testing::TempDir dir;
+  cv::Mat bgr(64, 96, CV_8UC3);
+  cv::randu(bgr, 0, 255);  // incompressible: the end marker sits far from the cut
+  WriteColorImage(dir / "a.jpg", bgr, 95);
+  EXPECT_FALSE(JpegIsTruncated(dir / "a.jpg"));
+  EXPECT_EQ(ReadColorImage(dir / "a.jpg").size(), bgr.size());
+  std::filesystem::resize_file(dir / "a.jpg", std::filesystem::file_size(dir / "a.jpg") / 2);
+  EXPECT_TRUE(JpegIsTruncated(dir / "a.jpg"));
+  ExpectError([&] { ReadColorImage(dir / "a.jpg"); }, ErrorKind::kBadInput, {"a.jpg", "truncated"});
+  // PNGs and absent files are not JPEGs.
+  WriteColorImage(dir / "a.png", bgr);
+  EXPECT_FALSE(JpegIsTruncated(dir / "a.png"));
+  EXPECT_FALSE(JpegIsTruncated(dir / "none.jpg"));
+}
+
 }  // namespace
 }  // namespace fungraph::io

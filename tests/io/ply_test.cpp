@@ -233,5 +233,62 @@ TEST(Ply, NonFiniteCoordinateNamesVertexAndValue) {
               {"scan.ply", "vertex 0", "inf"});
 }
 
+TEST(Ply, UnknownVersionAbsurdCountsAndCoordinatesAreBadInput) {
+  const auto read = [](const std::string& text) {
+    return [text] {
+      std::istringstream in(text);
+      ReadPly(in, "bad.ply");
+    };
+  };
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  ExpectError(read("ply\nformat ascii 2.0\nelement vertex 0\n" + xyz + "end_header\n"),
+              ErrorKind::kBadInput, {"bad.ply", "version", "2.0"});
+  ExpectError(read("ply\nformat ascii\nelement vertex 0\n" + xyz + "end_header\n"),
+              ErrorKind::kBadInput, {"bad.ply", "version"});
+  // A header promising 4 billion vertices over a 6-byte body fails at once, before allocating.
+  ExpectError(
+      read("ply\nformat ascii 1.0\nelement vertex 4000000000\n" + xyz + "end_header\n1 2 3\n"),
+      ErrorKind::kBadInput, {"bad.ply", "truncated", "4000000000"});
+  ExpectError(
+      read("ply\nformat ascii 1.0\nelement vertex 99999999999999999\n" + xyz + "end_header\n"),
+      ErrorKind::kBadInput, {"bad.ply", "absurd", "99999999999999999"});
+  ExpectError(
+      read("ply\nformat ascii 1.0\nelement vertex 2\n" + xyz + "end_header\n1 2 3\n1e300 0 0\n"),
+      ErrorKind::kBadInput, {"bad.ply", "vertex 1", "1e+300", "1e6"});
+  // 1e5 m is large but plausible.
+  std::istringstream ok("ply\nformat ascii 1.0\nelement vertex 1\n" + xyz +
+                        "end_header\n100000 -100000 3\n");
+  EXPECT_EQ(ReadPly(ok, "ok.ply").size(), 1u);
+}
+
+TEST(Ply, VertexCountChecksTheWholeFileInBlocks) {
+  const fungraph::testing::TempDir dir;
+  const auto path = dir.path() / "scan.ply";
+  // More rows than one 4 MB block, so the check crosses block boundaries.
+  PointCloud cloud = RandomCloud(200000, true, 11);
+  WritePly(path, cloud);
+  EXPECT_EQ(ReadPlyVertexCount(path), cloud.size());
+  cloud.positions[170000].y() = NAN;
+  WritePly(path, cloud);
+  ExpectError([&] { ReadPlyVertexCount(path); }, ErrorKind::kBadInput,
+              {path.string(), "vertex 170000", "nan"});
+  cloud.positions[170000].y() = 1e300;
+  WritePly(path, cloud, PlyFormat::kAscii);
+  ExpectError([&] { ReadPlyVertexCount(path); }, ErrorKind::kBadInput,
+              {path.string(), "vertex 170000", "1e+300"});
+  // Header-only files: a count with no body is truncated; no vertices at all is no scan.
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
+      "property float x\nproperty float y\nproperty float z\nend_header\n";
+  fungraph::testing::WriteText(path, header);
+  ExpectError([&] { ReadPlyVertexCount(path); }, ErrorKind::kBadInput,
+              {path.string(), "truncated", "4000000000 vertices"});
+  WritePly(path, PointCloud{});
+  ExpectError([&] { ReadPlyVertexCount(path); }, ErrorKind::kBadInput,
+              {path.string(), "no vertices"});
+  ExpectError([&] { ReadPlyVertexCount(dir.path() / "absent.ply"); }, ErrorKind::kMissingInput,
+              {"absent.ply"});
+}
+
 }  // namespace
 }  // namespace fungraph::io

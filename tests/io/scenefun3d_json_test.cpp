@@ -94,6 +94,37 @@ TEST(Annotations, MalformedEntriesNameFileAndValue) {
               {"none.json"});
 }
 
+TEST(Annotations, DuplicateIdsNameFileVisitAndId) {
+  TempDir dir;
+  WriteText(dir / "a.json", R"({"visit_id": 7, "annotations": [
+      {"annot_id": "u1", "indices": [1]}, {"annot_id": "u2", "indices": [2]},
+      {"annot_id": "u1", "indices": [3]}]})");
+  ExpectError([&] { ReadAnnotationsFile(dir / "a.json"); }, ErrorKind::kBadInput,
+              {"a.json", "duplicate annot_id", "visit 7", "u1"});
+  // Pre-release flat list: the same id in two visits is fine, twice in one is not.
+  WriteText(dir / "b.json", R"([{"visit_id": 1, "annot_id": "u1", "indices": [1]},
+      {"visit_id": 2, "annot_id": "u1", "indices": [1]}])");
+  EXPECT_EQ(ReadAnnotationsFile(dir / "b.json").size(), 2u);
+  WriteText(dir / "c.json", R"([{"visit_id": 1, "annot_id": "u1", "indices": [1]},
+      {"visit_id": 1, "annot_id": "u1", "indices": [2]}])");
+  ExpectError([&] { ReadAnnotationsFile(dir / "c.json"); }, ErrorKind::kBadInput,
+              {"c.json", "duplicate annot_id", "u1"});
+  WriteText(dir / "d.json", R"({"visit_id": 7, "descriptions": [
+      {"desc_id": "d1", "description": "open it", "annot_id": ["u1"]},
+      {"desc_id": "d1", "description": "close it", "annot_id": ["u2"]}]})");
+  ExpectError([&] { ReadDescriptionsFile(dir / "d.json"); }, ErrorKind::kBadInput,
+              {"d.json", "duplicate desc_id", "d1"});
+}
+
+TEST(ThreeDod, AbsurdCoordinatesAreBadInput) {
+  TempDir dir;
+  WriteText(dir / "b.json", R"({"data": [{"label": "bed", "segments": {"obbAligned": {
+      "centroid": [1e300, 0, 0], "axesLengths": [1, 1, 1],
+      "normalizedAxes": [1, 0, 0, 0, 1, 0, 0, 0, 1]}}}]})");
+  ExpectError([&] { Read3dodAnnotation(dir / "b.json"); }, ErrorKind::kBadInput,
+              {"b.json", "centroid", "absurd", "1e+300"});
+}
+
 TEST(Annotations, IndexBeyondVertexCountNamesAnnotationIndexAndCount) {
   SceneAnnotations s;
   s.annotations.push_back({"ok", {0, 9}, Affordance::kRotate});

@@ -29,9 +29,9 @@ constexpr std::array<Entry, 10> kEntries{{
 
 const std::array<Affordance, kNumAffordanceClasses>& AllAffordanceClasses() {
   static const std::array<Affordance, kNumAffordanceClasses> classes = {
-      Affordance::kRotate,    Affordance::kKeyPress,  Affordance::kTipPush,
-      Affordance::kHookPull,  Affordance::kPinchPull, Affordance::kHookTurn,
-      Affordance::kFootPush,  Affordance::kPlugIn,    Affordance::kUnplug};
+      Affordance::kRotate,   Affordance::kKeyPress,  Affordance::kTipPush,
+      Affordance::kHookPull, Affordance::kPinchPull, Affordance::kHookTurn,
+      Affordance::kFootPush, Affordance::kPlugIn,    Affordance::kUnplug};
   return classes;
 }
 
@@ -59,9 +59,9 @@ std::optional<Affordance> FindAffordance(std::string_view name) {
 
 std::string ValidAffordanceNames() {
   std::string names;
-  for (const auto& entry : kEntries) {
+  for (Affordance a : AllAffordanceClasses()) {
     if (!names.empty()) names += ", ";
-    names += entry.name;
+    names += AffordanceName(a);
   }
   return names;
 }
@@ -69,7 +69,8 @@ std::string ValidAffordanceNames() {
 Affordance ParseAffordance(std::string_view name, const std::string& file) {
   if (auto a = FindAffordance(name)) return *a;
   throw Error(ErrorKind::kBadInput, file, "unknown affordance label", std::string(name),
-              "expected one of: " + ValidAffordanceNames());
+              "expected one of: " + ValidAffordanceNames() +
+                  " (or exclude, which marks a region removed from evaluation)");
 }
 
 }  // namespace fungraph

@@ -35,9 +35,9 @@ int AffordanceClassId(Affordance a);
 std::optional<Affordance> AffordanceFromClassId(int class_id);
 // nullopt for an unknown spelling.
 std::optional<Affordance> FindAffordance(std::string_view name);
-// Throws a kBadInput Error naming `file`, the label and every valid spelling.
+// A class or `exclude` (annotation labels); kBadInput naming `file`, the label, valid spellings.
 Affordance ParseAffordance(std::string_view name, const std::string& file = {});
-// "rotate, key_press, ..., unplug, exclude"
+// The nine class names, "rotate, key_press, ..., unplug" (never `exclude`, which is no class).
 std::string ValidAffordanceNames();
 
 }  // namespace fungraph

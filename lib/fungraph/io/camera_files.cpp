@@ -13,6 +13,8 @@
 namespace fungraph::io {
 namespace {
 
+constexpr double kMaxPoseValue = 1e6;
+
 std::ifstream OpenText(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in || std::filesystem::is_directory(path)) ThrowMissingInput(path);
@@ -51,6 +53,10 @@ std::vector<TrajPose> ReadTraj(std::istream& in, const std::string& source) {
       if (!std::isfinite(*parsed))
         ThrowBadInput(where, "non-finite number in column " + std::to_string(i + 1),
                       std::string(tokens[i]));
+      // Rotation (rad) and translation (m) columns: beyond this they are corrupt, not a pose.
+      if (i > 0 && std::abs(*parsed) > kMaxPoseValue)
+        ThrowBadInput(where, "absurd value in column " + std::to_string(i + 1),
+                      std::string(tokens[i]), "expected |value| <= 1e6 (radians or metres)");
       v[i] = *parsed;
     }
     TrajPose pose;
@@ -59,6 +65,10 @@ std::vector<TrajPose> ReadTraj(std::istream& in, const std::string& source) {
     pose.cam_from_world = IsometryFromAxisAngle({v[1], v[2], v[3]}, {v[4], v[5], v[6]});
     poses.push_back(std::move(pose));
   }
+  // An empty trajectory would give a video without frames, and an empty graph that looks built.
+  if (poses.empty())
+    ThrowBadInput(source, "trajectory has no pose rows", "",
+                  "expected lines 'ts rx ry rz tx ty tz'");
   return poses;
 }
 

@@ -28,7 +28,10 @@ json Vec3Mm(const Eigen::Vector3d& v) {
 Eigen::Vector3d ParseVec3(const json& j, const std::string& source, const std::string& field) {
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
     Bad(source, field + ": expected an array of 3 numbers", j);
-  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+  const Eigen::Vector3d v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  if (!v.allFinite() || v.cwiseAbs().maxCoeff() > kMaxPlyCoordinateM)
+    Bad(source, field + ": coordinates must be finite, |value| <= 1e6 m", j);
+  return v;
 }
 
 const json& Field(const json& obj, const char* key, const std::string& source,
@@ -120,6 +123,43 @@ json SceneGraphToJson(const SceneGraph& graph, const std::string& points_file) {
   return j;
 }
 
+namespace {
+
+// Graph nodes and edges carry one of the nine classes; `exclude` only marks annotation regions.
+Affordance ParseAffordanceClass(const std::string& name, const std::string& source) {
+  const auto a = FindAffordance(name);
+  if (a && *a != Affordance::kExclude) return *a;
+  ThrowBadInput(source, a ? "'exclude' is not an affordance class" : "unknown affordance class",
+                name, "expected one of: " + ValidAffordanceNames());
+}
+
+// has_part joins an object to one of its elements; every other relation joins two objects.
+void CheckLinkKinds(const SceneGraph& graph, const GraphEdge& e, const std::string& source,
+                    const std::string& where) {
+  static const std::set<std::string> kSpatial = {"on_top_of", "inside", "next_to", "above",
+                                                 "below"};
+  const bool has_part = e.relation == "has_part";
+  if (!has_part && !kSpatial.count(e.relation))
+    Bad(source, where + ".relation: unknown relation", e.relation,
+        "expected has_part, on_top_of, inside, next_to, above or below");
+  const NodeKind source_kind = graph.get(e.source_id).kind;
+  const NodeKind target_kind = graph.get(e.target_id).kind;
+  const NodeKind want_target = has_part ? NodeKind::kElement : NodeKind::kObject;
+  if (source_kind != NodeKind::kObject || target_kind != want_target)
+    Bad(source,
+        where + ": a " + e.relation + " link joins " + NodeKindName(source_kind) + " " +
+            e.source_id + " to " + NodeKindName(target_kind) + " " + e.target_id,
+        e.relation,
+        has_part ? "has_part goes from an object to an element"
+                 : "spatial relations join two objects");
+  const std::string& parent = graph.get(e.target_id).parent_id;
+  if (has_part && parent != e.source_id)
+    Bad(source, where + ": has_part link to " + e.target_id + " whose parent is not " + e.source_id,
+        parent.empty() ? json(nullptr) : json(parent));
+}
+
+}  // namespace
+
 SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
   if (!j.is_object()) Bad(source, "expected a JSON object (fungraph graph)", j.type_name());
   if (!j.contains("format") || j.at("format") != kGraphFormat)
@@ -150,7 +190,7 @@ SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
     if (jn.contains("affordance") && !jn.at("affordance").is_null()) {
       if (!jn.at("affordance").is_string())
         Bad(source, where + ".affordance: expected a string or null", jn.at("affordance"));
-      n.affordance = ParseAffordance(jn.at("affordance").get<std::string>(), source);
+      n.affordance = ParseAffordanceClass(jn.at("affordance").get<std::string>(), source);
     }
     if (jn.contains("parent") && !jn.at("parent").is_null()) {
       if (!jn.at("parent").is_string())
@@ -207,10 +247,11 @@ SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
     e.relation = StringField(jl, "relation", source, where);
     if (!graph.has(e.source_id)) Bad(source, where + ".source: unknown node id", e.source_id);
     if (!graph.has(e.target_id)) Bad(source, where + ".target: unknown node id", e.target_id);
+    CheckLinkKinds(graph, e, source, where);
     if (jl.contains("affordance") && !jl.at("affordance").is_null()) {
       if (!jl.at("affordance").is_string())
         Bad(source, where + ".affordance: expected a string or null", jl.at("affordance"));
-      e.affordance = ParseAffordance(jl.at("affordance").get<std::string>(), source);
+      e.affordance = ParseAffordanceClass(jl.at("affordance").get<std::string>(), source);
     }
     if (jl.contains("confidence")) {
       if (!jl.at("confidence").is_number())

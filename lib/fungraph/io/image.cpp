@@ -1,6 +1,8 @@
 #include "fungraph/io/image.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
@@ -12,11 +14,33 @@ namespace fungraph::io {
 namespace fs = std::filesystem;
 namespace {
 
+// Camera and encoder JPEGs end with FF D9; some append a little metadata after it. In the
+// entropy-coded data FF is always stuffed (FF 00) or a restart marker, so FF D9 in the tail is the
+// end-of-image marker and its absence means the file was cut.
+constexpr size_t kJpegTailBytes = 4096;
+
+bool JpegTailLacksEnd(const char* data, size_t size, bool starts_with_soi) {
+  if (!starts_with_soi) return false;
+  const size_t from = size > kJpegTailBytes ? size - kJpegTailBytes : 0;
+  for (size_t i = size; i-- > from + 1;)
+    if (static_cast<uint8_t>(data[i - 1]) == 0xFF && static_cast<uint8_t>(data[i]) == 0xD9)
+      return false;
+  return true;
+}
+
+bool StartsWithSoi(const std::string& bytes) {
+  return bytes.size() >= 2 && static_cast<uint8_t>(bytes[0]) == 0xFF &&
+         static_cast<uint8_t>(bytes[1]) == 0xD8;
+}
+
 cv::Mat ReadImage(const fs::path& path, int flags) {
   if (!fs::is_regular_file(path)) ThrowMissingInput(path);
   // imdecode from our own read, so a permission problem is distinguishable from bad content.
   const std::string bytes = ReadTextFile(path);
   if (bytes.empty()) ThrowBadInput(path, "image file is empty");
+  if (JpegTailLacksEnd(bytes.data(), bytes.size(), StartsWithSoi(bytes)))
+    ThrowBadInput(path, "JPEG is truncated (no end-of-image marker)",
+                  std::to_string(bytes.size()) + " bytes", "re-copy or re-extract the frame");
   const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
   cv::Mat image = cv::imdecode(buffer, flags);
   if (image.empty())
@@ -83,6 +107,21 @@ void WriteDepthPngMm(const fs::path& path, const cv::Mat& depth_m) {
 cv::Mat ReadColorImage(const fs::path& path) {
   cv::Mat image = ReadImage(path, cv::IMREAD_COLOR);
   return image;
+}
+
+bool JpegIsTruncated(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;  // absent or unreadable: the readers report that
+  std::string head(2, '\0');
+  in.read(head.data(), 2);
+  if (in.gcount() != 2 || !StartsWithSoi(head)) return false;
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<size_t>(in.tellg());
+  const size_t tail = std::min(size, kJpegTailBytes);
+  std::string bytes(tail, '\0');
+  in.seekg(static_cast<std::streamoff>(size - tail));
+  in.read(bytes.data(), static_cast<std::streamsize>(tail));
+  return JpegTailLacksEnd(bytes.data(), static_cast<size_t>(in.gcount()), true);
 }
 
 void WriteColorImage(const fs::path& path, const cv::Mat& bgr, int jpeg_quality) {

@@ -19,6 +19,10 @@ void WriteDepthPngMm(const std::filesystem::path& path, const cv::Mat& depth_m);
 
 // CV_8UC3 BGR. Throws kMissingInput / kBadInput (undecodable).
 cv::Mat ReadColorImage(const std::filesystem::path& path);
+// True for a JPEG (starts with the SOI marker) without an end-of-image marker near its end: a
+// truncated file, which decoders fill with grey instead of failing. The readers above throw
+// kBadInput for it.
+bool JpegIsTruncated(const std::filesystem::path& path);
 // JPEG with the given quality, or PNG, by extension; atomically.
 void WriteColorImage(const std::filesystem::path& path, const cv::Mat& bgr, int jpeg_quality = 92);
 

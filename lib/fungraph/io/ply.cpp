@@ -6,6 +6,7 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <optional>
@@ -123,11 +124,16 @@ Header ParseHeader(std::istream& in, const std::string& source) {
         h.encoding = Encoding::kBinaryBe;
       else
         bad("unknown format (expected ascii, binary_little_endian or binary_big_endian)");
+      // Version 1.0 is the only PLY version there is; anything else is not a file we understand.
+      if (tokens.size() != 3 || tokens[2] != "1.0")
+        bad("unknown PLY format version (expected 1.0)");
       have_format = true;
     } else if (key == "element") {
       if (tokens.size() != 3) bad("expected 'element <name> <count>'");
       const auto count = detail::ParseInt(tokens[2]);
       if (!count || *count < 0) bad("element count is not a non-negative integer");
+      // Bounds the byte arithmetic below (count * row size) far below overflow.
+      if (*count > (int64_t{1} << 40)) bad("element count is absurd (more than 2^40 rows)");
       Element e;
       e.name = std::string(tokens[1]);
       e.count = static_cast<size_t>(*count);
@@ -244,15 +250,21 @@ VertexLayout FindVertexLayout(const Header& h, const std::string& source) {
   return l;
 }
 
-void CheckFinite(const PointCloud& cloud, const std::string& source) {
-  for (size_t i = 0; i < cloud.positions.size(); ++i) {
+// Vertices [first, first + count) of `cloud` are vertices first_index.. of the file.
+void CheckCoordinates(const PointCloud& cloud, const std::string& source, size_t first = 0,
+                      size_t count = SIZE_MAX, size_t first_index = 0) {
+  const size_t end = std::min(cloud.positions.size(), count == SIZE_MAX ? SIZE_MAX : first + count);
+  for (size_t i = first; i < end; ++i) {
     const auto& p = cloud.positions[i];
-    if (!p.allFinite()) {
-      std::ostringstream value;
-      value << p.x() << " " << p.y() << " " << p.z();
-      ThrowBadInput(source, "non-finite vertex coordinate at vertex " + std::to_string(i),
-                    value.str());
-    }
+    const bool finite = p.allFinite();
+    if (finite && p.cwiseAbs().maxCoeff() <= kMaxPlyCoordinateM) continue;
+    std::ostringstream value;
+    value << p.x() << " " << p.y() << " " << p.z();
+    const std::string index = std::to_string(i - first + first_index);
+    if (!finite)
+      ThrowBadInput(source, "non-finite vertex coordinate at vertex " + index, value.str());
+    ThrowBadInput(source, "absurd vertex coordinate at vertex " + index, value.str(),
+                  "expected |x|, |y|, |z| <= 1e6 m");
   }
 }
 
@@ -335,7 +347,8 @@ struct BinaryCursor {
 };
 
 // Fast path: fixed-stride vertex rows in one contiguous block.
-// Rows [0, count) of `data` become vertices first .. first + count - 1 of `cloud`.
+// Rows [0, count) of `data` become vertices first .. first + count - 1 of `cloud` (sized by the
+// caller).
 void DecodeVertexBlock(const char* data, const Element& v, const VertexLayout& l, bool swap,
                        PointCloud& cloud, size_t first, size_t count) {
   std::vector<size_t> offsets(v.properties.size());
@@ -345,8 +358,6 @@ void DecodeVertexBlock(const char* data, const Element& v, const VertexLayout& l
     stride += TypeSize(v.properties[i].type);
   }
   const bool colors = l.r >= 0;
-  if (cloud.positions.size() != v.count) cloud.positions.resize(v.count);
-  if (colors && cloud.colors_rgb.size() != v.count) cloud.colors_rgb.resize(v.count);
   const Type tx = v.properties[l.x].type, ty = v.properties[l.y].type, tz = v.properties[l.z].type;
   const size_t ox = offsets[l.x], oy = offsets[l.y], oz = offsets[l.z];
   const bool all_float = tx == Type::kFloat32 && ty == Type::kFloat32 && tz == Type::kFloat32;
@@ -401,46 +412,65 @@ void AppendTriangles(const std::vector<int64_t>& polygon, size_t vertex_count,
                            static_cast<int>(polygon[k + 1]));
 }
 
+bool ByteSwapped(const Header& h) {
+  return (h.encoding == Encoding::kBinaryBe) != (std::endian::native == std::endian::big);
+}
+
+// Skips the fixed-stride elements before 'vertex'; false when a list property comes before or in
+// the vertex element (then the rows cannot be read in blocks).
+bool SkipToVertexBlock(std::istream& in, const Header& h, const std::string& source) {
+  size_t prefix_bytes = 0;
+  for (int e = 0; e <= h.vertex_element; ++e) {
+    if (h.elements[e].has_lists()) return false;
+    if (e < h.vertex_element) prefix_bytes += h.elements[e].count * h.elements[e].fixed_stride();
+  }
+  if (prefix_bytes > 0) ReadExactly(in, prefix_bytes, source, "elements before 'vertex'");
+  return true;
+}
+
+// Reads the vertex rows in blocks of one reused 4 MB buffer and hands each to `decode(data,
+// first_row, rows)`: no per-value stream calls and no second copy of the whole block in memory.
+template <class Decode>
+void ForEachVertexChunk(std::istream& in, const Element& vertex, const std::string& source,
+                        Decode&& decode) {
+  const std::string vertex_what = "the vertex data (" + std::to_string(vertex.count) + " vertices)";
+  const size_t stride = vertex.fixed_stride();
+  const size_t total = vertex.count * stride;
+  CheckRemaining(in, total, source, vertex_what);
+  const size_t chunk_rows = std::max<size_t>(1, (size_t{4} << 20) / std::max<size_t>(stride, 1));
+  std::vector<char> chunk(std::min(vertex.count, chunk_rows) * stride);
+  for (size_t first = 0; first < vertex.count; first += chunk_rows) {
+    const size_t rows = std::min(chunk_rows, vertex.count - first);
+    in.read(chunk.data(), static_cast<std::streamsize>(rows * stride));
+    if (static_cast<size_t>(in.gcount()) != rows * stride)
+      ThrowBadInput(source, "PLY file is truncated while reading " + vertex_what,
+                    std::to_string(first * stride + static_cast<size_t>(in.gcount())) + " of " +
+                        std::to_string(total) + " bytes");
+    decode(chunk.data(), first, rows);
+  }
+}
+
 struct PlyData {
   PointCloud cloud;
   std::vector<Eigen::Vector3i> triangles;
 };
 
 PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source, bool want_faces) {
-  const bool swap =
-      (h.encoding == Encoding::kBinaryBe) != (std::endian::native == std::endian::big);
+  const bool swap = ByteSwapped(h);
   const VertexLayout layout = FindVertexLayout(h, source);
   const Element& vertex = h.elements[h.vertex_element];
   if (want_faces && h.face_element >= 0 && h.face_element < h.vertex_element)
     ThrowBadInput(source, "PLY 'face' element before 'vertex' is not supported");
-  bool simple_prefix = true;  // no list property before or in the vertex element
-  size_t prefix_bytes = 0;
-  for (int e = 0; e <= h.vertex_element; ++e) {
-    if (h.elements[e].has_lists()) simple_prefix = false;
-    if (e < h.vertex_element) prefix_bytes += h.elements[e].count * h.elements[e].fixed_stride();
-  }
   PlyData out;
   const std::string vertex_what = "the vertex data (" + std::to_string(vertex.count) + " vertices)";
+  const bool simple_prefix = SkipToVertexBlock(in, h, source);
   if (simple_prefix) {
-    if (prefix_bytes > 0) ReadExactly(in, prefix_bytes, source, "elements before 'vertex'");
-    // Large reads into one reused 4 MB buffer, each decoded with a fixed stride: no per-value
-    // stream calls and no second copy of the whole block in memory.
-    const size_t stride = vertex.fixed_stride();
-    const size_t total = vertex.count * stride;
-    CheckRemaining(in, total, source, vertex_what);
-    const size_t chunk_rows = std::max<size_t>(1, (size_t{4} << 20) / std::max<size_t>(stride, 1));
-    std::vector<char> chunk(std::min(vertex.count, chunk_rows) * stride);
+    CheckRemaining(in, vertex.count * vertex.fixed_stride(), source, vertex_what);
     out.cloud.positions.resize(vertex.count);
     if (layout.r >= 0) out.cloud.colors_rgb.resize(vertex.count);
-    for (size_t first = 0; first < vertex.count; first += chunk_rows) {
-      const size_t rows = std::min(chunk_rows, vertex.count - first);
-      in.read(chunk.data(), static_cast<std::streamsize>(rows * stride));
-      if (static_cast<size_t>(in.gcount()) != rows * stride)
-        ThrowBadInput(source, "PLY file is truncated while reading " + vertex_what,
-                      std::to_string(first * stride + static_cast<size_t>(in.gcount())) + " of " +
-                          std::to_string(total) + " bytes");
-      DecodeVertexBlock(chunk.data(), vertex, layout, swap, out.cloud, first, rows);
-    }
+    ForEachVertexChunk(in, vertex, source, [&](const char* chunk, size_t first, size_t rows) {
+      DecodeVertexBlock(chunk, vertex, layout, swap, out.cloud, first, rows);
+    });
     if (!want_faces || h.face_element < 0) return out;
   }
   const auto rest = ReadRest(in);
@@ -450,6 +480,8 @@ PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source,
     if (static_cast<int>(e) == h.vertex_element) {
       if (!element.has_lists()) {
         cursor.Need(element.count * element.fixed_stride(), vertex_what);
+        out.cloud.positions.resize(element.count);
+        if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
         DecodeVertexBlock(cursor.p, element, layout, swap, out.cloud, 0, element.count);
         cursor.p += element.count * element.fixed_stride();
       } else {
@@ -536,6 +568,16 @@ PlyData ReadAscii(std::istream& in, const Header& h, const std::string& source, 
     const Element& element = h.elements[e];
     const bool is_vertex = static_cast<int>(e) == h.vertex_element;
     const bool is_face = want_faces && static_cast<int>(e) == h.face_element;
+    // Every value takes at least one character and one separator: a count the rest of the file
+    // cannot hold is a truncated (or lying) header, reported before any allocation.
+    const size_t max_rows =
+        (static_cast<size_t>(end - p) + 1) / (2 * std::max<size_t>(1, element.properties.size()));
+    if (!element.properties.empty() && element.count > max_rows)
+      ThrowBadInput(source,
+                    "PLY file is truncated: header promises " + std::to_string(element.count) +
+                        " rows of element '" + element.name + "'",
+                    std::to_string(end - p) + " bytes left",
+                    "at most " + std::to_string(max_rows) + " rows fit");
     if (is_vertex) {
       out.cloud.positions.resize(element.count);
       if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
@@ -592,7 +634,7 @@ PlyData ReadPlyData(std::istream& in, const std::string& source, bool want_faces
   const Header h = ParseHeader(in, source);
   PlyData data = h.encoding == Encoding::kAscii ? ReadAscii(in, h, source, want_faces)
                                                 : ReadBinary(in, h, source, want_faces);
-  CheckFinite(data.cloud, source);
+  CheckCoordinates(data.cloud, source);
   return data;
 }
 
@@ -650,6 +692,33 @@ PointCloud ReadPly(std::istream& in, const std::string& source) {
 PointCloud ReadPly(const fs::path& path) {
   auto in = OpenBinary(path);
   return ReadPly(in, path.string());
+}
+
+size_t ReadPlyVertexCount(const fs::path& path) {
+  auto in = OpenBinary(path);
+  const std::string source = path.string();
+  const Header h = ParseHeader(in, source);
+  const VertexLayout layout = FindVertexLayout(h, source);
+  const Element& vertex = h.elements[h.vertex_element];
+  size_t count = 0;
+  if (h.encoding != Encoding::kAscii && SkipToVertexBlock(in, h, source)) {
+    // Block by block into one small cloud: a scan of any size is checked in bounded memory.
+    PointCloud block;
+    ForEachVertexChunk(in, vertex, source, [&](const char* chunk, size_t first, size_t rows) {
+      block.positions.resize(rows);
+      if (layout.r >= 0) block.colors_rgb.resize(rows);
+      DecodeVertexBlock(chunk, vertex, layout, ByteSwapped(h), block, 0, rows);
+      CheckCoordinates(block, source, 0, rows, first);
+    });
+    count = vertex.count;
+  } else {
+    in.seekg(0);
+    count = ReadPly(in, source).size();
+  }
+  if (count == 0)
+    ThrowBadInput(source, "PLY file has no vertices", "element vertex 0",
+                  "expected a laser scan with points");
+  return count;
 }
 
 TriangleMesh ReadPlyMesh(std::istream& in, const std::string& source) {

@@ -24,10 +24,19 @@ struct PlyHeaderInfo {
   bool xyz_is_double = false;
 };
 
-// `source` names the stream in error messages (usually the file path).
+// Vertex coordinates beyond this magnitude (metres) are rejected as corrupt: real scans span tens
+// of metres around an origin at most ~100 m away.
+inline constexpr double kMaxPlyCoordinateM = 1e6;
+
+// `source` names the stream in error messages (usually the file path). Errors (kBadInput): an
+// unknown format or version, a truncated body (a vertex count the file cannot hold is reported
+// before any allocation), non-finite or absurd (> kMaxPlyCoordinateM) coordinates.
 PointCloud ReadPly(std::istream& in, const std::string& source);
 PointCloud ReadPly(const std::filesystem::path& path);
-// Reads only the header (cheap for multi-GB scans).
+// The vertex count after checking the whole file as ReadPly does, in bounded memory for binary
+// files; a file without vertices is an error. For readers that need only the count (eval).
+size_t ReadPlyVertexCount(const std::filesystem::path& path);
+// Reads only the header (cheap for multi-GB scans); trusts its counts.
 PlyHeaderInfo ReadPlyHeader(const std::filesystem::path& path);
 
 // Writes xyz as double (positions ~90 m from the origin need it) and uchar rgb if present.

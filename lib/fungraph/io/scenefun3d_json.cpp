@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 
 #include "fungraph/core/error.h"
 #include "fungraph/io/files.h"
@@ -13,6 +14,9 @@ using nlohmann::json;
 namespace {
 
 using detail::Brief;
+
+// Larger coordinates or lengths (metres) are corrupt values, as for PLY vertices.
+constexpr double kMaxCoordinateM = 1e6;
 
 const json& Field(const json& obj, const char* key, const std::string& source,
                   const std::string& where) {
@@ -50,8 +54,35 @@ Eigen::Vector3d Vec3(const json& v, const std::string& source, const std::string
     out[i] = v[i].get<double>();
     if (!std::isfinite(out[i]))
       ThrowBadInput(source, where + " contains a non-finite number", Brief(v));
+    if (std::abs(out[i]) > kMaxCoordinateM)
+      ThrowBadInput(source, where + " contains an absurd magnitude", Brief(v),
+                    "expected |value| <= 1e6 (metres)");
   }
   return out;
+}
+
+// Ids must be unique within a visit: a repeated desc_id or annot_id would silently replace or
+// double a ground-truth unit and change the scores.
+template <class Item, class IdOf>
+void RequireUniqueIds(const std::vector<Item>& items, IdOf id_of, const std::string& source,
+                      const std::string& what, const std::string& visit_id) {
+  std::set<std::string> seen;
+  for (const Item& item : items)
+    if (!seen.insert(id_of(item)).second)
+      ThrowBadInput(source, "duplicate " + what + (visit_id.empty() ? "" : " in visit " + visit_id),
+                    id_of(item), "every " + what + " must appear once per visit");
+}
+
+void RequireUniqueAnnotIds(const SceneAnnotations& s, const std::string& source) {
+  RequireUniqueIds(
+      s.annotations, [](const Annotation& a) { return a.annot_id; }, source, "annot_id",
+      s.visit_id);
+}
+
+void RequireUniqueDescIds(const SceneDescriptions& s, const std::string& source) {
+  RequireUniqueIds(
+      s.descriptions, [](const TaskDescription& d) { return d.desc_id; }, source, "desc_id",
+      s.visit_id);
 }
 
 Annotation ParseOneAnnotation(const json& a, const std::string& source, size_t entry_idx) {
@@ -73,7 +104,8 @@ Annotation ParseOneAnnotation(const json& a, const std::string& source, size_t e
     const std::string label = it->get<std::string>();
     if (!FindAffordance(label))
       ThrowBadInput(source, "unknown affordance label in annotation " + out.annot_id, label,
-                    "valid labels: " + ValidAffordanceNames());
+                    "valid labels: " + ValidAffordanceNames() +
+                        " (or exclude, for a region removed from evaluation)");
     out.label = ParseAffordance(label, source);
   }
   return out;
@@ -88,6 +120,7 @@ std::vector<SceneAnnotations> ParseAnnotationsAny(const json& j, const std::stri
     if (!list.is_array()) ThrowBadInput(source, "\"annotations\" must be an array", Brief(list));
     for (size_t i = 0; i < list.size(); ++i)
       s.annotations.push_back(ParseOneAnnotation(list[i], source, i));
+    RequireUniqueAnnotIds(s, source);
     return {std::move(s)};
   }
   if (!j.is_array())
@@ -107,6 +140,7 @@ std::vector<SceneAnnotations> ParseAnnotationsAny(const json& j, const std::stri
     }
     scenes[it->second].annotations.push_back(ParseOneAnnotation(j[i], source, i));
   }
+  for (const auto& scene : scenes) RequireUniqueAnnotIds(scene, source);
   return scenes;
 }
 
@@ -192,6 +226,7 @@ std::vector<SceneDescriptions> ReadDescriptionsFile(const fs::path& path) {
     if (!list.is_array()) ThrowBadInput(source, "\"descriptions\" must be an array", Brief(list));
     for (size_t i = 0; i < list.size(); ++i)
       s.descriptions.push_back(ParseOneDescription(list[i], source, i));
+    RequireUniqueDescIds(s, source);
     return {std::move(s)};
   }
   if (!j.is_array())
@@ -208,6 +243,7 @@ std::vector<SceneDescriptions> ReadDescriptionsFile(const fs::path& path) {
     }
     scenes[it->second].descriptions.push_back(ParseOneDescription(j[i], source, i));
   }
+  for (const auto& scene : scenes) RequireUniqueDescIds(scene, source);
   return scenes;
 }
 

@@ -122,7 +122,7 @@ std::vector<std::string> SceneFun3DScene::video_ids() const {
 PointCloud SceneFun3DScene::ReadLaserScan() const { return ReadPly(laser_scan_path()); }
 
 size_t SceneFun3DScene::LaserScanVertexCount() const {
-  return ReadPlyHeader(laser_scan_path()).vertex_count;
+  return ReadPlyVertexCount(laser_scan_path());
 }
 
 std::vector<uint8_t> SceneFun3DScene::ReadCropMask(size_t vertex_count) const {
@@ -226,6 +226,7 @@ std::unique_ptr<Sequence> SceneFun3DScene::OpenVideo(const std::string& video_id
 
   std::vector<FrameInfo> infos;
   std::vector<SkippedFrame> skipped;
+  std::vector<std::string> intrinsics_paths;
   size_t pose_matches = 0;
   for (const auto& f : frames) {
     const TrajPose* pose = nullptr;
@@ -265,6 +266,7 @@ std::unique_ptr<Sequence> SceneFun3DScene::OpenVideo(const std::string& video_id
     info.frame_id = f.ts_text;
     info.timestamp_s = f.ts_s;
     info.intrinsics = ReadPincam(intrinsics_dir / intrinsics_name);
+    intrinsics_paths.push_back((intrinsics_dir / intrinsics_name).string());
     info.world_from_cam = laser_from_arkit * pose->cam_from_world.inverse();
     info.rgb_path = f.path.string();
     info.depth_path = (depth_dir / (stem + ".png")).string();
@@ -277,9 +279,9 @@ std::unique_ptr<Sequence> SceneFun3DScene::OpenVideo(const std::string& video_id
   if (!skipped.empty())
     LogWarn(visit_id_, "/", video_id, "/", kind, ": skipped ", skipped.size(), " of ",
             frames.size(), " frames without pose, depth or intrinsics");
-  return std::make_unique<FrameListSequence>(visit_id_ + "/" + video_id + "/" + kind,
-                                             std::move(infos), std::move(skipped),
-                                             FrameListSequence::DepthFormat{0.001, false});
+  return std::make_unique<FrameListSequence>(
+      visit_id_ + "/" + video_id + "/" + kind, std::move(infos), std::move(skipped),
+      FrameListSequence::DepthFormat{0.001, false}, std::move(intrinsics_paths));
 }
 
 }  // namespace fungraph::io

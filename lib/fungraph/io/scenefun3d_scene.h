@@ -39,7 +39,7 @@ class SceneFun3DScene {
   std::vector<std::string> video_ids() const;
 
   PointCloud ReadLaserScan() const;
-  size_t LaserScanVertexCount() const;  // header only
+  size_t LaserScanVertexCount() const;  // the whole file checked, bounded memory
   // Keep-mask over scan vertices; all-true of `vertex_count` when the file is absent.
   std::vector<uint8_t> ReadCropMask(size_t vertex_count) const;
   // Checks indices against the scan's vertex count when `vertex_count` is given.

@@ -17,7 +17,8 @@ class Sequence {
   virtual std::string name() const = 0;  // e.g. "420673/42445198/hires"
   virtual size_t size() const = 0;       // usable frames, in time order
   virtual const FrameInfo& info(size_t frame_idx) const = 0;
-  // Reads rgb and depth (metres). Throws kBadInput / kMissingInput naming the file.
+  // Reads rgb and depth (metres). Throws kBadInput / kMissingInput naming the file; kBadInput when
+  // the RGB image's size differs from the frame's intrinsics (a stray or resized frame).
   virtual Frame Load(size_t frame_idx) const = 0;
   virtual const std::vector<SkippedFrame>& skipped() const = 0;
 };
@@ -29,8 +30,11 @@ class FrameListSequence : public Sequence {
     double metres_per_unit = 0.001;
     bool invalid_65535 = true;
   };
+  // `intrinsics_paths` (one per frame, or empty) name the file each frame's intrinsics came from,
+  // for the error when an image's size differs from its intrinsics'.
   FrameListSequence(std::string name, std::vector<FrameInfo> frames,
-                    std::vector<SkippedFrame> skipped, DepthFormat depth_format);
+                    std::vector<SkippedFrame> skipped, DepthFormat depth_format,
+                    std::vector<std::string> intrinsics_paths = {});
   std::string name() const override { return name_; }
   size_t size() const override { return frames_.size(); }
   const FrameInfo& info(size_t frame_idx) const override { return frames_.at(frame_idx); }
@@ -42,6 +46,7 @@ class FrameListSequence : public Sequence {
   std::vector<FrameInfo> frames_;
   std::vector<SkippedFrame> skipped_;
   DepthFormat depth_format_;
+  std::vector<std::string> intrinsics_paths_;
 };
 
 }  // namespace fungraph::io
