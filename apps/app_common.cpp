@@ -2,7 +2,10 @@
 
 #include <tbb/global_control.h>
 
+#include <charconv>
+#include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
@@ -10,12 +13,55 @@
 
 namespace fungraph::app {
 
+namespace {
+
+std::string Shown(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+}  // namespace
+
+CLI::Validator NumberIn(double lo, double hi) {
+  const std::string range = "[" + Shown(lo) + ", " + Shown(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        double v = 0;
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+        if (ec != std::errc() || ptr != end || !std::isfinite(v))
+          return "'" + text + "' is not a finite number (expected one in " + range + ")";
+        if (v < lo || v > hi) return "'" + text + "' is outside " + range;
+        return {};
+      },
+      "NUMBER in " + range);
+}
+
+CLI::Validator CountIn(int64_t lo, int64_t hi) {
+  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        int64_t v = 0;
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+        if (ec != std::errc() || ptr != end)
+          return "'" + text + "' is not an integer (expected one in " + range + ")";
+        if (v < lo || v > hi) return "'" + text + "' is outside " + range;
+        return {};
+      },
+      "INT in " + range);
+}
+
 void AddCommonFlags(CLI::App& app, CommonFlags& flags) {
-  app.add_option("--config", flags.config_path, "JSON config of option groups (e.g. configs/paper.json)");
+  app.add_option("--config", flags.config_path,
+                 "JSON config of option groups (e.g. configs/paper.json)");
   app.add_option("--set", flags.sets, "Override an option: group.key=value (repeatable)");
   app.add_option("--log-level", flags.log_level, "debug, info, warn, error or quiet")
       ->capture_default_str();
-  app.add_option("--threads", flags.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  app.add_option("--threads", flags.threads, "Worker threads (0 = all cores)")
+      ->check(CountIn(0, 1024))
+      ->capture_default_str();
 }
 
 Config LoadConfig(const CommonFlags& flags) {

@@ -3,6 +3,7 @@
 // mapping of exceptions to documented exit codes (docs/conventions.md). Apps hold no algorithms.
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -19,6 +20,11 @@ struct CommonFlags {
   std::string log_level = "info";  // --log-level
   int threads = 0;                 // --threads N (0 = all cores)
 };
+
+// Flag validators (a violation is a bad command line, exit 2, naming the flag, the value and the
+// range). Unlike CLI::Range they reject NaN, infinities and, for counts, anything but an integer.
+CLI::Validator NumberIn(double lo, double hi);   // a finite number in [lo, hi]
+CLI::Validator CountIn(int64_t lo, int64_t hi);  // an integer in [lo, hi]
 
 // Adds the common flags to `app` (or a subcommand).
 void AddCommonFlags(CLI::App& app, CommonFlags& flags);

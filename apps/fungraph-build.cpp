@@ -69,12 +69,15 @@ int main(int argc, char** argv) {
   app.add_option("--classes", detector.classes_path, "class names, one per line (--detector dnn)");
   app.add_option("--out", out_dir, "output folder; the graph goes to OUT/<scene_id>/")->required();
   app.add_option("--frame-stride", settings.frame_stride, "use every n-th frame")
+      ->check(app::CountIn(1, 100000))
       ->capture_default_str();
   app.add_option("--max-frames", settings.max_frames, "stop after this many frames (0 = all)")
+      ->check(app::CountIn(0, 10000000))
       ->capture_default_str();
   app.add_option(
          "--render", render,
          "also draw the graph's boxes on N evenly spaced frames into OUT/<scene_id>/render/")
+      ->check(app::CountIn(0, 10000))
       ->capture_default_str();
   app.add_option("--save-detections", save_detections,
                  "also write every selected frame's detections, as the detector returned them "

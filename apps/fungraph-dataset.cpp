@@ -101,14 +101,19 @@ int main(int argc, char** argv) {
       ->required();
   slice->add_option("--out", slice_out, "output folder")->required();
   slice->add_option("--name", name, "writes <out>/<name>_coco.json")->capture_default_str();
-  slice->add_option("--size", size, "slice width and height, px (slicing.slice_*_px)");
-  slice->add_option("--width", width, "slice width, px");
-  slice->add_option("--height", height, "slice height, px");
-  slice->add_option("--overlap", overlap, "overlap ratio, both directions");
-  slice->add_option("--overlap-width", overlap_w, "overlap ratio along x");
-  slice->add_option("--overlap-height", overlap_h, "overlap ratio along y");
-  slice->add_option("--min-area-ratio", min_area_ratio,
-                    "keep crops with >= this share of the area");
+  // The same ranges as the slicing option group's.
+  slice->add_option("--size", size, "slice width and height, px (slicing.slice_*_px)")
+      ->check(app::CountIn(16, 8192));
+  slice->add_option("--width", width, "slice width, px")->check(app::CountIn(16, 8192));
+  slice->add_option("--height", height, "slice height, px")->check(app::CountIn(16, 8192));
+  slice->add_option("--overlap", overlap, "overlap ratio, both directions")
+      ->check(app::NumberIn(0, 0.999));
+  slice->add_option("--overlap-width", overlap_w, "overlap ratio along x")
+      ->check(app::NumberIn(0, 0.999));
+  slice->add_option("--overlap-height", overlap_h, "overlap ratio along y")
+      ->check(app::NumberIn(0, 0.999));
+  slice->add_option("--min-area-ratio", min_area_ratio, "keep crops with >= this share of the area")
+      ->check(app::NumberIn(0, 1));
   slice->add_flag("--ignore-negative", ignore_negative, "drop slices without annotations");
   slice->add_flag("--yolo", yolo, "also write YOLO labels and data.yaml");
   slice->add_flag("--overwrite", overwrite, "allow a non-empty --out");
@@ -173,6 +178,10 @@ int main(int argc, char** argv) {
       if (ignore_negative) config.AddOverrides({"slicing.ignore_negative_samples=true"});
       const auto options = config.Get(dataset::SlicingOptions::Table());
       config.CheckOverridesConsumed();
+      // Missing inputs are reported before anything is written (exit 4, not a per-image problem).
+      if (!fs::is_regular_file(coco_path)) ThrowMissingInput(coco_path, "--coco: a COCO JSON file");
+      if (!fs::is_directory(images_dir))
+        ThrowMissingInput(images_dir, "--images: the folder the COCO file_names are relative to");
       io::PrepareOutputDir(slice_out, overwrite);
       const auto s = dataset::SliceCocoFiles(coco_path, images_dir, slice_out, name, options, yolo);
       LogInfo(s.images_in, " images -> ", s.slices, " slices, ", s.annotations, " annotations");

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   q_cmd->add_option("--pred", queries.pred_dir, "Task 2 submission folder")->required();
   q_cmd->add_option("--visits", queries.visits, "only these visit ids");
   q_cmd->add_option("--success-iou", queries.success_iou, "IoU for success (>=)")
+      ->check(fungraph::app::NumberIn(0, 1))
       ->capture_default_str();
   q_cmd
       ->add_option("--classes", queries_classes,
@@ -90,7 +91,9 @@ int main(int argc, char** argv) {
   v_cmd->add_option("--gt", val.gt_dir, "official GT folder (expected units and lengths)");
   v_cmd->add_option("--scenes", val.scenes_root,
                     "SceneFun3D root: scans (+ descriptions for Task 2; annot_id not needed)");
-  v_cmd->add_option("--task", val.task, "1 or 2")->capture_default_str();
+  v_cmd->add_option("--task", val.task, "1 or 2")
+      ->check(fungraph::app::CountIn(1, 2))
+      ->capture_default_str();
   v_cmd->add_option("--visits", val.visits, "only these visit ids");
   v_cmd->add_option("--out", val.out_json, "report JSON (optional)");
   v_cmd->add_flag("--overwrite", val.overwrite, "replace an existing report");
@@ -105,10 +108,12 @@ int main(int argc, char** argv) {
   l_cmd
       ->add_option("--min-element-iou", links.links.min_element_iou,
                    "IoU an element node needs to match a GT element")
+      ->check(fungraph::app::NumberIn(0, 1))
       ->capture_default_str();
   l_cmd
       ->add_option("--min-object-share", links.links.min_object_share,
                    "share of an object node's vertices its GT object must own")
+      ->check(fungraph::app::NumberIn(0, 1))
       ->capture_default_str();
   l_cmd->add_option("--out", links.out_json, "result JSON (.md beside it)")->required();
   l_cmd->add_flag("--overwrite", links.overwrite, "replace existing outputs");

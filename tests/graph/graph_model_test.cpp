@@ -134,6 +134,45 @@ TEST(GraphJson, BadInputNamesFileAndValue) {
   j = good;
   j["nodes"][0]["center"] = {1, 2};
   ExpectBadInput(j, "center");
+  j = good;
+  j["nodes"][0]["center"] = {1e300, 2, 3};
+  ExpectBadInput(j, "1e+300");
+}
+
+TEST(GraphJson, ExcludeUnknownRelationsAndWrongNodeKindsAreBadInput) {
+  SceneGraph kitchen = Kitchen();
+  kitchen.AddEdge({"O1", "F1", "has_part", Affordance::kHookPull, 0.9});
+  kitchen.AddEdge({"O3", "O2", "on_top_of", std::nullopt, 1.0});
+  const nlohmann::json good = io::SceneGraphToJson(kitchen);
+  EXPECT_EQ(io::SceneGraphFromJson(good, "good.json").edges().size(), 2u);
+  auto j = good;
+  j["nodes"][3]["affordance"] = "exclude";
+  ExpectBadInput(j, "'exclude' is not an affordance class");
+  j = good;
+  j["links"][0]["affordance"] = "exclude";
+  ExpectBadInput(j, "exclude");
+  j = good;
+  j["links"][1]["relation"] = "touches";
+  ExpectBadInput(j, "touches");
+  j = good;
+  j["links"][1]["target"] = "F2";  // on_top_of an element
+  ExpectBadInput(j, "spatial relations join two objects");
+  j = good;
+  j["links"][0]["target"] = "O2";  // has_part between objects
+  ExpectBadInput(j, "joins object O1 to object O2");
+  j = good;
+  j["links"][0]["source"] = "O2";  // F1's parent is O1
+  ExpectBadInput(j, "whose parent is not O2");
+  j = good;
+  j["nodes"][3]["affordance"] = "hook_push";
+  try {
+    io::SceneGraphFromJson(j, "bad.json");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("unplug"), std::string::npos) << message;
+    EXPECT_EQ(message.find("exclude"), std::string::npos) << message;
+  }
 }
 
 TEST(GraphJson, PointRangesOutsideThePlyAreErrors) {

@@ -47,7 +47,8 @@ const OptionTable<DatasetOptions>& DatasetOptions::Table() {
        Opt("seed", &DatasetOptions::seed, "", "seed of the split, background and preview choices"),
        Opt("stream", &DatasetOptions::stream, "", "frames: hires or lowres",
            OneOf({"hires", "lowres"})),
-       Opt("frame_stride", &DatasetOptions::frame_stride, "", "use every n-th frame", AtLeast(1)),
+       Opt("frame_stride", &DatasetOptions::frame_stride, "", "use every n-th frame",
+           InRange(1, 100000)),
        Opt("verify_images", &DatasetOptions::verify_images, "",
            "decode each used RGB frame (1/8 scale) and report unreadable ones"),
        Opt("image_mode", &DatasetOptions::image_mode, "", "symlink, copy or reencode",
@@ -57,12 +58,12 @@ const OptionTable<DatasetOptions>& DatasetOptions::Table() {
        Opt("masks", &DatasetOptions::masks, "", "per-instance masks: none, polygon or rle",
            OneOf({"none", "polygon", "rle"})),
        Opt("mask_closing_px", &DatasetOptions::mask_closing_px, "px",
-           "closing kernel joining the projected points into a mask", AtLeast(1)),
+           "closing kernel joining the projected points into a mask", InRange(1, 255)),
        Opt("num_previews", &DatasetOptions::num_previews, "", "preview images with boxes",
-           AtLeast(0)),
+           InRange(0, 100000)),
        Opt("max_parallel_scenes", &DatasetOptions::max_parallel_scenes, "",
            "scenes processed at once (each holds its annotation points and frame list)",
-           AtLeast(1))});
+           InRange(1, 1024))});
   return t;
 }
 

@@ -167,6 +167,8 @@ SceneResult ReadSceneResult(const fs::path& path) {
 std::optional<std::string> CheckImage(const fs::path& path, int width, int height) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return "image missing";
+  // A cut JPEG decodes (grey-filled) without an error: it must not go into a training set.
+  if (io::JpegIsTruncated(path)) return "image truncated (JPEG without end-of-image marker)";
   const cv::Mat img = cv::imread(path.string(), cv::IMREAD_REDUCED_GRAYSCALE_8);
   if (img.empty()) return "image unreadable (cannot be decoded)";
   // libjpeg's 1/8 scaling rounds up; PNG reduction via resize rounds likewise.

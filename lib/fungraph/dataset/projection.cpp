@@ -17,26 +17,28 @@ const OptionTable<ProjectionOptions>& ProjectionOptions::Table() {
   static const OptionTable<ProjectionOptions> t(
       "projection",
       {Opt("depth_tolerance_m", &ProjectionOptions::depth_tolerance_m, "m",
-           "theta_depth: max |point depth - depth image| for a visible point", AtLeast(0.0)),
+           "theta_depth: max |point depth - depth image| for a visible point", InRange(0.0, 10.0)),
        Opt("min_box_area_px2", &ProjectionOptions::min_box_area_px2, "px^2",
            "theta_area as an absolute value for every frame size; -1: scaled from "
            "min_box_area_px2_at_1920x1440 by the frame area",
            [](const nlohmann::json& v) -> std::string {
-             return v.is_number() && (v.get<double>() >= 0 || v.get<double>() == -1)
+             return v.is_number() && ((v.get<double>() >= 0 && v.get<double>() <= 1e8) ||
+                                      v.get<double>() == -1)
                         ? ""
-                        : "must be >= 0 (absolute px^2) or -1 (scaled from "
+                        : "must be in [0, 1e+08] (absolute px^2) or -1 (scaled from "
                           "min_box_area_px2_at_1920x1440)";
            }),
        Opt("min_box_area_px2_at_1920x1440", &ProjectionOptions::min_box_area_px2_at_1920x1440,
            "px^2",
            "theta_area of a 1920x1440 frame (the paper's 800), scaled by W*H/(1920*1440) for a "
            "W x H frame when min_box_area_px2 is -1",
-           AtLeast(0.0)),
+           InRange(0.0, 1e8)),
        Opt("min_visible_fraction", &ProjectionOptions::min_visible_fraction, "",
            "theta_points: min fraction of the annotation's points that are visible",
            InRange(0.0, 1.0)),
        Opt("min_depth_m", &ProjectionOptions::min_depth_m, "m",
-           "points with camera z <= this are behind the camera", GreaterThan(0.0)),
+           "points with camera z <= this are behind the camera",
+           AllOf({GreaterThan(0.0), InRange(0.0, 10.0)})),
        Opt("invalid_depth_is_visible", &ProjectionOptions::invalid_depth_is_visible, "",
            "count a point whose depth pixel is invalid (0) as visible (default: not visible)")});
   return t;

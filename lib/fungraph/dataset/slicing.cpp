@@ -13,9 +13,10 @@ namespace fungraph::dataset {
 const OptionTable<SlicingOptions>& SlicingOptions::Table() {
   static const OptionTable<SlicingOptions> t(
       "slicing",
-      {Opt("slice_width_px", &SlicingOptions::slice_width_px, "px", "slice width", GreaterThan(0)),
+      {Opt("slice_width_px", &SlicingOptions::slice_width_px, "px", "slice width",
+           InRange(16, 8192)),
        Opt("slice_height_px", &SlicingOptions::slice_height_px, "px", "slice height",
-           GreaterThan(0)),
+           InRange(16, 8192)),
        Opt("overlap_width_ratio", &SlicingOptions::overlap_width_ratio, "",
            "overlap of neighbouring slices as a fraction of the slice width (int() truncated)",
            InRange(0.0, 0.999)),

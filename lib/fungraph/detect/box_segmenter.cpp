@@ -15,17 +15,19 @@ const OptionTable<BoxSegmenterOptions>& BoxSegmenterOptions::Table() {
   static const OptionTable<O> t(
       "box_segmenter",
       {Opt("histogram_bin_m", &O::histogram_bin_m, "m", "depth histogram bin width",
-           GreaterThan(0.0)),
+           AllOf({GreaterThan(0.0), InRange(0.0, 1.0)})),
        Opt("centre_sigma_ratio", &O::centre_sigma_ratio, "",
-           "pixel weight sigma as a fraction of the box half-size", GreaterThan(0.0)),
+           "pixel weight sigma as a fraction of the box half-size",
+           AllOf({GreaterThan(0.0), InRange(0.0, 100.0)})),
        Opt("min_mode_fraction", &O::min_mode_fraction, "",
            "min weight fraction of the foreground depth mode", InRange(0.0, 1.0)),
        Opt("depth_band_m", &O::depth_band_m, "m",
-           "max distance of a mask pixel's depth from the foreground depth", GreaterThan(0.0)),
+           "max distance of a mask pixel's depth from the foreground depth",
+           AllOf({GreaterThan(0.0), InRange(0.0, 10.0)})),
        Opt("max_step_m", &O::max_step_m, "m", "max depth change between neighbouring pixels",
-           AtLeast(0.0)),
+           InRange(0.0, 10.0)),
        Opt("max_step_ratio", &O::max_step_ratio, "",
-           "extra allowed depth change per metre of depth", AtLeast(0.0))});
+           "extra allowed depth change per metre of depth", InRange(0.0, 10.0))});
   return t;
 }
 

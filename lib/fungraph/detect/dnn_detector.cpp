@@ -22,7 +22,7 @@ const OptionTable<DnnOptions>& DnnOptions::Table() {
       {Opt("input_width_px", &O::input_width_px, "px", "network input width", InRange(16, 8192)),
        Opt("input_height_px", &O::input_height_px, "px", "network input height", InRange(16, 8192)),
        Opt("pixel_scale", &O::pixel_scale, "", "factor applied to 8-bit pixel values",
-           GreaterThan(0.0)),
+           AllOf({GreaterThan(0.0), InRange(0.0, 1000.0)})),
        Opt("swap_rb", &O::swap_rb, "", "feed RGB (frames are BGR)"),
        Opt("letterbox", &O::letterbox, "", "keep aspect ratio with padding instead of resizing"),
        Opt("output_format", &O::output_format, "", "auto, darknet, yolov5 or yolov8",

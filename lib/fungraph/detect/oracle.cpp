@@ -25,24 +25,24 @@ const OptionTable<OracleOptions>& OracleOptions::Table() {
        Opt("object_min_visible_fraction", &O::object_min_visible_fraction, "",
            "min fraction of an object's scan points visible in the frame", InRange(0.0, 1.0)),
        Opt("object_min_mask_px", &O::object_min_mask_px, "px^2",
-           "min mask area of an object (3dod boxes)", AtLeast(0.0)),
+           "min mask area of an object (3dod boxes)", InRange(0.0, 1e8)),
        Opt("point_spacing_m", &O::point_spacing_m, "m",
-           "scan point spacing; masks close gaps up to twice its projection", AtLeast(0.0)),
+           "scan point spacing; masks close gaps up to twice its projection", InRange(0.0, 1.0)),
        Opt("miss_rate", &O::miss_rate, "", "probability a true detection is dropped",
            InRange(0.0, 1.0)),
        Opt("label_confusion", &O::label_confusion, "",
            "probability a detection gets another label of its kind", InRange(0.0, 1.0)),
        Opt("box_jitter", &O::box_jitter, "",
-           "sigma of each box edge as a fraction of the box width / height", AtLeast(0.0)),
+           "sigma of each box edge as a fraction of the box width / height", InRange(0.0, 1.0)),
        Opt("mask_dilate_px", &O::mask_dilate_px, "px", "dilate (> 0) or erode (< 0) every mask",
            InRange(-100, 100)),
        Opt("mask_morph_sigma_px", &O::mask_morph_sigma_px, "px",
-           "sigma of a random per-detection dilation / erosion", AtLeast(0.0)),
+           "sigma of a random per-detection dilation / erosion", InRange(0.0, 100.0)),
        Opt("score_min", &O::score_min, "", "true detections' scores ~ U(score_min, score_max)",
            InRange(0.0, 1.0)),
        Opt("score_max", &O::score_max, "", "see score_min", InRange(0.0, 1.0)),
        Opt("false_positives_per_frame", &O::false_positives_per_frame, "",
-           "mean number of random false detections per frame", AtLeast(0.0)),
+           "mean number of random false detections per frame", InRange(0.0, 1000.0)),
        Opt("fp_score_min", &O::fp_score_min, "", "false positives' scores ~ U(min, max)",
            InRange(0.0, 1.0)),
        Opt("fp_score_max", &O::fp_score_max, "", "see fp_score_min", InRange(0.0, 1.0)),
@@ -51,7 +51,7 @@ const OptionTable<OracleOptions>& OracleOptions::Table() {
        Opt("fp_max_size_ratio", &O::fp_max_size_ratio, "", "see fp_min_size_ratio",
            InRange(0.0, 1.0)),
        Opt("feature_noise", &O::feature_noise, "",
-           "norm of the Gaussian noise added to the unit label embedding", AtLeast(0.0))});
+           "norm of the Gaussian noise added to the unit label embedding", InRange(0.0, 100.0))});
   return t;
 }
 
@@ -371,9 +371,28 @@ FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
   return out;
 }
 
+namespace {
+
+// The field checks see one value each; the pairs of U(min, max) bounds are checked here.
+void CheckOrderedBounds(const OracleOptions& o) {
+  std::vector<std::string> problems;
+  const auto ordered = [&](const char* lo_name, double lo, const char* hi_name, double hi) {
+    if (lo > hi)
+      problems.push_back(std::string("oracle.") + lo_name + " (" + nlohmann::json(lo).dump() +
+                         ") must be <= oracle." + hi_name + " (" + nlohmann::json(hi).dump() + ")");
+  };
+  ordered("score_min", o.score_min, "score_max", o.score_max);
+  ordered("fp_score_min", o.fp_score_min, "fp_score_max", o.fp_score_max);
+  ordered("fp_min_size_ratio", o.fp_min_size_ratio, "fp_max_size_ratio", o.fp_max_size_ratio);
+  if (!problems.empty()) fungraph::detail::ThrowViolations("oracle options", "oracle", problems);
+}
+
+}  // namespace
+
 OracleDetector::OracleDetector(OracleGroundTruth gt, OracleOptions options,
                                dataset::ProjectionOptions projection)
     : gt_(std::move(gt)), options_(std::move(options)), projection_(projection) {
+  CheckOrderedBounds(options_);
   std::set<std::string> objects, elements;
   for (const auto& o : gt_.scan_objects) objects.insert(o.label);
   for (const auto& o : gt_.box_objects) objects.insert(o.label);

@@ -100,11 +100,10 @@ void RequireGroundTruth(const fs::path& root, const std::vector<std::string>& as
       throw Error(ErrorKind::kMissingInput, ann.string(), "visit " + v + " has no annotations file",
                   {}, hint);
     if (needs_descriptions && fs::is_regular_file(desc))
-      for (const auto& d : io::ReadDescriptionsFile(desc))
-        for (const auto& t : d.descriptions)
-          if (t.annot_ids.empty())
-            throw Error(ErrorKind::kMissingInput, desc.string(),
-                        "description " + t.desc_id + " has no annot_id", {}, hint);
+      for (const auto& t : ReadVisitDescriptions(root, v).descriptions)
+        if (t.annot_ids.empty())
+          throw Error(ErrorKind::kMissingInput, desc.string(),
+                      "description " + t.desc_id + " has no annot_id", {}, hint);
   }
 }
 
@@ -196,16 +195,18 @@ nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
   if (units.empty())
     ThrowBadInput(job.gt_dir.empty() ? job.scenes_root : job.gt_dir, "no unit to evaluate");
   if (!job.graphs_dir.empty()) {
+    if (!fs::is_directory(job.graphs_dir))
+      ThrowMissingInput(job.graphs_dir,
+                        "expected a folder of scene graphs <DIR>/<visit>/graph.json");
     for (auto& u : units) {  // one graph per visit; scans are large, so one visit at a time
+      // Graphs are our own outputs: a missing one is a build that did not run, not an empty
+      // prediction (unlike a submission's missing file, which the official scripts score as 0).
       const fs::path graph_path = job.graphs_dir / u.name / io::kGraphJsonName;
-      if (!fs::is_regular_file(graph_path)) {
-        u.predictions_missing = true;
-        report.units_without_prediction_file.push_back(u.name);
-        report.warnings.push_back("no scene graph " + graph_path.string() +
-                                  ": counted as no predictions");
-        LogWarn(report.warnings.back());
-        continue;
-      }
+      if (!fs::is_regular_file(graph_path))
+        ThrowMissingInput(graph_path, "no scene graph for visit " + u.name +
+                                          ": build it with fungraph-build --out " +
+                                          job.graphs_dir.string() +
+                                          ", or score only the built visits with --visits");
       auto g = GraphPredictions(job.graphs_dir, job.scenes_root, u.name, job.association);
       if (g.vertex_count != u.gt_ids.size())
         ThrowBadInput(job.scenes_root / u.name,
@@ -278,12 +279,11 @@ nlohmann::json RunQueriesJob(const QueriesJob& job) {
       const fs::path scan = job.scenes_root / v / (v + "_laser_scan.ply");
       const fs::path desc = job.scenes_root / v / (v + "_descriptions.json");
       if (!fs::is_regular_file(scan) || !fs::is_regular_file(desc)) continue;  // LoadQueries says
-      const size_t n = io::ReadPlyHeader(scan).vertex_count;
-      for (const auto& d : io::ReadDescriptionsFile(desc))
-        for (const auto& t : d.descriptions) {
-          names.push_back(v + "_" + t.desc_id);
-          counts.push_back(n);
-        }
+      const size_t n = io::ReadPlyVertexCount(scan);
+      for (const auto& t : ReadVisitDescriptions(job.scenes_root, v).descriptions) {
+        names.push_back(v + "_" + t.desc_id);
+        counts.push_back(n);
+      }
     }
     ReadPredictionFiles(job.pred_dir, names, counts, GtEncoding::kTask2, ReadOptions{job.strict},
                         check);
@@ -455,20 +455,19 @@ nlohmann::json RunExportJob(const ExportJob& job) {
     // Every description of the visit gets a file, also those without an answer (the test split's
     // descriptions, without annot_id, included), so the folder is complete for the leaderboard.
     const fs::path desc_path = job.scenes_root / visit / (visit + "_descriptions.json");
-    if (fs::is_regular_file(desc_path))
-      for (const auto& d : io::ReadDescriptionsFile(desc_path)) {
-        if (!d.visit_id.empty() && d.visit_id != visit) continue;
-        for (const auto& t : d.descriptions) {
-          if (answered.count(t.desc_id)) continue;
-          const std::string unit = visit + "_" + t.desc_id;
-          warn("description " + unit + " has no answer in " + job.grounding_json.string() +
-               ": its file lists no mask");
-          WriteSubmissionUnit(job.out_dir, unit, {}, g.vertex_count, GtEncoding::kTask2);
-          ++units;
-          ++without_answer;
-          units_without_masks.push_back(unit);
-        }
-      }
+    const auto descriptions = fs::is_regular_file(desc_path)
+                                  ? ReadVisitDescriptions(job.scenes_root, visit).descriptions
+                                  : std::vector<TaskDescription>{};
+    for (const auto& t : descriptions) {
+      if (answered.count(t.desc_id)) continue;
+      const std::string unit = visit + "_" + t.desc_id;
+      warn("description " + unit + " has no answer in " + job.grounding_json.string() +
+           ": its file lists no mask");
+      WriteSubmissionUnit(job.out_dir, unit, {}, g.vertex_count, GtEncoding::kTask2);
+      ++units;
+      ++without_answer;
+      units_without_masks.push_back(unit);
+    }
     for (const auto& [desc_id, grounded] : answered) {
       const std::string unit = visit + "_" + desc_id;
       for (const auto& node_id : grounded.node_ids)
@@ -579,18 +578,16 @@ nlohmann::json RunValidateJob(const ValidateJob& job) {
       const fs::path scan = job.scenes_root / v / (v + "_laser_scan.ply");
       if (!fs::is_regular_file(scan))
         ThrowMissingInput(scan, "the laser scan gives the vertex count");
-      const size_t n = io::ReadPlyHeader(scan).vertex_count;
+      const size_t n = io::ReadPlyVertexCount(scan);
       if (enc == GtEncoding::kTask1) {
         names.push_back(v);
         counts.push_back(n);
         continue;
       }
-      for (const auto& d :
-           io::ReadDescriptionsFile(job.scenes_root / v / (v + "_descriptions.json")))
-        for (const auto& t : d.descriptions) {
-          names.push_back(v + "_" + t.desc_id);
-          counts.push_back(n);
-        }
+      for (const auto& t : ReadVisitDescriptions(job.scenes_root, v).descriptions) {
+        names.push_back(v + "_" + t.desc_id);
+        counts.push_back(n);
+      }
     }
   }
   if (names.empty())

@@ -18,9 +18,10 @@ const OptionTable<ScanAssociationOptions>& ScanAssociationOptions::Table() {
   static const OptionTable<ScanAssociationOptions> t(
       "scan_association",
       {Opt("neighbours", &ScanAssociationOptions::neighbours, "",
-           "nearest scan vertices each predicted point takes", AtLeast(1)),
+           "nearest scan vertices each predicted point takes", InRange(1, 1000)),
        Opt("max_distance_m", &ScanAssociationOptions::max_distance_m, "m",
-           "only scan vertices within this distance of the predicted point", GreaterThan(0.0))});
+           "only scan vertices within this distance of the predicted point",
+           AllOf({GreaterThan(0.0), InRange(0.0, 10.0)}))});
   return t;
 }
 

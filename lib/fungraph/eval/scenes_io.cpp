@@ -30,7 +30,44 @@ bool DescriptionClasses(const SceneAnnotations& ann, const TaskDescription& desc
   return true;
 }
 
+// The entry of `visit` in a per-visit file: the one whose visit_id is the folder name (a single
+// entry without visit_id counts as it). Another visit's entry is refused, as fungraph-build does,
+// so a file copied into the wrong folder cannot be scored against the wrong scan.
+template <class PerVisit>
+PerVisit SelectVisit(std::vector<PerVisit> entries, const std::string& visit,
+                     const fs::path& path) {
+  for (auto& e : entries)
+    if (e.visit_id == visit || (entries.size() == 1 && e.visit_id.empty())) {
+      e.visit_id = visit;
+      return std::move(e);
+    }
+  if (entries.empty()) {
+    PerVisit none;
+    none.visit_id = visit;
+    return none;
+  }
+  ThrowBadInput(path, "the file's visit_id disagrees with its folder " + visit,
+                "visit_id " + entries.front().visit_id,
+                "each <visit>/<visit>_*.json must describe that visit");
+}
+
 }  // namespace
+
+SceneAnnotations ReadVisitAnnotations(const fs::path& scenes_root, const std::string& visit) {
+  const fs::path path = scenes_root / visit / (visit + "_annotations.json");
+  if (!fs::is_regular_file(path))
+    ThrowMissingInput(path, "scoring needs the visit's ground-truth annotations");
+  auto files = io::ReadAnnotationsFile(path);
+  if (files.empty()) ThrowBadInput(path, "no annotations for visit", visit);
+  return SelectVisit(std::move(files), visit, path);
+}
+
+io::SceneDescriptions ReadVisitDescriptions(const fs::path& scenes_root, const std::string& visit) {
+  const fs::path path = scenes_root / visit / (visit + "_descriptions.json");
+  if (!fs::is_regular_file(path))
+    ThrowMissingInput(path, "Task 2 needs the visit's task descriptions");
+  return SelectVisit(io::ReadDescriptionsFile(path), visit, path);
+}
 
 std::vector<std::string> ListSceneVisits(const fs::path& scenes_root) {
   if (!fs::is_directory(scenes_root))
@@ -58,10 +95,8 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
     const fs::path annotations_path = dir / (visits[i] + "_annotations.json");
     if (!fs::is_regular_file(scan))
       ThrowMissingInput(scan, "the laser scan gives the vertex count");
-    const size_t n = io::ReadPlyHeader(scan).vertex_count;
-    const auto files = io::ReadAnnotationsFile(annotations_path);
-    if (files.empty()) ThrowBadInput(annotations_path, "no annotations for visit", visits[i]);
-    const SceneAnnotations& ann = files.front();
+    const size_t n = io::ReadPlyVertexCount(scan);
+    const SceneAnnotations ann = ReadVisitAnnotations(scenes_root, visits[i]);
     if (encoding == GtEncoding::kTask1) {
       EvalUnit u;
       u.name = visits[i];
@@ -69,14 +104,12 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
       per_visit[i].push_back(std::move(u));
     } else {
       const fs::path desc_path = dir / (visits[i] + "_descriptions.json");
-      for (const auto& d : io::ReadDescriptionsFile(desc_path)) {
-        for (const auto& desc : d.descriptions) {
-          EvalUnit u;
-          u.name = visits[i] + "_" + desc.desc_id;
-          u.gt_ids = BuildTask2Gt(ann, desc, n, desc_path.string());
-          u.annotation_classes_known = DescriptionClasses(ann, desc, u.annotation_class_ids);
-          per_visit[i].push_back(std::move(u));
-        }
+      for (const auto& desc : ReadVisitDescriptions(scenes_root, visits[i]).descriptions) {
+        EvalUnit u;
+        u.name = visits[i] + "_" + desc.desc_id;
+        u.gt_ids = BuildTask2Gt(ann, desc, n, desc_path.string());
+        u.annotation_classes_known = DescriptionClasses(ann, desc, u.annotation_class_ids);
+        per_visit[i].push_back(std::move(u));
       }
     }
   });
@@ -107,51 +140,47 @@ std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
     const fs::path desc_path = dir / (visits[i] + "_descriptions.json");
     if (!fs::is_regular_file(scan))
       ThrowMissingInput(scan, "the laser scan gives the vertex count");
-    const size_t n = io::ReadPlyHeader(scan).vertex_count;
-    const auto files = io::ReadAnnotationsFile(annotations_path);
-    if (files.empty()) ThrowBadInput(annotations_path, "no annotations for visit", visits[i]);
-    const SceneAnnotations& ann = files.front();
+    const size_t n = io::ReadPlyVertexCount(scan);
+    const SceneAnnotations ann = ReadVisitAnnotations(scenes_root, visits[i]);
     const auto excluded = ExcludedIndices(ann, n, annotations_path.string());
-    for (const auto& d : io::ReadDescriptionsFile(desc_path)) {
-      for (const auto& desc : d.descriptions) {
-        PerQuery pq;
-        pq.q.visit_id = visits[i];
-        pq.q.desc_id = desc.desc_id;
-        pq.q.text = desc.text;
-        if (classes != ClassSet::kAll) {
-          std::vector<int> class_ids;
-          if (!DescriptionClasses(ann, desc, class_ids))
-            ThrowBadInput(annotations_path,
-                          "class set '" + ClassSetName(classes) +
-                              "' needs the label of every "
-                              "annotation of description " +
-                              desc.desc_id + " (pre-release annotations have none)",
-                          desc.desc_id);
-          if (std::any_of(class_ids.begin(), class_ids.end(),
-                          [&](int c) { return !ClassInSet(c, classes); })) {
-            pq.dropped = true;
-            per_visit[i].push_back(std::move(pq));
-            continue;
-          }
+    for (const auto& desc : ReadVisitDescriptions(scenes_root, visits[i]).descriptions) {
+      PerQuery pq;
+      pq.q.visit_id = visits[i];
+      pq.q.desc_id = desc.desc_id;
+      pq.q.text = desc.text;
+      if (classes != ClassSet::kAll) {
+        std::vector<int> class_ids;
+        if (!DescriptionClasses(ann, desc, class_ids))
+          ThrowBadInput(annotations_path,
+                        "class set '" + ClassSetName(classes) +
+                            "' needs the label of every "
+                            "annotation of description " +
+                            desc.desc_id + " (pre-release annotations have none)",
+                        desc.desc_id);
+        if (std::any_of(class_ids.begin(), class_ids.end(),
+                        [&](int c) { return !ClassInSet(c, classes); })) {
+          pq.dropped = true;
+          per_visit[i].push_back(std::move(pq));
+          continue;
         }
-        pq.q.excluded = excluded;
-        for (const auto& id : desc.annot_ids) {
-          const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
-                                       [&](const Annotation& a) { return a.annot_id == id; });
-          if (it == ann.annotations.end())
-            ThrowBadInput(
-                desc_path,
-                "description " + desc.desc_id + " names an annotation that does not exist", id);
-          pq.q.gt_indices.insert(pq.q.gt_indices.end(), it->indices.begin(), it->indices.end());
-        }
-        const auto preds = ReadPredictionFile(pred_dir, visits[i] + "_" + desc.desc_id,
-                                              GtEncoding::kTask2, n, &pq.missing, &pq.empty);
-        for (const auto& p : preds)
-          pq.q.predicted.insert(pq.q.predicted.end(), p.vertex_indices.begin(),
-                                p.vertex_indices.end());
-        pq.q.prediction_missing = pq.missing || pq.empty;
-        per_visit[i].push_back(std::move(pq));
       }
+      pq.q.excluded = excluded;
+      for (const auto& id : desc.annot_ids) {
+        const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
+                                     [&](const Annotation& a) { return a.annot_id == id; });
+        if (it == ann.annotations.end())
+          ThrowBadInput(desc_path,
+                        "description " + desc.desc_id + " names an annotation that does not exist",
+                        id);
+        pq.q.gt_indices.insert(pq.q.gt_indices.end(), it->indices.begin(), it->indices.end());
+      }
+      const auto preds = ReadPredictionFile(pred_dir, visits[i] + "_" + desc.desc_id,
+                                            GtEncoding::kTask2, n, &pq.missing, &pq.empty);
+      for (const auto& p : preds)
+        pq.q.predicted.insert(pq.q.predicted.end(), p.vertex_indices.begin(),
+                              p.vertex_indices.end());
+      pq.q.prediction_missing = pq.missing || pq.empty;
+      per_visit[i].push_back(std::move(pq));
     }
   });
   std::vector<QueryInput> out;

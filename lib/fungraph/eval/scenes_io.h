@@ -11,17 +11,27 @@
 #include "fungraph/eval/grounding_success.h"
 #include "fungraph/eval/segmentation_ap.h"
 #include "fungraph/eval/submission_io.h"
+#include "fungraph/io/scenefun3d_json.h"
 
 namespace fungraph::eval {
 
 // Builds GT from `<root>/<visit>/<visit>_annotations.json` (+ descriptions for Task 2) and the
-// laser scan's vertex count (PLY header), exactly as the official preparation script, for the
-// given visits (every sub-folder with an annotations file when `visits` is empty). Units are
-// sorted by name, like a GT folder's files. Task 2 units record their annotations' class ids
+// laser scan's vertex count (the whole PLY checked), exactly as the official preparation script,
+// for the given visits (every sub-folder with an annotations file when `visits` is empty). Units
+// are sorted by name, like a GT folder's files. Task 2 units record their annotations' class ids
 // (EvalUnit::annotation_class_ids), so ScoreSegmentation can apply ClassSet::kPaper7.
 std::vector<EvalUnit> BuildUnitsFromScenes(const std::filesystem::path& scenes_root,
                                            const std::vector<std::string>& visits,
                                            GtEncoding encoding);
+// `<root>/<visit>/<visit>_annotations.json`, the entry of `visit`. As fungraph-build: a file whose
+// visit_id disagrees with its folder is refused (kBadInput); a missing file is kMissingInput; an
+// empty list is kBadInput.
+SceneAnnotations ReadVisitAnnotations(const std::filesystem::path& scenes_root,
+                                      const std::string& visit);
+// `<root>/<visit>/<visit>_descriptions.json`, the entry of `visit` (same rules; an empty file gives
+// no descriptions).
+io::SceneDescriptions ReadVisitDescriptions(const std::filesystem::path& scenes_root,
+                                            const std::string& visit);
 // Visits under `scenes_root` that have an annotations file, sorted.
 std::vector<std::string> ListSceneVisits(const std::filesystem::path& scenes_root);
 

@@ -26,7 +26,7 @@ const OptionTable<AssociationOptions>& AssociationOptions::Table() {
        Opt("contact_radius_m", &O::contact_radius_m, "m",
            "among several containing objects, the one whose points touch the element within "
            "this distance (0 = off)",
-           AtLeast(0.0)),
+           InRange(0, 10)),
        Opt("keep_orphan_elements", &O::keep_orphan_elements, "",
            "keep elements without a parent in their frame as orphans (false: discarded, paper)")});
   return t;
@@ -37,19 +37,21 @@ const OptionTable<LiftingOptions>& LiftingOptions::Table() {
   static const OptionTable<O> t(
       "lifting",
       {Opt("object_pixel_stride", &O::object_pixel_stride, "px",
-           "mask pixel sampling step for objects", AtLeast(1)),
+           "mask pixel sampling step for objects", InRange(1, 1024)),
        Opt("element_pixel_stride", &O::element_pixel_stride, "px",
-           "mask pixel sampling step for elements", AtLeast(1)),
+           "mask pixel sampling step for elements", InRange(1, 1024)),
        Opt("max_depth_m", &O::max_depth_m, "m", "depth readings beyond this are ignored",
-           GreaterThan(0)),
+           AllOf({GreaterThan(0), InRange(0, 1000)})),
        Opt("object_dbscan_eps_m", &O::object_dbscan_eps_m, "m", "DBSCAN radius for objects",
-           GreaterThan(0)),
+           AllOf({GreaterThan(0), InRange(0, 10)})),
        Opt("element_dbscan_eps_m", &O::element_dbscan_eps_m, "m", "DBSCAN radius for elements",
-           GreaterThan(0)),
-       Opt("dbscan_min_points", &O::dbscan_min_points, "", "DBSCAN core-point count", AtLeast(1)),
+           AllOf({GreaterThan(0), InRange(0, 10)})),
+       Opt("dbscan_min_points", &O::dbscan_min_points, "", "DBSCAN core-point count",
+           InRange(1, 100000)),
        Opt("object_voxel_m", &O::object_voxel_m, "m",
-           "voxel size for object segments and nodes (0 = off)", AtLeast(0)),
-       Opt("min_points", &O::min_points, "", "segments with fewer points are dropped", AtLeast(1)),
+           "voxel size for object segments and nodes (0 = off)", InRange(0, 10)),
+       Opt("min_points", &O::min_points, "", "segments with fewer points are dropped",
+           InRange(1, 10000000)),
        Opt("segment_without_mask", &O::segment_without_mask, "",
            "no mask: segment the box's foreground surface from depth (false: the whole box)")});
   return t;
@@ -64,9 +66,9 @@ const OptionTable<ObjectMergeOptions>& ObjectMergeOptions::Table() {
        Opt("min_semantic_similarity", &O::min_semantic_similarity, "",
            "theta_sem: feature cosine, or label agreement without features", InRange(-1, 1)),
        Opt("overlap_radius_m", &O::overlap_radius_m, "m", "overlap distance for objects",
-           GreaterThan(0)),
+           AllOf({GreaterThan(0), InRange(0, 10)})),
        Opt("batch_merge_interval_frames", &O::batch_merge_interval_frames, "",
-           "merge nodes with each other every n frames (0 = only at the end)", AtLeast(0)),
+           "merge nodes with each other every n frames (0 = only at the end)", InRange(0, 1000000)),
        Opt("denoise_every_merge", &O::denoise_every_merge, "",
            "DBSCAN (largest cluster) on an object node after every merge (false: after batch "
            "merges only)")});
@@ -79,9 +81,9 @@ const OptionTable<ElementMergeOptions>& ElementMergeOptions::Table() {
       "element_merge",
       {Opt("min_overlap", &O::min_overlap, "", "theta_geo2 on S(u,v)", InRange(0, 1)),
        Opt("overlap_radius_m", &O::overlap_radius_m, "m", "overlap distance for elements",
-           GreaterThan(0)),
+           AllOf({GreaterThan(0), InRange(0, 10)})),
        Opt("redundant_radius_m", &O::redundant_radius_m, "m",
-           "merged element points closer than this to existing ones are dropped", AtLeast(0)),
+           "merged element points closer than this to existing ones are dropped", InRange(0, 10)),
        Opt("orphans_join_any_parent", &O::orphans_join_any_parent, "",
            "an orphan segment may join element nodes of any parent (false: orphan nodes only)"),
        Opt("batch_merge_across_parents", &O::batch_merge_across_parents, "",
@@ -96,15 +98,17 @@ const OptionTable<NodeFilterOptions>& NodeFilterOptions::Table() {
   static const OptionTable<O> t(
       "node_filter",
       {Opt("min_detections", &O::min_detections, "",
-           "theta_num: nodes merged from fewer distinct detections are dropped", AtLeast(1)),
+           "theta_num: nodes merged from fewer distinct detections are dropped",
+           InRange(1, 1000000)),
        Opt("radius_outlier_radius_m", &O::radius_outlier_radius_m, "m",
-           "radius filter on element nodes", GreaterThan(0)),
+           "radius filter on element nodes", AllOf({GreaterThan(0), InRange(0, 10)})),
        Opt("radius_outlier_min_neighbors", &O::radius_outlier_min_neighbors, "",
-           "other points required within the radius (0 = filter off)", AtLeast(0)),
+           "other points required within the radius (0 = filter off)", InRange(0, 100000)),
        Opt("statistical_outlier_neighbors", &O::statistical_outlier_neighbors, "",
-           "k of the statistical filter (0 = filter off)", AtLeast(0)),
+           "k of the statistical filter (0 = filter off)", InRange(0, 100000)),
        Opt("statistical_outlier_std_ratio", &O::statistical_outlier_std_ratio, "",
-           "points farther than mean + ratio * std are dropped", GreaterThan(0))});
+           "points farther than mean + ratio * std are dropped",
+           AllOf({GreaterThan(0), InRange(0, 100)}))});
   return t;
 }
 
@@ -114,9 +118,9 @@ const OptionTable<RelationOptions>& RelationOptions::Table() {
       "relations",
       {Opt("up_axis", &O::up_axis, "", "world up axis", OneOf({"x", "y", "z", "-x", "-y", "-z"})),
        Opt("contact_tolerance_m", &O::contact_tolerance_m, "m", "on_top_of contact tolerance",
-           AtLeast(0)),
+           InRange(0, 10)),
        Opt("next_to_distance_m", &O::next_to_distance_m, "m", "next_to maximum horizontal gap",
-           AtLeast(0)),
+           InRange(0, 100)),
        Opt("min_footprint_overlap", &O::min_footprint_overlap, "",
            "on_top_of/above/below: fraction of a's footprint over b's", InRange(0, 1)),
        Opt("inside_fraction", &O::inside_fraction, "", "inside: fraction of a's box within b's",
