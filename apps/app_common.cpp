@@ -48,6 +48,23 @@ int Run(CLI::App& app, int argc, char** argv, const std::function<void()>& body)
   }
 }
 
+std::string CommandLine(int argc, char** argv) {
+  std::string line;
+  for (int i = 0; i < argc; ++i) {
+    if (i > 0) line += ' ';
+    line += argv[i];
+  }
+  if (line.size() > 300) line = line.substr(0, 297) + "...";
+  for (char& ch : line)
+    if (ch == '\n' || ch == '\r') ch = ' ';
+  return line;
+}
+
+std::unique_ptr<io::OutputLock> LockOutput(const std::filesystem::path& out, int argc,
+                                           char** argv) {
+  return std::make_unique<io::OutputLock>(out, CommandLine(argc, argv));
+}
+
 void WriteConfigUsed(const std::filesystem::path& path, const Config& config, int argc, char** argv,
                      const nlohmann::json& inputs) {
   nlohmann::json j;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fungraph/core/options.h"
+#include "fungraph/io/output_dir.h"
 
 namespace fungraph::app {
 
@@ -30,6 +31,13 @@ std::shared_ptr<void> LimitThreads(int threads);
 
 // Parses argv with CLI11, runs `body`, and maps any exception to an exit code.
 int Run(CLI::App& app, int argc, char** argv, const std::function<void()>& body);
+
+// The command line as one line (for lock files and messages), at most 300 characters.
+std::string CommandLine(int argc, char** argv);
+
+// Takes the exclusive lock on output path `out` for the rest of the run (io::OutputLock): a second
+// run writing the same `out` exits 5 naming this one.
+std::unique_ptr<io::OutputLock> LockOutput(const std::filesystem::path& out, int argc, char** argv);
 
 // Writes "<dir>/config_used.json": the options actually used, the inputs and the command line.
 void WriteConfigUsed(const std::filesystem::path& path, const Config& config, int argc, char** argv,

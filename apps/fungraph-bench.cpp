@@ -18,6 +18,10 @@ using nlohmann::json;
 
 namespace {
 
+// The command line, for the lock file of check's default --out (set in main).
+int argc_ = 0;
+char** argv_ = nullptr;
+
 struct SuiteFlags {
   std::string suite, out, cache, shard, scenes_root;
   size_t jobs = 1;
@@ -190,6 +194,7 @@ int Check(SuiteFlags check_flags, const std::string& golden, bool update,
   const fb::Suite suite = Load(check_flags, common);
   if (check_flags.out.empty())
     check_flags.out = (fs::temp_directory_path() / ("fungraph-check-" + suite.name)).string();
+  const auto lock = fungraph::app::LockOutput(check_flags.out, argc_, argv_);
   const auto summary = fb::RunSuite(suite, Options(check_flags, common));
   PrintSummary(summary);
   const auto scores = WriteResults(suite, check_flags.out, AllVariants(suite));
@@ -270,6 +275,21 @@ int main(int argc, char** argv) {
           "fungraph-bench takes no --config: variants name their configs in the suite",
           common.config_path);
     const auto threads = fungraph::app::LimitThreads(common.threads);
+    argc_ = argc;
+    argv_ = argv;
+    std::unique_ptr<fungraph::io::OutputLock> lock;
+    for (const auto* f : {&run_flags, &tables_flags, &sweep_flags})
+      if (!f->out.empty()) {
+        // Shards of one suite write one --out at once: each locks only its own shard.
+        fs::path locked = f->out;
+        if (!f->shard.empty()) {
+          size_t k = 0, n = 1;
+          fb::ParseShard(f->shard, k, n);
+          locked /= "shard-" + std::to_string(k) + "-of-" + std::to_string(n);
+        }
+        lock = fungraph::app::LockOutput(locked, argc, argv);
+        fungraph::io::CreateOutputFolder(f->out);
+      }
     if (run->parsed()) {
       const fb::Suite suite = Load(run_flags, common);
       const auto summary = fb::RunSuite(suite, Options(run_flags, common));

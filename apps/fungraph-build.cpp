@@ -13,6 +13,8 @@
 #include "fungraph/detect/recording_source.h"
 #include "fungraph/graph/build_io.h"
 #include "fungraph/graph/builder.h"
+#include "fungraph/io/output_dir.h"
+#include "fungraph/io/safe_paths.h"
 
 using namespace fungraph;
 
@@ -108,7 +110,15 @@ int main(int argc, char** argv) {
     if (!save_detections.empty() && !overwrite && std::filesystem::exists(save_detections))
       throw Error(ErrorKind::kOutput, save_detections, "detections file already exists", "",
                   "use --overwrite to replace it");
+    // The scene id names the output folder: no "../", no separators.
+    io::ValidateFileNameId(in.scene_id, "scene id",
+                           input.scene_id.empty() ? "the input folder name" : "--scene-id");
+    io::CreateOutputFolder(out_dir);
     const std::filesystem::path scene_out = std::filesystem::path(out_dir) / in.scene_id;
+    // Builds of other scenes may share --out: the lock is per scene folder.
+    const auto lock = app::LockOutput(scene_out, argc, argv);
+    if (std::filesystem::exists(scene_out) && !std::filesystem::is_directory(scene_out))
+      throw Error(ErrorKind::kOutput, scene_out.string(), "output path exists and is not a folder");
     // --save-detections records the detections while building: a finished build is redone
     // (deterministic, so the graph is the same) rather than skipped.
     if (!overwrite && save_detections.empty() &&

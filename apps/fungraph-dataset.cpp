@@ -14,7 +14,7 @@
 #include "fungraph/dataset/builder.h"
 #include "fungraph/dataset/dataset_io.h"
 #include "fungraph/dataset/slicing.h"
-#include "fungraph/io/files.h"
+#include "fungraph/io/output_dir.h"
 
 namespace fs = std::filesystem;
 using namespace fungraph;
@@ -141,20 +141,33 @@ int main(int argc, char** argv) {
       }
       stage.visit_ids = visits;
       CheckOutDir(stage.out_dir);
+      // Shards of one dataset write one --out at once: each locks only its own shard.
+      const auto lock = app::LockOutput(
+          stage.shard_count > 1 ? stage.out_dir / ("shard-" + std::to_string(stage.shard_index) +
+                                                   "-of-" + std::to_string(stage.shard_count))
+                                : stage.out_dir,
+          argc, argv);
       const auto s = dataset::RunSceneStage(stage, projection, options);
       LogInfo("scenes: ", s.processed.size(), " processed, ", s.skipped_finished.size(),
               " already finished, ", s.failed.size(), " failed");
-      app::WriteConfigUsed(stage.out_dir / "config_used.json", config, argc, argv,
-                           {{"scenes", stage.scenes_root.string()}, {"shard", shard}});
+      const auto write_config_used = [&] {
+        app::WriteConfigUsed(stage.out_dir / "config_used.json", config, argc, argv,
+                             {{"scenes", stage.scenes_root.string()}, {"shard", shard}});
+      };
       if (stage.shard_count > 1 || no_merge) {
+        write_config_used();
         LogInfo("scene stage done; run `fungraph-dataset merge --out ", stage.out_dir.string(),
                 "` once every shard has finished");
         return;
       }
+      // config_used.json only beside a finished dataset: a failed merge leaves the scene stage's
+      // results (resumable) and no sign of a finished run.
       PrintMerge(dataset::MergeDataset(stage.out_dir, options), stage.out_dir);
+      write_config_used();
     } else if (*merge) {
       const auto options = config.Get(dataset::DatasetOptions::Table());
       config.CheckOverridesConsumed();
+      const auto lock = app::LockOutput(merge_out, argc, argv);
       PrintMerge(dataset::MergeDataset(merge_out, options), merge_out);
       app::WriteConfigUsed(merge_out / "config_used_merge.json", config, argc, argv,
                            {{"out", merge_out.string()}});
@@ -173,13 +186,18 @@ int main(int argc, char** argv) {
       if (ignore_negative) config.AddOverrides({"slicing.ignore_negative_samples=true"});
       const auto options = config.Get(dataset::SlicingOptions::Table());
       config.CheckOverridesConsumed();
-      io::PrepareOutputDir(slice_out, overwrite);
-      const auto s = dataset::SliceCocoFiles(coco_path, images_dir, slice_out, name, options, yolo);
+      const auto lock = app::LockOutput(slice_out, argc, argv);
+      // Written beside --out and moved in when complete: a failed slice leaves no COCO file.
+      io::StagedOutputDir staged(slice_out, overwrite,
+                                 io::StagedOutputDir::Commit::kReplaceEntries);
+      const auto s = dataset::SliceCocoFiles(coco_path, images_dir, staged.path(), name, options,
+                                             yolo, staged.target());
+      app::WriteConfigUsed(staged.path() / "config_used.json", config, argc, argv,
+                           {{"coco", coco_path.string()}, {"images", images_dir.string()}});
+      staged.CommitToTarget();
       LogInfo(s.images_in, " images -> ", s.slices, " slices, ", s.annotations, " annotations");
       if (!s.problems.empty())
         LogWarn(s.problems.size(), " problem(s); see ", (slice_out / "problems.json").string());
-      app::WriteConfigUsed(slice_out / "config_used.json", config, argc, argv,
-                           {{"coco", coco_path.string()}, {"images", images_dir.string()}});
     }
   });
 }

@@ -118,6 +118,14 @@ int main(int argc, char** argv) {
     const auto threads = fungraph::app::LimitThreads(common.threads);
     const auto association = config.Get(fe::ScanAssociationOptions::Table());
     config.CheckOverridesConsumed();
+    const std::string out_flag = seg_cmd->parsed() || ground_cmd->parsed() ? seg.out_json.string()
+                                 : q_cmd->parsed() ? queries.out_json.string()
+                                 : v_cmd->parsed() ? val.out_json.string()
+                                 : l_cmd->parsed() ? links.out_json.string()
+                                 : c_cmd->parsed() ? coco.out_json.string()
+                                                   : exp.out_dir.string();
+    std::unique_ptr<fungraph::io::OutputLock> lock;
+    if (!out_flag.empty()) lock = fungraph::app::LockOutput(out_flag, argc, argv);
     std::filesystem::path out;
     nlohmann::json inputs;
     if (seg_cmd->parsed() || ground_cmd->parsed()) {

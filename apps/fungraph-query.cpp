@@ -2,6 +2,7 @@
 // functional-element nodes that ground them (docs/cli/query.md).
 
 #include "app_common.h"
+#include "fungraph/core/error.h"
 #include "fungraph/query/grounding.h"
 #include "fungraph/query/run_queries.h"
 
@@ -42,6 +43,11 @@ int main(int argc, char** argv) {
     if (job.task.empty() && job.descriptions.empty())
       throw Error(ErrorKind::kUsage, {}, "give --task or --descriptions");
     const auto guard = app::LimitThreads(flags.threads);
+    if (job.out.has_parent_path()) io::CreateOutputFolder(job.out.parent_path());
+    if (std::filesystem::is_directory(job.out))
+      throw Error(ErrorKind::kOutput, job.out.string(), "output path is a folder", {},
+                  "--out names the answers .json file");
+    const auto lock = app::LockOutput(job.out, argc, argv);
     query::RunQueryJob(job, options);
     const auto out_dir =
         job.out.has_parent_path() ? job.out.parent_path() : std::filesystem::path(".");

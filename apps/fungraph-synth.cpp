@@ -60,9 +60,13 @@ int main(int argc, char** argv) {
     const auto threads = app::LimitThreads(flags.threads);
     const auto options = config.Get(synth::SynthOptions::Table());
     config.CheckOverridesConsumed();
-    const auto visit_dir = synth::GenerateScene(options, out_root, overwrite);
-    app::WriteConfigUsed(visit_dir / "synthetic_gt" / "config_used.json", config, argc, argv,
-                         {{"out", out_root}});
+    const auto lock =
+        app::LockOutput(std::filesystem::path(out_root) / options.visit_id, argc, argv);
+    const auto visit_dir =
+        synth::GenerateScene(options, out_root, overwrite, [&](const std::filesystem::path& dir) {
+          app::WriteConfigUsed(dir / "synthetic_gt" / "config_used.json", config, argc, argv,
+                               {{"out", out_root}});
+        });
     LogInfo("wrote ", visit_dir.string());
   });
 }

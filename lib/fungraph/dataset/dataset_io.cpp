@@ -13,6 +13,8 @@
 #include "fungraph/core/progress.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/image.h"
+#include "fungraph/io/output_dir.h"
+#include "fungraph/io/safe_paths.h"
 
 namespace fungraph::dataset {
 namespace fs = std::filesystem;
@@ -276,14 +278,22 @@ void WritePreview(const fs::path& src, const fs::path& dst,
 
 SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& images_dir,
                                  const fs::path& out_dir, const std::string& name,
-                                 const SlicingOptions& options, bool write_yolo) {
+                                 const SlicingOptions& options, bool write_yolo,
+                                 const fs::path& final_out_dir) {
+  io::ValidateFileNameId(name, "the dataset name", "--name");
   const io::CocoDataset input = io::ReadCoco(coco_path);
+  // Every image is read from inside --images: an absolute or "../" file_name is refused up front.
+  std::vector<fs::path> sources;
+  for (size_t i = 0; i < input.images.size(); ++i)
+    sources.push_back(io::ResolveListedPath(
+        images_dir, input.images[i].file_name,
+        coco_path.string() + ": images[" + std::to_string(i) + "].file_name"));
   SliceResult sliced = SliceCoco(input, options, coco_path.string());
   SliceFilesSummary summary;
   summary.images_in = input.images.size();
   summary.problems = sliced.problems;
   const fs::path slice_dir = out_dir / "images";
-  fs::create_directories(slice_dir);
+  io::CreateOutputFolder(slice_dir);
 
   // Crop and write per source image, in parallel; problems are collected by image index.
   std::vector<std::vector<size_t>> slices_of(input.images.size());
@@ -297,7 +307,7 @@ SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& imag
         progress.Advance();
         return;
       }
-      const fs::path src = images_dir / input.images[image_idx].file_name;
+      const fs::path& src = sources[image_idx];
       try {
         const cv::Mat img = io::ReadColorImage(src);
         if (img.cols != input.images[image_idx].width || img.rows != input.images[image_idx].height)
@@ -308,9 +318,11 @@ SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& imag
         for (size_t s : slices_of[image_idx]) {
           const SliceBox& b = sliced.slices[s].box;
           const cv::Mat crop = img(cv::Rect(b[0], b[1], b[2] - b[0], b[3] - b[1]));
+          io::RequireInsideOutput(slice_dir, slice_dir / sliced.slices[s].file_name);
           io::WriteColorImage(slice_dir / sliced.slices[s].file_name, crop, options.jpeg_quality);
         }
       } catch (const Error& e) {
+        if (e.kind() == ErrorKind::kOutput) throw;  // disk full, read-only: not an input problem
         image_problem[image_idx] = e.what();
       }
       progress.Advance();
@@ -349,16 +361,16 @@ SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& imag
     }
     std::map<int64_t, std::vector<const io::CocoAnnotation*>> by_image;
     for (const auto& a : out.annotations) by_image[a.image_id].push_back(&a);
-    fs::create_directories(out_dir / "labels");
+    io::CreateOutputFolder(out_dir / "labels");
     for (const auto& im : out.images)
       io::WriteTextAtomically(
           out_dir / "labels" / (fs::path(im.file_name).stem().string() + ".txt"),
           YoloLabelText(by_image[im.id], im.width, im.height, class_index));
     // Ultralytics: images/ and labels/ side by side; one split named after `name`.
-    std::string yaml = "# Ultralytics dataset written by fungraph-dataset slice\npath: " +
-                       fs::absolute(out_dir).lexically_normal().string() +
-                       "\ntrain: images\nval: images\nnc: " + std::to_string(names.size()) +
-                       "\nnames:\n";
+    std::string yaml =
+        "# Ultralytics dataset written by fungraph-dataset slice\npath: " +
+        fs::absolute(final_out_dir.empty() ? out_dir : final_out_dir).lexically_normal().string() +
+        "\ntrain: images\nval: images\nnc: " + std::to_string(names.size()) + "\nnames:\n";
     for (size_t i = 0; i < names.size(); ++i)
       yaml += "  " + std::to_string(i) + ": " + names[i] + "\n";
     io::WriteTextAtomically(out_dir / "data.yaml", yaml);

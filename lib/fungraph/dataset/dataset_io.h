@@ -54,7 +54,10 @@ void WritePreview(const std::filesystem::path& src, const std::filesystem::path&
                   const std::map<int64_t, std::string>& category_names);
 
 // Slices a COCO dataset's images into out_dir/images and writes out_dir/<name>_coco.json
-// (SAHI's slice_coco with files). Unreadable images are reported, not fatal.
+// (SAHI's slice_coco with files). Unreadable images are reported, not fatal; a file_name outside
+// `images_dir` (absolute, "../") and a `name` that is not a plain file name are errors (exit 3),
+// and so is any output failure (exit 5). data.yaml names `final_out_dir` (default out_dir): the
+// folder out_dir becomes when it is a staging folder.
 struct SliceFilesSummary {
   size_t images_in = 0, slices = 0, annotations = 0;
   std::vector<std::string> problems;
@@ -62,6 +65,7 @@ struct SliceFilesSummary {
 SliceFilesSummary SliceCocoFiles(const std::filesystem::path& coco_path,
                                  const std::filesystem::path& images_dir,
                                  const std::filesystem::path& out_dir, const std::string& name,
-                                 const SlicingOptions& options, bool write_yolo);
+                                 const SlicingOptions& options, bool write_yolo,
+                                 const std::filesystem::path& final_out_dir = {});
 
 }  // namespace fungraph::dataset

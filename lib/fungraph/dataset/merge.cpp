@@ -15,6 +15,8 @@
 #include "fungraph/dataset/dataset_io.h"
 #include "fungraph/io/coco.h"
 #include "fungraph/io/files.h"
+#include "fungraph/io/output_dir.h"
+#include "fungraph/io/safe_paths.h"
 
 namespace fungraph::dataset {
 namespace fs = std::filesystem;
@@ -200,9 +202,11 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
     });
   }
 
-  // Fresh outputs: stale images or labels from an earlier merge would leak into training.
-  for (const char* sub : {"images", "labels", "annotations", "previews"})
-    fs::remove_all(out_dir / sub);
+  // Everything is written beside out_dir and moved in at the end: a failed merge leaves the
+  // previous merged dataset (or none), never a part of one.
+  io::StagedOutputDir staged(out_dir, /*overwrite=*/true,
+                             io::StagedOutputDir::Commit::kReplaceEntries);
+  const fs::path& staged_dir = staged.path();
   std::map<int64_t, int> class_index;
   std::map<int64_t, std::string> category_names;
   std::vector<std::string> names;
@@ -221,18 +225,20 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
   std::vector<std::string> split_names;
   for (auto& [split, frames] : chosen) {
     split_names.push_back(split);
-    const fs::path images_dir = out_dir / "images" / split;
-    const fs::path labels_dir = out_dir / "labels" / split;
-    fs::create_directories(images_dir);
-    fs::create_directories(labels_dir);
+    const fs::path images_dir = staged_dir / "images" / split;
+    const fs::path labels_dir = staged_dir / "labels" / split;
+    io::CreateOutputFolder(images_dir);
+    io::CreateOutputFolder(labels_dir);
     std::vector<std::string> failure(frames.size());
     {
       Progress progress("images (" + split + ")", frames.size());
       tbb::parallel_for(size_t(0), frames.size(), [&](size_t i) {
         try {
+          io::RequireInsideOutput(images_dir, images_dir / frames[i].image_name);
           MaterializeImage(frames[i].frame->rgb_path, images_dir / frames[i].image_name,
                            options.image_mode, options.jpeg_quality);
         } catch (const Error& e) {
+          if (e.kind() == ErrorKind::kOutput) throw;  // disk full, read-only: not an input problem
           failure[i] = e.what();
         }
         progress.Advance();
@@ -281,7 +287,7 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
     summary.images_per_split[split] = coco.images.size();
     summary.annotations_per_split[split] = coco.annotations.size();
     summary.background_per_split[split] = background;
-    io::WriteCoco(out_dir / "annotations" / ("instances_" + split + ".json"), coco);
+    io::WriteCoco(staged_dir / "annotations" / ("instances_" + split + ".json"), coco);
     // Previews need the annotations of this split; draw them now.
     if (options.num_previews > 0) {
       std::vector<std::pair<uint64_t, const ChosenFrame*>> keyed;
@@ -297,12 +303,12 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
       std::map<int64_t, std::string> name_of;
       for (const auto& im : coco.images) name_of[im.id] = im.file_name;
       for (const auto& a : coco.annotations) by_name[name_of[a.image_id]].push_back(&a);
-      fs::create_directories(out_dir / "previews");
+      io::CreateOutputFolder(staged_dir / "previews");
       for (size_t k = 0; k < n; ++k) {
         const ChosenFrame* c = keyed[k].second;
         try {
           WritePreview(c->frame->rgb_path,
-                       out_dir / "previews" /
+                       staged_dir / "previews" /
                            (split + "_" + fs::path(c->image_name).stem().string() + ".jpg"),
                        by_name[c->image_name], category_names);
         } catch (const Error& e) {
@@ -312,15 +318,15 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
       }
     }
   }
-  io::WriteTextAtomically(out_dir / "data.yaml", DatasetYaml(out_dir, split_names, names));
+  io::WriteTextAtomically(staged_dir / "data.yaml", DatasetYaml(out_dir, split_names, names));
   summary.problems = problems.size();
-  io::WriteJsonAtomically(out_dir / "problems.json", problems);
+  io::WriteJsonAtomically(staged_dir / "problems.json", problems);
   nlohmann::json scenes_json = nlohmann::json::object();
   for (const auto& [v, s] : per_scene) {
     scenes_json[v] = StatsToJson(s);
     scenes_json[v]["split"] = split_of.count(v) ? split_of.at(v) : "none";
   }
-  io::WriteJsonAtomically(out_dir / "stats.json",
+  io::WriteJsonAtomically(staged_dir / "stats.json",
                           {{"total", StatsToJson(total)},
                            {"per_scene", scenes_json},
                            {"images_per_split", summary.images_per_split},
@@ -328,7 +334,12 @@ MergeSummary MergeDataset(const fs::path& out_dir, const DatasetOptions& options
                            {"background_per_split", summary.background_per_split},
                            {"failed_scenes", summary.failed_scenes},
                            {"problems", summary.problems}});
-  io::WriteTextAtomically(out_dir / "stats.md", StatsMarkdown(total, per_scene, summary, classes));
+  io::WriteTextAtomically(staged_dir / "stats.md",
+                          StatsMarkdown(total, per_scene, summary, classes));
+  // Fresh outputs: stale images or labels of an earlier merge would leak into training.
+  for (const char* sub : {"images", "labels", "annotations", "previews"})
+    fs::remove_all(out_dir / sub);
+  staged.CommitToTarget();
   return summary;
 }
 

@@ -15,6 +15,8 @@
 #include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/image.h"
+#include "fungraph/io/output_dir.h"
+#include "fungraph/io/safe_paths.h"
 #include "fungraph/io/scenefun3d_scene.h"
 
 namespace fungraph::dataset {
@@ -173,12 +175,16 @@ SceneStageSummary RunSceneStage(const SceneStageOptions& stage, const Projection
       stage.visit_ids.empty() ? ListVisits(stage.scenes_root) : stage.visit_ids;
   std::sort(visits.begin(), visits.end());
   visits.erase(std::unique(visits.begin(), visits.end()), visits.end());
+  // A visit id names the scene result file scenes/<visit>.json: no "../" or separators.
+  for (const auto& v : visits)
+    io::ValidateFileNameId(v, "visit id",
+                           stage.visit_ids.empty() ? stage.scenes_root.string() : "--visits");
   for (const auto& v : visits)
     if (!fs::is_directory(stage.scenes_root / v))
       ThrowMissingInput(stage.scenes_root / v, "visit " + v + " was asked for but has no folder");
 
   const fs::path scenes_dir = stage.out_dir / "scenes";
-  fs::create_directories(scenes_dir);
+  io::CreateOutputFolder(scenes_dir);
   const std::string fingerprint = SceneFingerprint(projection, options);
   SceneStageSummary summary;
   std::vector<std::string> todo;

@@ -17,10 +17,13 @@
 #include "fungraph/io/coco.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
+#include "fungraph/io/output_dir.h"
 #include "fungraph/io/ply.h"
+#include "fungraph/io/safe_paths.h"
 #include "fungraph/io/scenefun3d_scene.h"
 #include "fungraph/io/synthetic_gt.h"
 #include "fungraph/query/grounding_io.h"
+#include "fungraph/io/file_lists.h"
 
 namespace fs = std::filesystem;
 
@@ -40,9 +43,12 @@ fs::path WithExt(const fs::path& json, const std::string& ext) {
 void CheckOutput(const fs::path& out_json, bool overwrite) {
   if (out_json.empty()) Usage("--out is required");
   if (out_json.extension() != ".json") Usage("--out must name a .json file", out_json.string());
+  if (fs::is_directory(out_json))
+    throw Error(ErrorKind::kOutput, out_json.string(), "output path is a folder", {},
+                "--out names the result .json file");
   if (fs::exists(out_json) && !overwrite)
     throw Error(ErrorKind::kOutput, out_json.string(), "output exists (pass --overwrite)");
-  if (out_json.has_parent_path()) fs::create_directories(out_json.parent_path());
+  if (out_json.has_parent_path()) io::CreateOutputFolder(out_json.parent_path());
 }
 
 nlohmann::json ReportJson(const ReadReport& r) {
@@ -83,7 +89,7 @@ void RequireGroundTruth(const fs::path& root, const std::vector<std::string>& as
   std::vector<std::string> visits = asked;
   if (visits.empty())
     for (const auto& e : fs::directory_iterator(root))
-      if (e.is_directory()) visits.push_back(e.path().filename().string());
+      if (io::IsDirectoryEntry(e)) visits.push_back(e.path().filename().string());
   std::sort(visits.begin(), visits.end());
   const std::string hint =
       "this split has no ground truth (the SceneFun3D test split's is private): make a "
@@ -114,7 +120,7 @@ std::vector<std::string> GraphVisits(const fs::path& graphs_dir) {
     ThrowMissingInput(graphs_dir, "expected a folder of scene graphs");
   std::vector<std::string> v;
   for (const auto& e : fs::directory_iterator(graphs_dir))
-    if (e.is_directory() && fs::is_regular_file(e.path() / io::kGraphJsonName))
+    if (io::IsDirectoryEntry(e) && fs::is_regular_file(e.path() / io::kGraphJsonName))
       v.push_back(e.path().filename().string());
   std::sort(v.begin(), v.end());
   if (v.empty()) ThrowBadInput(graphs_dir, "no <visit>/graph.json in the graphs folder");
@@ -417,6 +423,21 @@ GroundingByVisit ReadGroundingInputs(const fs::path& path, std::vector<std::stri
   return out;
 }
 
+// --overwrite replaces the whole folder: refused unless it holds only what an export writes
+// (<unit>.txt files and predicted_masks/), so a mistyped --out cannot wipe unrelated files.
+void CheckReplaceableSubmission(const fs::path& dir, bool overwrite) {
+  std::error_code ec;
+  if (!overwrite || !fs::is_directory(dir, ec)) return;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    const bool unit_file = e.is_regular_file() && e.path().extension() == ".txt";
+    if (!unit_file && !(name == "predicted_masks" && e.is_directory()))
+      throw Error(ErrorKind::kOutput, dir.string(),
+                  "refusing to replace a folder that is not a submission", name,
+                  "a submission holds only <unit>.txt files and predicted_masks/");
+  }
+}
+
 }  // namespace
 
 nlohmann::json RunExportJob(const ExportJob& job) {
@@ -427,7 +448,20 @@ nlohmann::json RunExportJob(const ExportJob& job) {
   std::vector<std::string> warnings;
   GroundingByVisit grounding;
   if (!job.grounding_json.empty()) grounding = ReadGroundingInputs(job.grounding_json, warnings);
-  io::PrepareOutputDir(job.out_dir, job.overwrite);
+  // Visit ids and desc_ids become file names: each is checked before anything is written.
+  for (const auto& visit : visits)
+    io::ValidateFileNameId(visit, "visit id",
+                           job.visits.empty() ? job.graphs_dir.string() : "--visits");
+  for (const auto& [visit, per_desc] : grounding)
+    for (const auto& [desc_id, grounded] : per_desc) {
+      io::ValidateFileNameId(visit, "visit id", grounded.source);
+      io::ValidateFileNameId(desc_id, "desc_id", grounded.source);
+    }
+  CheckReplaceableSubmission(job.out_dir, job.overwrite);
+  // Written under a staging name and moved into place at the end: a failed export leaves no
+  // partial submission, and the previous one survives a failed --overwrite.
+  io::StagedOutputDir staged(job.out_dir, job.overwrite);
+  const fs::path& out_dir = staged.path();
   size_t units = 0, masks = 0, object_masks = 0, without_answer = 0;
   std::vector<std::string> units_without_masks;
   auto warn = [&](const std::string& w) {
@@ -437,7 +471,7 @@ nlohmann::json RunExportJob(const ExportJob& job) {
   for (const auto& visit : visits) {
     auto g = GraphPredictions(job.graphs_dir, job.scenes_root, visit, job.association);
     if (job.grounding_json.empty()) {
-      WriteSubmissionUnit(job.out_dir, visit, g.masks, g.vertex_count, GtEncoding::kTask1);
+      WriteSubmissionUnit(out_dir, visit, g.masks, g.vertex_count, GtEncoding::kTask1);
       ++units;
       masks += g.masks.size();
       continue;
@@ -460,10 +494,11 @@ nlohmann::json RunExportJob(const ExportJob& job) {
         if (!d.visit_id.empty() && d.visit_id != visit) continue;
         for (const auto& t : d.descriptions) {
           if (answered.count(t.desc_id)) continue;
+          io::ValidateFileNameId(t.desc_id, "desc_id", desc_path.string());
           const std::string unit = visit + "_" + t.desc_id;
           warn("description " + unit + " has no answer in " + job.grounding_json.string() +
                ": its file lists no mask");
-          WriteSubmissionUnit(job.out_dir, unit, {}, g.vertex_count, GtEncoding::kTask2);
+          WriteSubmissionUnit(out_dir, unit, {}, g.vertex_count, GtEncoding::kTask2);
           ++units;
           ++without_answer;
           units_without_masks.push_back(unit);
@@ -524,12 +559,13 @@ nlohmann::json RunExportJob(const ExportJob& job) {
           ++object_masks;
         }
       }
-      WriteSubmissionUnit(job.out_dir, unit, chosen, g.vertex_count, GtEncoding::kTask2);
+      WriteSubmissionUnit(out_dir, unit, chosen, g.vertex_count, GtEncoding::kTask2);
       ++units;
       masks += chosen.size();
       if (chosen.empty()) units_without_masks.push_back(unit);
     }
   }
+  staged.CommitToTarget();
   if (!units_without_masks.empty())  // listed in the summary; one log line
     LogWarn(std::to_string(units_without_masks.size()) +
             " description file(s) list no mask (first: " + units_without_masks.front() +
@@ -570,7 +606,7 @@ nlohmann::json RunValidateJob(const ValidateJob& job) {
         ThrowMissingInput(job.scenes_root, "expected a scenes root folder");
       for (const auto& e : fs::directory_iterator(job.scenes_root)) {
         const std::string v = e.path().filename().string();
-        if (e.is_directory() && fs::is_regular_file(e.path() / (v + "_laser_scan.ply")))
+        if (io::IsDirectoryEntry(e) && fs::is_regular_file(e.path() / (v + "_laser_scan.ply")))
           visits.push_back(v);
       }
       std::sort(visits.begin(), visits.end());
@@ -634,14 +670,14 @@ nlohmann::json RunValidateJob(const ValidateJob& job) {
   for (const auto& e : fs::recursive_directory_iterator(job.pred_dir)) {
     const fs::path rel = fs::relative(e.path(), job.pred_dir);
     if (e.is_symlink()) unexpected.push_back(rel.string() + " (symlink)");
-    if (e.is_regular_file()) {
+    if (io::IsRegularFileEntry(e)) {
       ++files;
       bytes += e.file_size();
     }
     const auto first = *rel.begin();
     const bool top = std::distance(rel.begin(), rel.end()) == 1;
-    if (top && e.is_regular_file() && expected.count(rel.string())) continue;
-    if (first == "predicted_masks" && (top || (e.is_regular_file() && rel.extension() == ".txt" &&
+    if (top && io::IsRegularFileEntry(e) && expected.count(rel.string())) continue;
+    if (first == "predicted_masks" && (top || (io::IsRegularFileEntry(e) && rel.extension() == ".txt" &&
                                                std::distance(rel.begin(), rel.end()) == 2)))
       continue;
     if (!e.is_symlink()) unexpected.push_back(rel.string());

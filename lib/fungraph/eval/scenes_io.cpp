@@ -9,6 +9,7 @@
 #include "fungraph/eval/gt_build.h"
 #include "fungraph/io/ply.h"
 #include "fungraph/io/scenefun3d_json.h"
+#include "fungraph/io/file_lists.h"
 
 namespace fs = std::filesystem;
 
@@ -37,7 +38,7 @@ std::vector<std::string> ListSceneVisits(const fs::path& scenes_root) {
     ThrowMissingInput(scenes_root, "expected a scenes root folder");
   std::vector<std::string> visits;
   for (const auto& e : fs::directory_iterator(scenes_root)) {
-    if (!e.is_directory()) continue;
+    if (!io::IsDirectoryEntry(e)) continue;
     const std::string v = e.path().filename().string();
     if (fs::is_regular_file(e.path() / (v + "_annotations.json"))) visits.push_back(v);
   }

@@ -14,13 +14,26 @@
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
+#include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
+#include "fungraph/io/output_dir.h"
 #include "fungraph/io/rle.h"
+#include "fungraph/io/safe_paths.h"
 
 namespace fs = std::filesystem;
 
 namespace fungraph::eval {
 namespace {
+
+// A file of the submission that is a symlink loop (or otherwise cannot be looked at) is bad input
+// naming the path, not std::filesystem's exception; a missing file is the caller's to report.
+void RefuseUnfollowableLink(const fs::path& path) {
+  std::error_code ec;
+  fs::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+    ThrowBadInput(path, "cannot read this file of the submission", ec.message(),
+                  "a symlink that loops or points nowhere readable");
+}
 
 bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
 
@@ -125,7 +138,7 @@ std::vector<std::string> ListGtUnits(const fs::path& gt_dir) {
   if (!fs::is_directory(gt_dir)) ThrowMissingInput(gt_dir, "expected a folder of GT .txt files");
   std::vector<std::string> units;
   for (const auto& e : fs::directory_iterator(gt_dir))
-    if (e.is_regular_file() && e.path().extension() == ".txt")
+    if (io::IsRegularFileEntry(e) && e.path().extension() == ".txt")
       units.push_back(e.path().stem().string());
   std::sort(units.begin(), units.end());
   if (units.empty()) ThrowBadInput(gt_dir, "GT folder holds no .txt file");
@@ -270,6 +283,7 @@ void ReadPredictionLine(std::string_view line, size_t line_no, const fs::path& l
   const fs::path rel{std::string(tok[0])};
   if (rel.is_absolute())
     ThrowBadInput(where, "mask path must be relative to the submission folder", rel.string());
+  RefuseUnfollowableLink(root / rel);
   const fs::path mask_path = fs::weakly_canonical(root / rel);  // resolves symlinks
   const auto [root_end, unused] =
       std::mismatch(root.begin(), root.end(), mask_path.begin(), mask_path.end());
@@ -322,6 +336,7 @@ PredictionFileRead ReadPredictionFile(const fs::path& pred_dir, const std::strin
                                       const ReadOptions& options) {
   PredictionFileRead r;
   const fs::path list_path = pred_dir / (unit + ".txt");
+  RefuseUnfollowableLink(list_path);
   if (!fs::is_regular_file(list_path)) {
     r.missing = true;
     return r;
@@ -455,7 +470,8 @@ std::vector<EvalUnit> LoadUnitsFromGtDir(const fs::path& gt_dir, const fs::path&
 void WriteSubmissionUnit(const fs::path& out_dir, const std::string& unit,
                          const std::vector<PredictionMask>& predictions, size_t vertex_count,
                          GtEncoding encoding) {
-  fs::create_directories(out_dir / "predicted_masks");
+  io::ValidateFileNameId(unit, "submission unit name", out_dir.string());
+  io::CreateOutputFolder(out_dir / "predicted_masks");
   std::string listing;
   std::vector<uint8_t> mask(vertex_count, 0);
   for (size_t k = 0; k < predictions.size(); ++k) {
@@ -470,6 +486,7 @@ void WriteSubmissionUnit(const fs::path& out_dir, const std::string& unit,
                       std::to_string(v));
       mask[v] = 1;
     }
+    io::RequireInsideOutput(out_dir, out_dir / rel);
     io::WriteTextAtomically(out_dir / rel, io::EncodeRle(mask));
     for (uint32_t v : p.vertex_indices) mask[v] = 0;
     listing += rel;
@@ -481,6 +498,7 @@ void WriteSubmissionUnit(const fs::path& out_dir, const std::string& unit,
     listing += ShortestDouble(p.confidence);
     listing += '\n';
   }
+  io::RequireInsideOutput(out_dir, out_dir / (unit + ".txt"));
   io::WriteTextAtomically(out_dir / (unit + ".txt"), listing);
 }
 

@@ -109,6 +109,15 @@ std::vector<VisitVideo> ReadVisitVideoList(const fs::path& path) {
   return out;
 }
 
+fs::file_type FollowedEntryType(const fs::directory_entry& e) {
+  std::error_code ec;
+  const fs::file_status s = e.status(ec);
+  if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+    ThrowBadInput(e.path(), "cannot follow this folder entry", ec.message(),
+                  "a symlink that loops or points nowhere readable; remove or fix it");
+  return ec ? fs::file_type::not_found : s.type();
+}
+
 SkyDirection ParseSkyDirection(const std::string& text) {
   std::string t = text;
   std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });

@@ -33,6 +33,18 @@ struct ArkitVideoMetadata {
 // Columns are found by header name (at least video_id and sky_direction are required).
 std::vector<ArkitVideoMetadata> ReadArkitMetadata(const std::filesystem::path& path);
 
+// The type of folder entry `e` after following symlinks, for loops over input folders (frames,
+// submission masks, visits). A symlink that cannot be followed because it loops (or any error but
+// a dangling target, which is file_type::not_found) throws a kBadInput Error (exit 3) naming the
+// entry, instead of std::filesystem's exception.
+std::filesystem::file_type FollowedEntryType(const std::filesystem::directory_entry& e);
+inline bool IsRegularFileEntry(const std::filesystem::directory_entry& e) {
+  return FollowedEntryType(e) == std::filesystem::file_type::regular;
+}
+inline bool IsDirectoryEntry(const std::filesystem::directory_entry& e) {
+  return FollowedEntryType(e) == std::filesystem::file_type::directory;
+}
+
 // "Up", "Down", "Left", "Right" (any case) -> the enum; anything else (e.g. "NA") -> kUnknown.
 SkyDirection ParseSkyDirection(const std::string& text);
 std::string SkyDirectionName(SkyDirection d);

@@ -74,15 +74,4 @@ nlohmann::json ReadJsonFile(const fs::path& path) {
   return ParseJson(in, path.string());
 }
 
-void PrepareOutputDir(const fs::path& dir, bool overwrite) {
-  std::error_code ec;
-  if (fs::exists(dir) && !fs::is_directory(dir))
-    throw Error(ErrorKind::kOutput, dir.string(), "output path exists and is not a folder");
-  if (fs::exists(dir) && !fs::is_empty(dir) && !overwrite)
-    throw Error(ErrorKind::kOutput, dir.string(), "output folder exists and is not empty", {},
-                "pass --overwrite to write into it");
-  fs::create_directories(dir, ec);
-  if (ec) throw Error(ErrorKind::kOutput, dir.string(), "cannot create folder", ec.message());
-}
-
 }  // namespace fungraph::io

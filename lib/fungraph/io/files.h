@@ -24,7 +24,4 @@ std::string ReadTextFile(const std::filesystem::path& path);
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
 nlohmann::json ParseJson(std::istream& in, const std::string& source);
 
-// Creates `dir` (and parents). If it exists and is not empty: throws kOutput unless `overwrite`.
-void PrepareOutputDir(const std::filesystem::path& dir, bool overwrite);
-
 }  // namespace fungraph::io

@@ -14,6 +14,7 @@
 #include "fungraph/io/npy.h"
 #include "fungraph/io/parse_util.h"
 #include "fungraph/io/ply.h"
+#include "fungraph/io/file_lists.h"
 
 namespace fungraph::io {
 namespace fs = std::filesystem;
@@ -35,7 +36,7 @@ std::unordered_set<std::string> ListNames(const fs::path& dir) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return names;
   for (const auto& entry : fs::directory_iterator(dir, ec))
-    if (entry.is_regular_file()) names.insert(entry.path().filename().string());
+    if (IsRegularFileEntry(entry)) names.insert(entry.path().filename().string());
   return names;
 }
 
@@ -53,7 +54,7 @@ std::vector<FrameFile> ListFrames(const fs::path& dir, const std::string& video_
   const std::string prefix = video_id + "_";
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    if (!entry.is_regular_file() || name.size() <= prefix.size() + ext.size() ||
+    if (!IsRegularFileEntry(entry) || name.size() <= prefix.size() + ext.size() ||
         name.compare(0, prefix.size(), prefix) != 0 ||
         name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
       continue;
@@ -113,7 +114,7 @@ std::vector<std::string> SceneFun3DScene::video_ids() const {
   std::vector<std::string> ids;
   for (const auto& entry : fs::directory_iterator(dir_)) {
     const std::string name = entry.path().filename().string();
-    if (entry.is_directory() && name.size() == 8 && AllDigits(name)) ids.push_back(name);
+    if (IsDirectoryEntry(entry) && name.size() == 8 && AllDigits(name)) ids.push_back(name);
   }
   std::sort(ids.begin(), ids.end());
   return ids;

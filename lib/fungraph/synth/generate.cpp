@@ -15,6 +15,7 @@
 #include "fungraph/io/files.h"
 #include "fungraph/io/image.h"
 #include "fungraph/io/npy.h"
+#include "fungraph/io/output_dir.h"
 #include "fungraph/io/ply.h"
 #include "fungraph/io/scenefun3d_json.h"
 #include "fungraph/io/synthetic_gt.h"
@@ -200,23 +201,21 @@ Rgb8 AlbedoRgb8(const Material& m) {
 
 }  // namespace
 
-fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite) {
+fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite,
+                       const std::function<void(const fs::path&)>& before_commit) {
   const ResolvedSynthOptions ro = ResolveSynthOptions(raw_options);
   const SynthOptions& opt = ro.options;
   const uint64_t seed = opt.seed;
   const std::string& visit = opt.visit_id;
-  const fs::path visit_dir = root / visit;
-  if (fs::exists(visit_dir) && fs::is_directory(visit_dir) && !fs::is_empty(visit_dir)) {
-    if (!overwrite)
-      throw Error(ErrorKind::kOutput, visit_dir.string(), "output folder exists and is not empty",
-                  {}, "pass --overwrite to replace it");
-    if (!io::HasSyntheticGroundTruth(visit_dir))
-      throw Error(ErrorKind::kOutput, visit_dir.string(),
-                  "refusing to overwrite a folder that is not a synthetic scene "
-                  "(no synthetic_gt/ground_truth.json)");
-    fs::remove_all(visit_dir);
-  }
-  io::PrepareOutputDir(visit_dir, overwrite);
+  const fs::path final_visit_dir = root / visit;
+  if (fs::is_directory(final_visit_dir) && !fs::is_empty(final_visit_dir) && overwrite &&
+      !io::HasSyntheticGroundTruth(final_visit_dir))
+    throw Error(ErrorKind::kOutput, final_visit_dir.string(),
+                "refusing to overwrite a folder that is not a synthetic scene "
+                "(no synthetic_gt/ground_truth.json)");
+  // Written beside its place and moved there at the end: a failed run leaves the previous scene.
+  io::StagedOutputDir staged(final_visit_dir, overwrite);
+  const fs::path visit_dir = staged.path();
 
   // --- Scene model and laser scan -------------------------------------------------------------
   SceneModel model = BuildPreset(opt.preset, seed);
@@ -505,7 +504,9 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
                          plan.hires_t.size(), plan.lowres_t.size()});
   }
   io::WriteSyntheticGroundTruth(visit_dir, gt);
-  return visit_dir;
+  if (before_commit) before_commit(visit_dir);
+  staged.CommitToTarget();
+  return final_visit_dir;
 }
 
 }  // namespace fungraph::synth

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "fungraph/core/options.h"
@@ -49,8 +50,11 @@ ResolvedSynthOptions ResolveSynthOptions(const SynthOptions& options);
 
 // Writes root/<visit_id>/... and returns that folder. If it exists and is not empty: throws a
 // kOutput Error unless `overwrite`; with `overwrite` a previous synthetic scene there (one with
-// synthetic_gt/ground_truth.json) is removed first, anything else is refused.
-std::filesystem::path GenerateScene(const SynthOptions& options, const std::filesystem::path& root,
-                                    bool overwrite = false);
+// synthetic_gt/ground_truth.json) is replaced, anything else is refused. The scene is written
+// under a staging name and moved into place last (io::StagedOutputDir), after
+// `before_commit(staged_visit_dir)`, so a failed run leaves the previous state.
+std::filesystem::path GenerateScene(
+    const SynthOptions& options, const std::filesystem::path& root, bool overwrite = false,
+    const std::function<void(const std::filesystem::path&)>& before_commit = {});
 
 }  // namespace fungraph::synth
