@@ -29,7 +29,7 @@ namespace {
 // naming the path, not std::filesystem's exception; a missing file is the caller's to report.
 void RefuseUnfollowableLink(const fs::path& path) {
   std::error_code ec;
-  fs::status(path, ec);
+  (void)fs::status(path, ec);
   if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
     ThrowBadInput(path, "cannot read this file of the submission", ec.message(),
                   "a symlink that loops or points nowhere readable");
