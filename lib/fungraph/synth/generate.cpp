@@ -15,6 +15,7 @@
 #include "fungraph/io/files.h"
 #include "fungraph/io/image.h"
 #include "fungraph/io/npy.h"
+#include "fungraph/io/output_dir.h"
 #include "fungraph/io/ply.h"
 #include "fungraph/io/scenefun3d_json.h"
 #include "fungraph/io/synthetic_gt.h"
@@ -245,19 +246,14 @@ ScanOwners PointsByOwner(const SampledScan& scan, const SceneModel& model) {
   return owners;
 }
 
-// Refuses to replace anything but an earlier synthetic scene; leaves `visit_dir` empty.
-void PrepareVisitDir(const fs::path& visit_dir, bool overwrite) {
-  if (fs::exists(visit_dir) && fs::is_directory(visit_dir) && !fs::is_empty(visit_dir)) {
-    if (!overwrite)
-      throw Error(ErrorKind::kOutput, visit_dir.string(), "output folder exists and is not empty",
-                  {}, "pass --overwrite to replace it");
-    if (!io::HasSyntheticGroundTruth(visit_dir))
-      throw Error(ErrorKind::kOutput, visit_dir.string(),
-                  "refusing to overwrite a folder that is not a synthetic scene "
-                  "(no synthetic_gt/ground_truth.json)");
-    fs::remove_all(visit_dir);
-  }
-  io::PrepareOutputDir(visit_dir, overwrite);
+// A previous scene may be replaced only if it is a synthetic one. The scene is written beside its
+// place and moved there at the end, so a failed run leaves the previous scene.
+void RefuseNonSyntheticTarget(const fs::path& visit_dir, bool overwrite) {
+  if (fs::is_directory(visit_dir) && !fs::is_empty(visit_dir) && overwrite &&
+      !io::HasSyntheticGroundTruth(visit_dir))
+    throw Error(ErrorKind::kOutput, visit_dir.string(),
+                "refusing to overwrite a folder that is not a synthetic scene "
+                "(no synthetic_gt/ground_truth.json)");
 }
 
 // The laser scan (<visit>_laser_scan.ply in the Faro frame) and its crop mask.
@@ -595,13 +591,16 @@ void WriteArkitAssets(const VideoPlan& plan, const SceneModel& model,
 // WriteScan -> BuildAnnotations / BuildDescriptions / BuildMotions / BuildGroundTruth ->
 // PlanVideos -> per video RenderHiresStream, RenderLowresStream, WriteArkitAssets -> the ground
 // truth with its videos.
-fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite) {
+fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bool overwrite,
+                       const std::function<void(const fs::path&)>& before_commit) {
   const ResolvedSynthOptions ro = ResolveSynthOptions(raw_options);
   const SynthOptions& opt = ro.options;
   const uint64_t seed = opt.seed;
   const std::string& visit = opt.visit_id;
-  const fs::path visit_dir = root / visit;
-  PrepareVisitDir(visit_dir, overwrite);
+  const fs::path final_visit_dir = root / visit;
+  RefuseNonSyntheticTarget(final_visit_dir, overwrite);
+  io::StagedOutputDir staged(final_visit_dir, overwrite);
+  const fs::path visit_dir = staged.path();
 
   const SceneModel model = BuildPreset(opt.preset, seed);
   const Isometry3d laser_from_room = LaserFromRoom(seed);
@@ -638,7 +637,9 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
                          plan.hires_t.size(), plan.lowres_t.size()});
   }
   io::WriteSyntheticGroundTruth(visit_dir, gt);
-  return visit_dir;
+  if (before_commit) before_commit(visit_dir);
+  staged.CommitToTarget();
+  return final_visit_dir;
 }
 
 }  // namespace fungraph::synth
