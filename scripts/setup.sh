@@ -13,6 +13,7 @@ PACKAGES=(
   python3 python3-numpy python3-matplotlib ccache
   chromium
   clang libclang-rt-14-dev
+  python3-dev pybind11-dev python3-pytest
 )
 # fungraph-view's three.js viewer is bundled at build time: the build runs `npm ci` on
 # viewer/package-lock.json (npm registry) and esbuild. Debian's nodejs + npm unless a node with
