@@ -583,7 +583,7 @@ PyBuildResult RunBuild(const io::Sequence& sequence, const detect::DetectionSour
   py::gil_scoped_release release;
   graph::BuildResult result = graph::BuildSceneGraph(sequence, source, options, settings);
   if (!out.empty()) WriteOutputs(out, result, config, inputs);
-  return {std::move(result.graph), result.report.ToJson()};
+  return {std::move(result.graph), graph::BuildReportJson(result.report)};
 }
 
 void BindBuilder(py::module_& m) {
