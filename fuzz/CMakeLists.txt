@@ -16,11 +16,14 @@ add_library(fungraph_fuzz_parsers STATIC
   ${core}
   ${lib}/io/camera_files.cpp
   ${lib}/io/coco.cpp
+  ${lib}/io/file_lists.cpp
   ${lib}/io/files.cpp
   ${lib}/io/graph_json.cpp
   ${lib}/io/npy.cpp
+  ${lib}/io/output_dir.cpp
   ${lib}/io/ply.cpp
   ${lib}/io/rle.cpp
+  ${lib}/io/safe_paths.cpp
   ${lib}/io/scenefun3d_json.cpp
   ${lib}/detect/detections_io.cpp
   ${lib}/query/grounding_io.cpp
