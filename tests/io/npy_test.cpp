@@ -77,6 +77,27 @@ TEST(Npy, ReadsMatricesInCAndFortranOrderAndFloat32) {
   EXPECT_EQ(ReadNpyMatrix4d(f4, "t.npy"), m);
 }
 
+// Found by the npy fuzz target: a shape that is not a tuple (empty, or missing its brackets) was
+// cut with substr(1, size - 2) and threw std::out_of_range ("internal error").
+TEST(Npy, ShapeThatIsNotATupleIsBadInput) {
+  for (const std::string shape : {"", ",4 (,", "(4,", "4,)"}) {
+    std::istringstream in(
+        NpyBytes(1, "{'descr': '|b1', 'fortran_order': False, 'shape': " + shape + ", }", "\x01"));
+    EXPECT_THROW(
+        {
+          try {
+            ReadNpyMask(in, "m.npy");
+          } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::kBadInput) << shape;
+            EXPECT_EQ(e.file(), "m.npy");
+            throw;
+          }
+        },
+        Error)
+        << "shape '" << shape << "'";
+  }
+}
+
 TEST(Npy, WritersRoundTripThroughStreamsAndFiles) {
   const std::vector<uint8_t> mask = {1, 0, 1, 1, 0};
   std::stringstream s;

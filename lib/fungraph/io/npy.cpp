@@ -1,5 +1,6 @@
 #include "fungraph/io/npy.h"
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -90,6 +91,8 @@ NpyHeader ReadHeader(std::istream& in, const std::string& source) {
   else if (fortran != "False")
     ThrowBadInput(source, "bad fortran_order in npy header", fortran);
   const std::string shape = DictValue(dict, "shape", source);
+  if (shape.size() < 2 || shape.front() != '(' || shape.back() != ')')
+    ThrowBadInput(source, "bad shape in npy header", shape, "expected a tuple such as (4,)");
   std::string inner = shape.substr(1, shape.size() - 2);
   for (char& c : inner)
     if (c == ',') c = ' ';
@@ -119,11 +122,18 @@ std::optional<IntType> IntDtype(const std::string& d) {
 
 std::vector<char> ReadData(std::istream& in, size_t bytes, const std::string& source,
                            const NpyHeader& h) {
-  std::vector<char> data(bytes);
-  if (bytes > 0 && !in.read(data.data(), static_cast<std::streamsize>(bytes)))
-    ThrowBadInput(source, "npy data is truncated",
-                  std::to_string(in.gcount()) + " of " + std::to_string(bytes) + " bytes",
-                  "shape " + h.shape_text() + ", dtype " + h.descr);
+  // Read in blocks, so a header that promises gigabytes fails on the short body without first
+  // allocating what it promises (found by the npy fuzz target).
+  constexpr size_t kBlockBytes = size_t{1} << 22;
+  std::vector<char> data;
+  while (data.size() < bytes) {
+    const size_t done = data.size(), take = std::min(kBlockBytes, bytes - done);
+    data.resize(done + take);
+    if (!in.read(data.data() + done, static_cast<std::streamsize>(take)))
+      ThrowBadInput(source, "npy data is truncated",
+                    std::to_string(done + in.gcount()) + " of " + std::to_string(bytes) + " bytes",
+                    "shape " + h.shape_text() + ", dtype " + h.descr);
+  }
   return data;
 }
 
