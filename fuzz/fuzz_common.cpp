@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <fstream>
 
 #include "fungraph/core/logging.h"
@@ -11,8 +12,12 @@ namespace fungraph::fuzz {
 const std::filesystem::path& ScratchDir() {
   static const std::filesystem::path dir = [] {
     const char* tmp = std::getenv("TMPDIR");
-    std::filesystem::path d = std::filesystem::path(tmp && *tmp ? tmp : "/tmp") /
-                              ("fungraph-fuzz-" + std::to_string(getpid()));
+    // The pid at a fixed width: the path's length reaches error messages, and a repeatable pass
+    // (--runs/--seed) must see the same bytes on every run.
+    char pid[16];
+    std::snprintf(pid, sizeof pid, "%010d", static_cast<int>(getpid()));
+    std::filesystem::path d =
+        std::filesystem::path(tmp && *tmp ? tmp : "/tmp") / ("fungraph-fuzz-" + std::string(pid));
     std::filesystem::create_directories(d);
     return d;
   }();

@@ -2,24 +2,31 @@
 # Builds the libFuzzer targets of fuzz/ (clang, ASan + UBSan) in their own build folder and runs
 # each for a bounded time from a seed corpus; prints execs/s and crashes per target and exits
 # non-zero when any target crashed (docs/fuzzing.md).
-# Usage: scripts/fuzz.sh [--seconds-per-target N] [--jobs J] [TARGET...]
+# Usage: scripts/fuzz.sh [--seconds-per-target N] [--runs R --seed S] [--jobs J] [TARGET...]
+#   --runs R --seed S: exactly R inputs per target from random seed S, so a pass repeats on any
+#   machine (what scripts/test.sh and CI run); --seconds-per-target then only caps the time.
 #   Env: FUZZ_BUILD_DIR (default build-fuzz), FUNGRAPH_BIN (the Release tools used to make
 #   synthetic seeds, default build/bin; seeds are skipped when it is absent),
 #   FUNGRAPH_SHARED_DIR (default ../shared: real files of data/ copied into the corpus at run time).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=60
+RUNS=
+SEED=
 JOBS=$(nproc)
 TARGETS=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds-per-target) SECONDS_PER_TARGET=$2; shift 2 ;;
+    --runs) RUNS=$2; shift 2 ;;
+    --seed) SEED=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
-    -h|--help) sed -n 2,9p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown flag $1" >&2; exit 2 ;;
     *) TARGETS+=("$1"); shift ;;
   esac
 done
+if [ -n "$RUNS" ] && [ -z "$SEED" ]; then echo "fuzz.sh: --runs needs --seed" >&2; exit 2; fi
 BUILD=${FUZZ_BUILD_DIR:-build-fuzz}
 BIN=${FUNGRAPH_BIN:-build/bin}
 SHARED=${FUNGRAPH_SHARED_DIR:-../shared}
@@ -36,6 +43,10 @@ fi
 # The seed corpus: committed hand-written seeds, then synthetic files made now with the tools, then
 # the real files of ../shared/data (copied into the build folder, never into the repository).
 CORPUS=$BUILD/corpus
+if [ -n "$RUNS" ]; then  # a repeatable pass starts from the seeds alone
+  CORPUS=$BUILD/corpus-seed-$SEED
+  rm -rf "$CORPUS"
+fi
 SEEDS=$BUILD/seeds-generated
 rm -rf "$SEEDS"
 mkdir -p "$SEEDS"
@@ -89,7 +100,9 @@ for t in "${TARGETS[@]}"; do
   log=$BUILD/crashes/$t/log.txt
   # New inputs go to the first folder (the corpus, kept between runs); -max_len keeps big real
   # seeds usable; a run exits non-zero on a crash, a leak, a sanitizer report or a timeout.
-  if "$exe" -max_total_time="$SECONDS_PER_TARGET" -max_len=65536 -timeout=20 -rss_limit_mb=2048 \
+  budget=(-max_total_time="$SECONDS_PER_TARGET")
+  [ -n "$RUNS" ] && budget+=(-runs="$RUNS" -seed="$SEED")
+  if "$exe" "${budget[@]}" -max_len=65536 -timeout=20 -rss_limit_mb=2048 \
       -print_final_stats=1 -artifact_prefix="$BUILD/crashes/$t/" "${dirs[@]}" >"$log" 2>&1; then
     result=ok
   else

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 
 using nlohmann::json;
 
@@ -35,13 +36,12 @@ std::string Text(const json& v) {
 }  // namespace
 
 CheckResult CompareWithGolden(const json& golden, const json& metrics, const std::string& source) {
-  if (!golden.is_object() || golden.value("format", "") != kGoldenFormat ||
-      !golden.contains("metrics") || !golden.at("metrics").is_object())
+  if (!golden.is_object() || JsonFormatOf(golden) != kGoldenFormat || !golden.contains("metrics") ||
+      !golden.at("metrics").is_object())
     ThrowBadInput(source, std::string("not a golden file: expected {\"format\": \"") +
                               kGoldenFormat + "\", \"metrics\": {...}}");
   const json& expected = golden.at("metrics");
-  const json tolerances = golden.value("tolerances", json::object());
-  if (!tolerances.is_object()) ThrowBadInput(source, "\"tolerances\" must be an object");
+  const json& tolerances = OptionalJsonObject(golden, "tolerances", source, "top level");
   CheckResult r;
   std::set<std::string> names;
   for (const auto& [k, v] : expected.items()) names.insert(k), (void)v;

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/dataset/projection.h"
 #include "fungraph/detect/box_segmenter.h"
@@ -353,8 +354,11 @@ std::set<std::string> ReadVisitList(const fs::path& path) {
   };
   if (fs::is_directory(path)) {
     const json coco = io::ReadJsonFile(path / "annotations" / "instances_train.json");
-    for (const auto& image : coco.value("images", json::array()))
-      add(fs::path(image.value("file_name", "")).filename().string());
+    const std::string source = (path / "annotations" / "instances_train.json").string();
+    for (const auto& image : OptionalJsonArray(coco, "images", source, "top level"))
+      add(fs::path(OptionalJsonString(image, "file_name", "", source, "an image"))
+              .filename()
+              .string());
     return visits;
   }
   std::ifstream in(path);
@@ -382,7 +386,7 @@ json RunRecord::ToJson() const {
 }
 
 RunRecord RunRecord::FromJson(const json& j, const std::string& source) {
-  if (!j.is_object() || j.value("format", "") != "fungraph-bench-run")
+  if (!j.is_object() || JsonFormatOf(j) != "fungraph-bench-run")
     ThrowBadInput(source, "not a fungraph-bench run record");
   RunRecord r;
   try {

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/dataset/builder.h"
 #include "fungraph/dataset/projection.h"
 #include "fungraph/dataset/slicing.h"
@@ -471,7 +472,7 @@ Suite ParseSuite(const nlohmann::json& j, const fs::path& path, const SuiteLoadO
       {"format", "version", "name", "description", "scene_set", "scene_defaults", "scenes", "build",
        "variants", "protocol", "tables", "paper_reference", "training_splits", "_comment"},
       p);
-  if (j.value("format", "") != kSuiteFormat)
+  if (JsonFormatOf(j) != kSuiteFormat)
     p.Add("/format", std::string("must be \"") + kSuiteFormat + "\"");
   if (!j.contains("version") || j.at("version") != kSuiteVersion)
     p.Add("/version", "must be " + std::to_string(kSuiteVersion) + " (got " +

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/progress.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/image.h"
@@ -117,8 +118,9 @@ nlohmann::json SceneResultToJson(const SceneResult& r) {
 
 SceneResult SceneResultFromJson(const nlohmann::json& j, const std::string& source) {
   try {
-    if (j.value("format", "") != "fungraph-dataset-scene")
-      ThrowBadInput(source, "not a fungraph-dataset scene result", j.value("format", "<none>"),
+    if (JsonFormatOf(j) != "fungraph-dataset-scene")
+      ThrowBadInput(source, "not a fungraph-dataset scene result",
+                    JsonFormatOf(j).empty() ? "<none>" : JsonFormatOf(j),
                     "files in <out>/scenes/ are written by `fungraph-dataset project`");
     SceneResult r;
     r.visit_id = j.at("visit_id");

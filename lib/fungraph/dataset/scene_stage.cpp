@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/core/progress.h"
 #include "fungraph/dataset/builder.h"
@@ -194,12 +195,13 @@ SceneStageSummary RunSceneStage(const SceneStageOptions& stage, const Projection
     if (fs::exists(done)) {
       try {
         const auto j = io::ReadJsonFile(done);
-        if (j.value("fingerprint", "") == fingerprint && !j.value("failed", true)) {
+        const bool failed = OptionalJsonBool(j, "failed", true, done.string(), "top level");
+        if (OptionalJsonString(j, "fingerprint", "", done.string(), "top level") == fingerprint &&
+            !failed) {
           summary.skipped_finished.push_back(visits[i]);
           continue;
         }
-        LogInfo("redoing ", visits[i], ": ",
-                j.value("failed", true) ? "it failed before" : "options changed");
+        LogInfo("redoing ", visits[i], ": ", failed ? "it failed before" : "options changed");
       } catch (const Error& e) {
         LogWarn("redoing ", visits[i], ": ", e.what());
       }

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/eval/coco_eval.h"
@@ -16,6 +17,7 @@
 #include "fungraph/eval/scenes_io.h"
 #include "fungraph/eval/submission_io.h"
 #include "fungraph/io/coco.h"
+#include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
 #include "fungraph/io/output_dir.h"
@@ -24,7 +26,6 @@
 #include "fungraph/io/scenefun3d_scene.h"
 #include "fungraph/io/synthetic_gt.h"
 #include "fungraph/query/grounding_io.h"
-#include "fungraph/io/file_lists.h"
 
 namespace fs = std::filesystem;
 
@@ -370,7 +371,7 @@ GroundingByVisit ReadGroundingInputs(const fs::path& path, std::vector<std::stri
   GroundingByVisit out;
   for (const auto& f : files) {
     const auto j = io::ReadJsonFile(f);
-    if (j.is_object() && j.value("format", "") == query::kGroundingFormat) {
+    if (JsonFormatOf(j) == query::kGroundingFormat) {
       const auto result = query::GroundingFromJson(j, f.string());
       auto& per_desc = out[result.scene_id];
       for (const auto& a : result.answers) {
@@ -675,8 +676,9 @@ nlohmann::json RunValidateJob(const ValidateJob& job) {
     const auto first = *rel.begin();
     const bool top = std::distance(rel.begin(), rel.end()) == 1;
     if (top && io::IsRegularFileEntry(e) && expected.count(rel.string())) continue;
-    if (first == "predicted_masks" && (top || (io::IsRegularFileEntry(e) && rel.extension() == ".txt" &&
-                                               std::distance(rel.begin(), rel.end()) == 2)))
+    if (first == "predicted_masks" &&
+        (top || (io::IsRegularFileEntry(e) && rel.extension() == ".txt" &&
+                 std::distance(rel.begin(), rel.end()) == 2)))
       continue;
     if (!e.is_symlink()) unexpected.push_back(rel.string());
   }

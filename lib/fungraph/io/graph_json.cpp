@@ -4,6 +4,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/ply.h"
@@ -162,14 +163,8 @@ void CheckLinkKinds(const SceneGraph& graph, const GraphEdge& e, const std::stri
 }  // namespace
 
 SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
-  if (!j.is_object()) Bad(source, "expected a JSON object (fungraph graph)", j.type_name());
-  if (!j.contains("format") || j.at("format") != kGraphFormat)
-    Bad(source, "not a fungraph graph: 'format' must be \"fungraph-graph\"",
-        j.value("format", json(nullptr)));
-  if (!j.contains("version") || !j.at("version").is_number_integer() ||
-      j.at("version").get<int>() != kGraphFormatVersion)
-    Bad(source, "unsupported graph format version", j.value("version", json(nullptr)),
-        "this build reads version " + std::to_string(kGraphFormatVersion));
+  CheckJsonHeader(j, kGraphFormat, kGraphFormatVersion, source,
+                  "graphs are written by fungraph-build");
   SceneGraph graph;
   const json& meta = Field(j, "graph", source, "top level");
   if (meta.contains("scene_id")) {

@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
@@ -95,12 +96,8 @@ SyntheticGroundTruth ReadSyntheticGroundTruth(const fs::path& visit_dir) {
   const fs::path path = SyntheticGroundTruthPath(visit_dir);
   const json j = ReadJsonFile(path);
   try {
-    if (j.value("format", "") != kFormat)
-      ThrowBadInput(path, "not a synthetic ground-truth file (format)", j.value("format", ""),
-                    std::string("expected \"") + kFormat + "\"");
-    if (j.value("version", 0) != kVersion)
-      ThrowBadInput(path, "unsupported version", std::to_string(j.value("version", 0)),
-                    "expected " + std::to_string(kVersion));
+    CheckJsonHeader(j, kFormat, kVersion, path.string(),
+                    "synthetic ground truth is written by fungraph-synth");
     SyntheticGroundTruth gt;
     gt.visit_id = j.at("visit_id").get<std::string>();
     gt.preset = j.at("preset").get<std::string>();

@@ -1,6 +1,7 @@
 #include "fungraph/query/grounding_io.h"
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/io/files.h"
@@ -9,16 +10,13 @@
 namespace fungraph::query {
 namespace {
 
-std::vector<std::string> StringList(const nlohmann::json& a, const std::string& field,
-                                    const std::string& source, const std::string& desc_id) {
-  if (!a.is_array())
-    ThrowBadInput(source, "answer '" + desc_id + "': '" + field + "' must be a list of strings",
-                  BriefJson(a));
+// An optional list of strings (absent: empty).
+std::vector<std::string> StringList(const nlohmann::json& answer, const char* field,
+                                    const std::string& source, const std::string& where) {
   std::vector<std::string> out;
-  for (const auto& v : a) {
+  for (const auto& v : OptionalJsonArray(answer, field, source, where)) {
     if (!v.is_string())
-      ThrowBadInput(source, "answer '" + desc_id + "': '" + field + "' must be a list of strings",
-                    BriefJson(v));
+      ThrowBadInput(source, where + ": '" + field + "' must be a list of strings", BriefJson(v));
     out.push_back(v.get<std::string>());
   }
   return out;
@@ -46,55 +44,31 @@ nlohmann::json GroundingToJson(const GroundingResult& result) {
 }
 
 GroundingResult GroundingFromJson(const nlohmann::json& j, const std::string& source) {
-  if (!j.is_object() || j.value("format", std::string()) != kGroundingFormat)
-    ThrowBadInput(
-        source, "not a grounding file",
-        j.is_object() && j.contains("format") ? BriefJson(j["format"]) : std::string("no format"),
-        std::string("expected \"format\": \"") + kGroundingFormat + "\"");
-  if (!j.contains("version") || !j["version"].is_number_integer() ||
-      j["version"].get<int>() != kGroundingFormatVersion)
-    ThrowBadInput(source, "unsupported grounding file version",
-                  j.contains("version") ? BriefJson(j["version"]) : "none",
-                  "this build reads version " + std::to_string(kGroundingFormatVersion));
+  CheckJsonHeader(j, kGroundingFormat, kGroundingFormatVersion, source,
+                  "grounding files are written by fungraph-query");
   GroundingResult r;
-  if (!j.contains("scene_id") || !j["scene_id"].is_string())
-    ThrowBadInput(source, "'scene_id' must be a string",
-                  j.contains("scene_id") ? BriefJson(j["scene_id"]) : "missing");
-  r.scene_id = j["scene_id"].get<std::string>();
-  r.grounder = j.value("grounder", std::string());
+  r.scene_id = RequireJsonString(j, "scene_id", source, "top level");
+  r.grounder = OptionalJsonString(j, "grounder", "", source, "top level");
   // Files written before answer kinds existed hold element answers.
-  if (j.contains("answer_kind")) {
-    const auto& k = j["answer_kind"];
-    if (!k.is_string() ||
-        (k.get<std::string>() != kAnswerElements && k.get<std::string>() != kAnswerObjects))
-      ThrowBadInput(
-          source, "unknown 'answer_kind'", BriefJson(k),
-          std::string("expected \"") + kAnswerElements + "\" or \"" + kAnswerObjects + "\"");
-    r.answer_kind = k.get<std::string>();
-  }
-  if (!j.contains("answers") || !j["answers"].is_array())
-    ThrowBadInput(source, "'answers' must be a list",
-                  j.contains("answers") ? BriefJson(j["answers"]) : "missing");
-  for (const auto& a : j["answers"]) {
+  r.answer_kind = OptionalJsonString(j, "answer_kind", kAnswerElements, source, "top level");
+  if (r.answer_kind != kAnswerElements && r.answer_kind != kAnswerObjects)
+    ThrowBadInput(
+        source, "unknown 'answer_kind'", r.answer_kind,
+        std::string("expected \"") + kAnswerElements + "\" or \"" + kAnswerObjects + "\"");
+  for (const auto& a : RequireJsonArray(j, "answers", source, "top level")) {
     if (!a.is_object() || !a.contains("desc_id") || !a["desc_id"].is_string())
       ThrowBadInput(source, "an answer needs a string 'desc_id'", BriefJson(a, 200));
     GroundingAnswer g;
     g.desc_id = a["desc_id"].get<std::string>();
-    g.description = a.value("description", std::string());
-    g.node_ids =
-        StringList(a.value("node_ids", nlohmann::json::array()), "node_ids", source, g.desc_id);
-    g.element_ids = StringList(a.value("element_ids", nlohmann::json::array()), "element_ids",
-                               source, g.desc_id);
-    g.object_ids =
-        StringList(a.value("object_ids", nlohmann::json::array()), "object_ids", source, g.desc_id);
-    if (!a.contains("confidence") || !a["confidence"].is_number())
-      ThrowBadInput(source, "answer '" + g.desc_id + "': 'confidence' must be a number",
-                    a.contains("confidence") ? BriefJson(a["confidence"]) : "missing");
-    g.confidence = a["confidence"].get<double>();
+    const std::string where = "answer '" + g.desc_id + "'";
+    g.description = OptionalJsonString(a, "description", "", source, where);
+    g.node_ids = StringList(a, "node_ids", source, where);
+    g.element_ids = StringList(a, "element_ids", source, where);
+    g.object_ids = StringList(a, "object_ids", source, where);
+    g.confidence = RequireJsonNumber(a, "confidence", source, where);
     if (g.confidence < 0 || g.confidence > 1)
-      ThrowBadInput(source, "answer '" + g.desc_id + "': confidence outside [0, 1]",
-                    BriefJson(a["confidence"]));
-    g.explanation = a.value("explanation", std::string());
+      ThrowBadInput(source, where + ": confidence outside [0, 1]", BriefJson(a["confidence"]));
+    g.explanation = OptionalJsonString(a, "explanation", "", source, where);
     r.answers.push_back(std::move(g));
   }
   return r;

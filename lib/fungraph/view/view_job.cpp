@@ -3,6 +3,7 @@
 #include <map>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
@@ -62,14 +63,15 @@ std::map<std::string, std::string> SyntheticNames(const fs::path& visit_dir) {
 }
 
 eval::ScanAssociationOptions AssociationOf(const nlohmann::json& seg_result,
-                                           const eval::ScanAssociationOptions& fallback) {
+                                           const eval::ScanAssociationOptions& fallback,
+                                           const std::string& source) {
   eval::ScanAssociationOptions o = fallback;
-  const auto opts = seg_result.value("options", nlohmann::json::object());
-  if (opts.contains("scan_association")) {
-    const auto& a = opts["scan_association"];
-    o.neighbours = a.value("neighbours", o.neighbours);
-    o.max_distance_m = a.value("max_distance_m", o.max_distance_m);
-  }
+  const auto& opts = OptionalJsonObject(seg_result, "options", source, "top level");
+  const auto& a = OptionalJsonObject(opts, "scan_association", source, "options");
+  o.neighbours = static_cast<int>(
+      OptionalJsonInt(a, "neighbours", o.neighbours, source, "options.scan_association", 1, 1000));
+  o.max_distance_m =
+      OptionalJsonNumber(a, "max_distance_m", o.max_distance_m, source, "options.scan_association");
   return o;
 }
 
@@ -84,10 +86,10 @@ std::optional<EvalOutcome> ReadEval(const ViewJob& job, const SceneGraph& graph,
   if (!job.eval_json.empty()) {
     const auto j = io::ReadJsonFile(job.eval_json);
     const std::string source = job.eval_json.string();
-    if (j.is_object() && j.value("kind", "") == "parent_links") {
+    if (OptionalJsonString(j, "kind", "", source, "top level") == "parent_links") {
       return EvalFromLinksJson(j, graph, source);
     }
-    if (!(j.is_object() && j.value("format", "") == "fungraph-eval" && j.contains("average"))) {
+    if (!(JsonFormatOf(j) == "fungraph-eval" && j.contains("average"))) {
       throw Error(ErrorKind::kBadInput, source,
                   "is neither a fungraph-eval links result nor a seg result", "",
                   "write one with fungraph-eval links or fungraph-eval seg");
@@ -100,8 +102,8 @@ std::optional<EvalOutcome> ReadEval(const ViewJob& job, const SceneGraph& graph,
           "to match the graph against its annotations, or give a fungraph-eval links result");
     }
     const auto annotations = data.scene->ReadAnnotations(data.scan.size());
-    return EvalFromAnnotations(graph, data.scan, annotations, AssociationOf(j, job.association),
-                               job.min_element_iou, {},
+    return EvalFromAnnotations(graph, data.scan, annotations,
+                               AssociationOf(j, job.association, source), job.min_element_iou, {},
                                "annotations of " + data.scene->visit_id() + " (seg result " +
                                    source + "), IoU >= " + std::to_string(job.min_element_iou));
   }

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 
 namespace fungraph::view {
 namespace {
@@ -302,12 +303,12 @@ ViewDocument BuildViewDocument(const ViewInputs& inputs, const ViewOptions& opti
 
 EvalOutcome EvalFromLinksJson(const nlohmann::json& links, const SceneGraph& graph,
                               const std::string& source) {
-  if (!links.is_object() || links.value("kind", "") != "parent_links" ||
-      !links.contains("visits")) {
+  const std::string kind = OptionalJsonString(links, "kind", "", source, "top level");
+  if (!links.is_object() || kind != "parent_links" || !links.contains("visits")) {
     throw Error(
         ErrorKind::kBadInput, source,
         "is not a fungraph-eval links result (\"kind\": \"parent_links\" with \"visits\")",
-        links.is_object() ? links.value("kind", "(no kind)") : "(not an object)",
+        links.is_object() ? (kind.empty() ? "(no kind)" : kind) : "(not an object)",
         "write one with fungraph-eval links, or pass --scene to score against the annotations");
   }
   const auto& visits = links.at("visits");
@@ -320,10 +321,13 @@ EvalOutcome EvalFromLinksJson(const nlohmann::json& links, const SceneGraph& gra
   EvalOutcome outcome;
   outcome.source = "fungraph-eval links " + source;
   std::set<std::string> matched;
-  for (const auto& row : visits.at(graph.scene_id).at("elements")) {
-    const std::string node = row.value("element_node", "");
+  for (const auto& row :
+       RequireJsonArray(visits.at(graph.scene_id), "elements", source, graph.scene_id)) {
+    const std::string node = OptionalJsonString(row, "element_node", "", source, "an element row");
     if (node.empty()) {
-      outcome.missed.push_back({row.value("annot_id", ""), row.value("name", ""), std::nullopt});
+      outcome.missed.push_back({OptionalJsonString(row, "annot_id", "", source, "an element row"),
+                                OptionalJsonString(row, "name", "", source, "an element row"),
+                                std::nullopt});
       continue;
     }
     if (!graph.has(node)) {
