@@ -157,7 +157,7 @@ TEST(DetectionsFile, HeaderErrors) {
             {":1", "unsupported detections format version", "2", "reads version 1"});
   ExpectBad({R"({"format": "coco", "version": 1})"},
             {":1", "not a fungraph detections file", "coco"});
-  ExpectBad({R"({"format": "fungraph-detections"})"}, {":1", "missing key 'version'"});
+  ExpectBad({R"({"format": "fungraph-detections"})"}, {":1", "'version' is missing"});
   ExpectBad({"{not json"}, {":1", "not valid JSON"});
 }
 

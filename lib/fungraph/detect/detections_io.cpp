@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/io/coco.h"
 #include "fungraph/io/files.h"
@@ -20,11 +21,6 @@ using nlohmann::json;
 [[noreturn]] void Bad(const std::string& where, const std::string& what, const json& value,
                       const std::string& hint = {}) {
   ThrowBadInput(where, what, value.is_string() ? value.get<std::string>() : BriefJson(value), hint);
-}
-
-const json& Require(const json& j, const char* key, const std::string& where) {
-  if (!j.contains(key)) Bad(where, std::string("missing key '") + key + "'", j, "");
-  return j.at(key);
 }
 
 double FiniteNumber(const json& v, const std::string& where, const std::string& what) {
@@ -44,7 +40,7 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
                             bool decode_masks) {
   if (!d.is_object()) Bad(where, "a detection must be a JSON object", d);
   Detection out;
-  const json& kind = Require(d, "kind", where);
+  const json& kind = RequireJsonField(d, "kind", where, "");
   if (kind == "object")
     out.kind = DetectionKind::kObject;
   else if (kind == "element")
@@ -52,7 +48,7 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
   else
     Bad(where, "unknown detection kind", kind, "expected \"object\" or \"element\"");
 
-  const json& label = Require(d, "label", where);
+  const json& label = RequireJsonField(d, "label", where, "");
   if (!label.is_string() || label.get<std::string>().empty())
     Bad(where, "label must be a non-empty string", label);
   out.label = label.get<std::string>();
@@ -64,10 +60,10 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
     out.affordance = FindAffordance(out.label);  // "hook_pull" as label means that affordance
   }
 
-  out.score = FiniteNumber(Require(d, "score", where), where, "score");
+  out.score = FiniteNumber(RequireJsonField(d, "score", where, ""), where, "score");
   if (out.score < 0 || out.score > 1) Bad(where, "score must be in [0, 1]", d.at("score"));
 
-  const json& box = Require(d, "box", where);
+  const json& box = RequireJsonField(d, "box", where, "");
   if (!box.is_array() || box.size() != 4)
     Bad(where, "box must be [x_min, y_min, x_max, y_max]", box);
   double b[4];
@@ -143,13 +139,15 @@ std::string DetectionKindName(DetectionKind kind) {
 FrameDetections FrameFromJson(const json& j, const std::string& where, bool decode_masks) {
   if (!j.is_object()) Bad(where, "a frame line must be a JSON object", j);
   FrameDetections out;
-  const json& id = Require(j, "frame_id", where);
+  const json& id = RequireJsonField(j, "frame_id", where, "");
   if (!id.is_string() || id.get<std::string>().empty())
     Bad(where, "frame_id must be a non-empty string", id);
   out.frame_id = id.get<std::string>();
-  out.image_width = PositiveInt(Require(j, "image_width", where), where, "image_width");
-  out.image_height = PositiveInt(Require(j, "image_height", where), where, "image_height");
-  const json& dets = Require(j, "detections", where);
+  out.image_width =
+      PositiveInt(RequireJsonField(j, "image_width", where, ""), where, "image_width");
+  out.image_height =
+      PositiveInt(RequireJsonField(j, "image_height", where, ""), where, "image_height");
+  const json& dets = RequireJsonField(j, "detections", where, "");
   if (!dets.is_array()) Bad(where, "detections must be an array", dets);
   out.detections.reserve(dets.size());
   for (size_t i = 0; i < dets.size(); ++i)
@@ -203,7 +201,7 @@ DetectionsHeader HeaderFromJson(const json& j, const std::string& where) {
   if (!j.contains("format") || j.at("format") != kDetectionsFormat)
     Bad(where, "not a fungraph detections file: header \"format\" must be \"fungraph-detections\"",
         j.contains("format") ? j.at("format") : json("(none)"));
-  const json& version = Require(j, "version", where);
+  const json& version = RequireJsonField(j, "version", where, "");
   if (!version.is_number_integer() || version.get<int64_t>() != kDetectionsVersion)
     Bad(where, "unsupported detections format version", version,
         "this fungraph reads version " + std::to_string(kDetectionsVersion));

@@ -4,52 +4,46 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/files.h"
-#include "fungraph/io/json_util.h"
 
 namespace fungraph::io {
 namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
-using detail::Brief;
-
-const json& Need(const json& obj, const char* key, const std::string& source,
-                 const std::string& where) {
-  return detail::RequireField(obj, key, source, where);
-}
-
 int64_t IntField(const json& obj, const char* key, const std::string& source,
                  const std::string& where) {
-  const json& v = Need(obj, key, source, where);
+  const json& v = RequireJsonField(obj, key, source, where);
   // pycocotools accepts ids written as 3.0; anything fractional is an error here.
   if (v.is_number_integer()) return v.get<int64_t>();
   if (v.is_number_float() && std::isfinite(v.get<double>()) &&
       v.get<double>() == std::floor(v.get<double>()))
     return static_cast<int64_t>(v.get<double>());
-  ThrowBadInput(source, where + ": \"" + key + "\" must be an integer", Brief(v));
+  ThrowBadInput(source, where + ": \"" + key + "\" must be an integer", BriefJson(v));
 }
 
 double NumberField(const json& obj, const char* key, const std::string& source,
                    const std::string& where) {
-  const json& v = Need(obj, key, source, where);
+  const json& v = RequireJsonField(obj, key, source, where);
   if (!v.is_number() || !std::isfinite(v.get<double>()))
-    ThrowBadInput(source, where + ": \"" + key + "\" must be a finite number", Brief(v));
+    ThrowBadInput(source, where + ": \"" + key + "\" must be a finite number", BriefJson(v));
   return v.get<double>();
 }
 
 void ReadBbox(const json& obj, double bbox[4], const std::string& source,
               const std::string& where) {
-  const json& b = Need(obj, "bbox", source, where);
+  const json& b = RequireJsonField(obj, "bbox", source, where);
   if (!b.is_array() || b.size() != 4)
-    ThrowBadInput(source, where + ": \"bbox\" must be [x, y, w, h]", Brief(b));
+    ThrowBadInput(source, where + ": \"bbox\" must be [x, y, w, h]", BriefJson(b));
   for (int i = 0; i < 4; ++i) {
     if (!b[i].is_number() || !std::isfinite(b[i].get<double>()))
-      ThrowBadInput(source, where + ": \"bbox\" must hold finite numbers", Brief(b));
+      ThrowBadInput(source, where + ": \"bbox\" must hold finite numbers", BriefJson(b));
     bbox[i] = b[i].get<double>();
   }
   if (bbox[2] < 0 || bbox[3] < 0)
-    ThrowBadInput(source, where + ": negative bbox width or height", Brief(b));
+    ThrowBadInput(source, where + ": negative bbox width or height", BriefJson(b));
 }
 
 json Rest(const json& obj, std::initializer_list<const char*> known) {
@@ -63,25 +57,22 @@ json Rest(const json& obj, std::initializer_list<const char*> known) {
 }
 
 const json& ArrayField(const json& j, const char* key, const std::string& source) {
-  const json& v = Need(j, key, source, "COCO file");
-  if (!v.is_array())
-    ThrowBadInput(source, std::string("\"") + key + "\" must be an array", Brief(v));
-  return v;
+  return RequireJsonArray(j, key, source, "COCO file");
 }
 
 }  // namespace
 
 CocoDataset ParseCoco(const json& j, const std::string& source) {
-  if (!j.is_object()) ThrowBadInput(source, "COCO file must be a JSON object", Brief(j));
+  if (!j.is_object()) ThrowBadInput(source, "COCO file must be a JSON object", BriefJson(j));
   CocoDataset d;
   std::set<int64_t> image_ids, category_ids, annotation_ids;
   for (const json& im : ArrayField(j, "images", source)) {
     CocoImage image;
     image.id = IntField(im, "id", source, "image");
     const std::string where = "image " + std::to_string(image.id);
-    const json& name = Need(im, "file_name", source, where);
+    const json& name = RequireJsonField(im, "file_name", source, where);
     if (!name.is_string())
-      ThrowBadInput(source, where + ": \"file_name\" must be a string", Brief(name));
+      ThrowBadInput(source, where + ": \"file_name\" must be a string", BriefJson(name));
     image.file_name = name.get<std::string>();
     image.width = static_cast<int>(IntField(im, "width", source, where));
     image.height = static_cast<int>(IntField(im, "height", source, where));
@@ -94,14 +85,14 @@ CocoDataset ParseCoco(const json& j, const std::string& source) {
     d.images.push_back(std::move(image));
   }
   if (const auto it = j.find("categories"); it != j.end()) {
-    if (!it->is_array()) ThrowBadInput(source, "\"categories\" must be an array", Brief(*it));
+    if (!it->is_array()) ThrowBadInput(source, "\"categories\" must be an array", BriefJson(*it));
     for (const json& c : *it) {
       CocoCategory category;
       category.id = IntField(c, "id", source, "category");
       const std::string where = "category " + std::to_string(category.id);
-      const json& name = Need(c, "name", source, where);
+      const json& name = RequireJsonField(c, "name", source, where);
       if (!name.is_string())
-        ThrowBadInput(source, where + ": \"name\" must be a string", Brief(name));
+        ThrowBadInput(source, where + ": \"name\" must be a string", BriefJson(name));
       category.name = name.get<std::string>();
       if (const auto s = c.find("supercategory"); s != c.end() && s->is_string())
         category.supercategory = s->get<std::string>();
@@ -111,7 +102,7 @@ CocoDataset ParseCoco(const json& j, const std::string& source) {
     }
   }
   if (const auto it = j.find("annotations"); it != j.end()) {
-    if (!it->is_array()) ThrowBadInput(source, "\"annotations\" must be an array", Brief(*it));
+    if (!it->is_array()) ThrowBadInput(source, "\"annotations\" must be an array", BriefJson(*it));
     for (const json& a : *it) {
       CocoAnnotation annotation;
       annotation.id = IntField(a, "id", source, "annotation");
@@ -183,7 +174,7 @@ void WriteCoco(const fs::path& path, const CocoDataset& d) {
 
 std::vector<CocoResult> ParseCocoResults(const json& j, const std::string& source) {
   if (!j.is_array())
-    ThrowBadInput(source, "COCO results must be a flat JSON list", Brief(j),
+    ThrowBadInput(source, "COCO results must be a flat JSON list", BriefJson(j),
                   "expected [{\"image_id\", \"category_id\", \"bbox\", \"score\"}, ...]");
   std::vector<CocoResult> results;
   for (size_t i = 0; i < j.size(); ++i) {

@@ -36,20 +36,6 @@ Eigen::Vector3d ParseVec3(const json& j, const std::string& source, const std::s
   return v;
 }
 
-const json& Field(const json& obj, const char* key, const std::string& source,
-                  const std::string& where) {
-  if (!obj.is_object() || !obj.contains(key))
-    Bad(source, where + ": missing field '" + key + "'", obj.is_object() ? json(key) : obj);
-  return obj.at(key);
-}
-
-std::string StringField(const json& obj, const char* key, const std::string& source,
-                        const std::string& where) {
-  const json& v = Field(obj, key, source, where);
-  if (!v.is_string()) Bad(source, where + "." + key + ": expected a string", v);
-  return v.get<std::string>();
-}
-
 // A distinct, deterministic colour per node for viewing the PLY.
 Rgb8 NodeColor(size_t node_idx) {
   uint64_t h = (node_idx + 1) * 0x9E3779B97F4A7C15ull;
@@ -166,23 +152,23 @@ SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
   CheckJsonHeader(j, kGraphFormat, kGraphFormatVersion, source,
                   "graphs are written by fungraph-build");
   SceneGraph graph;
-  const json& meta = Field(j, "graph", source, "top level");
+  const json& meta = RequireJsonField(j, "graph", source, "top level");
   if (meta.contains("scene_id")) {
     if (!meta.at("scene_id").is_string())
       Bad(source, "graph.scene_id: expected a string", meta.at("scene_id"));
     graph.scene_id = meta.at("scene_id").get<std::string>();
   }
-  const json& nodes = Field(j, "nodes", source, "top level");
+  const json& nodes = RequireJsonField(j, "nodes", source, "top level");
   if (!nodes.is_array()) Bad(source, "'nodes' must be an array", nodes.type_name());
   for (size_t i = 0; i < nodes.size(); ++i) {
     const json& jn = nodes[i];
     const std::string where = "nodes[" + std::to_string(i) + "]";
     GraphNode n;
-    n.id = StringField(jn, "id", source, where);
+    n.id = RequireJsonString(jn, "id", source, where);
     if (n.id.empty()) Bad(source, where + ".id: must not be empty", jn.at("id"));
     if (graph.has(n.id)) Bad(source, where + ".id: duplicate node id", n.id);
-    n.kind = ParseNodeKind(StringField(jn, "kind", source, where), source);
-    n.label = StringField(jn, "label", source, where);
+    n.kind = ParseNodeKind(RequireJsonString(jn, "kind", source, where), source);
+    n.label = RequireJsonString(jn, "label", source, where);
     if (jn.contains("affordance") && !jn.at("affordance").is_null()) {
       if (!jn.at("affordance").is_string())
         Bad(source, where + ".affordance: expected a string or null", jn.at("affordance"));
@@ -193,18 +179,20 @@ SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
         Bad(source, where + ".parent: expected a string or null", jn.at("parent"));
       n.parent_id = jn.at("parent").get<std::string>();
     }
-    n.center_m = ParseVec3(Field(jn, "center", source, where), source, where + ".center");
+    n.center_m =
+        ParseVec3(RequireJsonField(jn, "center", source, where), source, where + ".center");
     if (jn.contains("bbox") && !jn.at("bbox").is_null()) {
       const json& b = jn.at("bbox");
-      n.bbox_m = Eigen::AlignedBox3d(
-          ParseVec3(Field(b, "min", source, where + ".bbox"), source, where + ".bbox.min"),
-          ParseVec3(Field(b, "max", source, where + ".bbox"), source, where + ".bbox.max"));
+      n.bbox_m = Eigen::AlignedBox3d(ParseVec3(RequireJsonField(b, "min", source, where + ".bbox"),
+                                               source, where + ".bbox.min"),
+                                     ParseVec3(RequireJsonField(b, "max", source, where + ".bbox"),
+                                               source, where + ".bbox.max"));
     }
-    const json& nd = Field(jn, "num_detections", source, where);
+    const json& nd = RequireJsonField(jn, "num_detections", source, where);
     if (!nd.is_number_integer() || nd.get<int64_t>() < 0)
       Bad(source, where + ".num_detections: expected an integer >= 0", nd);
     n.num_detections = nd.get<int>();
-    const json& conf = Field(jn, "confidence", source, where);
+    const json& conf = RequireJsonField(jn, "confidence", source, where);
     if (!conf.is_number()) Bad(source, where + ".confidence: expected a number", conf);
     n.confidence = conf.get<double>();
     if (jn.contains("label_votes")) {
@@ -232,15 +220,15 @@ SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
     if (!parent || parent->kind != NodeKind::kObject)
       Bad(source, "node " + n.id + ": parent is not an object node of this graph", n.parent_id);
   }
-  const json& links = Field(j, "links", source, "top level");
+  const json& links = RequireJsonField(j, "links", source, "top level");
   if (!links.is_array()) Bad(source, "'links' must be an array", links.type_name());
   for (size_t i = 0; i < links.size(); ++i) {
     const json& jl = links[i];
     const std::string where = "links[" + std::to_string(i) + "]";
     GraphEdge e;
-    e.source_id = StringField(jl, "source", source, where);
-    e.target_id = StringField(jl, "target", source, where);
-    e.relation = StringField(jl, "relation", source, where);
+    e.source_id = RequireJsonString(jl, "source", source, where);
+    e.target_id = RequireJsonString(jl, "target", source, where);
+    e.relation = RequireJsonString(jl, "relation", source, where);
     if (!graph.has(e.source_id)) Bad(source, where + ".source: unknown node id", e.source_id);
     if (!graph.has(e.target_id)) Bad(source, where + ".target: unknown node id", e.target_id);
     CheckLinkKinds(graph, e, source, where);
@@ -290,8 +278,8 @@ SceneGraph ReadSceneGraph(const fs::path& graph_json) {
   for (size_t i = 0; i < nodes.size(); ++i) {
     const json& jn = nodes[i];
     const std::string where = "nodes[" + std::to_string(i) + "]";
-    const json& off = Field(jn, "point_offset", path.string(), where);
-    const json& num = Field(jn, "num_points", path.string(), where);
+    const json& off = RequireJsonField(jn, "point_offset", path.string(), where);
+    const json& num = RequireJsonField(jn, "num_points", path.string(), where);
     if (!off.is_number_unsigned() && !(off.is_number_integer() && off.get<int64_t>() >= 0))
       Bad(path.string(), where + ".point_offset: expected an integer >= 0", off);
     if (!num.is_number_unsigned() && !(num.is_number_integer() && num.get<int64_t>() >= 0))

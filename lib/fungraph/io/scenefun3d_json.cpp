@@ -5,36 +5,23 @@
 #include <set>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/json_fields.h"
+#include "fungraph/core/json_parse.h"
 #include "fungraph/io/files.h"
-#include "fungraph/io/json_util.h"
 
 namespace fungraph::io {
 namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
-using detail::Brief;
-
 // Larger coordinates or lengths (metres) are corrupt values, as for PLY vertices.
 constexpr double kMaxCoordinateM = 1e6;
-
-const json& Field(const json& obj, const char* key, const std::string& source,
-                  const std::string& where) {
-  return detail::RequireField(obj, key, source, where);
-}
-
-std::string StringField(const json& obj, const char* key, const std::string& source,
-                        const std::string& where) {
-  const json& v = Field(obj, key, source, where);
-  if (!v.is_string()) ThrowBadInput(source, where + ": \"" + key + "\" must be a string", Brief(v));
-  return v.get<std::string>();
-}
 
 // visit_id may be written as an int or a string.
 std::string VisitIdOf(const json& v, const std::string& source, const std::string& where) {
   if (v.is_string()) return v.get<std::string>();
   if (v.is_number_integer()) return std::to_string(v.get<int64_t>());
-  ThrowBadInput(source, where + ": visit_id must be an integer or a string", Brief(v));
+  ThrowBadInput(source, where + ": visit_id must be an integer or a string", BriefJson(v));
 }
 
 json VisitIdJson(const std::string& visit_id) {
@@ -47,15 +34,15 @@ json VisitIdJson(const std::string& visit_id) {
 
 Eigen::Vector3d Vec3(const json& v, const std::string& source, const std::string& where) {
   if (!v.is_array() || v.size() != 3)
-    ThrowBadInput(source, where + " must be an array of 3 numbers", Brief(v));
+    ThrowBadInput(source, where + " must be an array of 3 numbers", BriefJson(v));
   Eigen::Vector3d out;
   for (int i = 0; i < 3; ++i) {
-    if (!v[i].is_number()) ThrowBadInput(source, where + " must contain numbers", Brief(v));
+    if (!v[i].is_number()) ThrowBadInput(source, where + " must contain numbers", BriefJson(v));
     out[i] = v[i].get<double>();
     if (!std::isfinite(out[i]))
-      ThrowBadInput(source, where + " contains a non-finite number", Brief(v));
+      ThrowBadInput(source, where + " contains a non-finite number", BriefJson(v));
     if (std::abs(out[i]) > kMaxCoordinateM)
-      ThrowBadInput(source, where + " contains an absurd magnitude", Brief(v),
+      ThrowBadInput(source, where + " contains an absurd magnitude", BriefJson(v),
                     "expected |value| <= 1e6 (metres)");
   }
   return out;
@@ -88,19 +75,20 @@ void RequireUniqueDescIds(const SceneDescriptions& s, const std::string& source)
 Annotation ParseOneAnnotation(const json& a, const std::string& source, size_t entry_idx) {
   const std::string where = "annotation #" + std::to_string(entry_idx);
   Annotation out;
-  out.annot_id = StringField(a, "annot_id", source, where);
+  out.annot_id = RequireJsonString(a, "annot_id", source, where);
   const std::string named = "annotation " + out.annot_id;
-  const json& indices = Field(a, "indices", source, named);
+  const json& indices = RequireJsonField(a, "indices", source, named);
   if (!indices.is_array())
-    ThrowBadInput(source, named + ": \"indices\" must be an array", Brief(indices));
+    ThrowBadInput(source, named + ": \"indices\" must be an array", BriefJson(indices));
   out.indices.reserve(indices.size());
   for (const json& v : indices) {
     if (!v.is_number_integer() || v.get<int64_t>() < 0 || v.get<int64_t>() > 0xffffffffLL)
-      ThrowBadInput(source, named + ": index is not a non-negative 32-bit integer", Brief(v));
+      ThrowBadInput(source, named + ": index is not a non-negative 32-bit integer", BriefJson(v));
     out.indices.push_back(static_cast<uint32_t>(v.get<int64_t>()));
   }
   if (const auto it = a.find("label"); it != a.end() && !it->is_null()) {
-    if (!it->is_string()) ThrowBadInput(source, named + ": \"label\" must be a string", Brief(*it));
+    if (!it->is_string())
+      ThrowBadInput(source, named + ": \"label\" must be a string", BriefJson(*it));
     const std::string label = it->get<std::string>();
     if (!FindAffordance(label))
       ThrowBadInput(source, "unknown affordance label in annotation " + out.annot_id, label,
@@ -116,22 +104,23 @@ std::vector<SceneAnnotations> ParseAnnotationsAny(const json& j, const std::stri
     SceneAnnotations s;
     if (const auto it = j.find("visit_id"); it != j.end())
       s.visit_id = VisitIdOf(*it, source, "file");
-    const json& list = Field(j, "annotations", source, "annotations file");
-    if (!list.is_array()) ThrowBadInput(source, "\"annotations\" must be an array", Brief(list));
+    const json& list = RequireJsonField(j, "annotations", source, "annotations file");
+    if (!list.is_array())
+      ThrowBadInput(source, "\"annotations\" must be an array", BriefJson(list));
     for (size_t i = 0; i < list.size(); ++i)
       s.annotations.push_back(ParseOneAnnotation(list[i], source, i));
     RequireUniqueAnnotIds(s, source);
     return {std::move(s)};
   }
   if (!j.is_array())
-    ThrowBadInput(source, "annotations file must be an object or a list", Brief(j),
+    ThrowBadInput(source, "annotations file must be an object or a list", BriefJson(j),
                   "expected {\"visit_id\", \"annotations\": [...]} or the pre-release flat list");
   std::vector<SceneAnnotations> scenes;
   std::map<std::string, size_t> scene_idx;
   for (size_t i = 0; i < j.size(); ++i) {
     const std::string visit =
-        VisitIdOf(Field(j[i], "visit_id", source, "annotation #" + std::to_string(i)), source,
-                  "annotation #" + std::to_string(i));
+        VisitIdOf(RequireJsonField(j[i], "visit_id", source, "annotation #" + std::to_string(i)),
+                  source, "annotation #" + std::to_string(i));
     auto [it, inserted] = scene_idx.emplace(visit, scenes.size());
     if (inserted) {
       scenes.emplace_back();
@@ -147,9 +136,9 @@ std::vector<SceneAnnotations> ParseAnnotationsAny(const json& j, const std::stri
 TaskDescription ParseOneDescription(const json& d, const std::string& source, size_t entry_idx) {
   const std::string where = "description #" + std::to_string(entry_idx);
   TaskDescription out;
-  out.desc_id = StringField(d, "desc_id", source, where);
+  out.desc_id = RequireJsonString(d, "desc_id", source, where);
   const std::string named = "description " + out.desc_id;
-  out.text = StringField(d, "description", source, named);
+  out.text = RequireJsonString(d, "description", source, named);
   // The test split (and the CVPR'24 challenge's test list) carries no annot_id: its ground truth
   // is private. Such a description has no annot_ids; commands that need ground truth refuse it.
   const auto it = d.find("annot_id");
@@ -160,11 +149,11 @@ TaskDescription ParseOneDescription(const json& d, const std::string& source, si
   } else if (ids.is_array()) {
     for (const json& id : ids) {
       if (!id.is_string())
-        ThrowBadInput(source, named + ": annot_id entries must be strings", Brief(id));
+        ThrowBadInput(source, named + ": annot_id entries must be strings", BriefJson(id));
       out.annot_ids.push_back(id.get<std::string>());
     }
   } else {
-    ThrowBadInput(source, named + ": \"annot_id\" must be a list of strings", Brief(ids));
+    ThrowBadInput(source, named + ": \"annot_id\" must be a list of strings", BriefJson(ids));
   }
   return out;
 }
@@ -222,20 +211,22 @@ std::vector<SceneDescriptions> ReadDescriptionsFile(const fs::path& path) {
     SceneDescriptions s;
     if (const auto it = j.find("visit_id"); it != j.end())
       s.visit_id = VisitIdOf(*it, source, "file");
-    const json& list = Field(j, "descriptions", source, "descriptions file");
-    if (!list.is_array()) ThrowBadInput(source, "\"descriptions\" must be an array", Brief(list));
+    const json& list = RequireJsonField(j, "descriptions", source, "descriptions file");
+    if (!list.is_array())
+      ThrowBadInput(source, "\"descriptions\" must be an array", BriefJson(list));
     for (size_t i = 0; i < list.size(); ++i)
       s.descriptions.push_back(ParseOneDescription(list[i], source, i));
     RequireUniqueDescIds(s, source);
     return {std::move(s)};
   }
   if (!j.is_array())
-    ThrowBadInput(source, "descriptions file must be an object or a list", Brief(j));
+    ThrowBadInput(source, "descriptions file must be an object or a list", BriefJson(j));
   std::vector<SceneDescriptions> scenes;
   std::map<std::string, size_t> scene_idx;
   for (size_t i = 0; i < j.size(); ++i) {
     const std::string where = "description #" + std::to_string(i);
-    const std::string visit = VisitIdOf(Field(j[i], "visit_id", source, where), source, where);
+    const std::string visit =
+        VisitIdOf(RequireJsonField(j[i], "visit_id", source, where), source, where);
     auto [it, inserted] = scene_idx.emplace(visit, scenes.size());
     if (inserted) {
       scenes.emplace_back();
@@ -261,29 +252,30 @@ SceneMotions ReadMotionsFile(const fs::path& path) {
   SceneMotions out;
   if (const auto it = j.is_object() ? j.find("visit_id") : j.end(); j.is_object() && it != j.end())
     out.visit_id = VisitIdOf(*it, source, "file");
-  const json& list = Field(j, "motions", source, "motions file");
-  if (!list.is_array()) ThrowBadInput(source, "\"motions\" must be an array", Brief(list));
+  const json& list = RequireJsonField(j, "motions", source, "motions file");
+  if (!list.is_array()) ThrowBadInput(source, "\"motions\" must be an array", BriefJson(list));
   for (size_t i = 0; i < list.size(); ++i) {
     const json& m = list[i];
     Motion motion;
-    motion.motion_id = StringField(m, "motion_id", source, "motion #" + std::to_string(i));
+    motion.motion_id = RequireJsonString(m, "motion_id", source, "motion #" + std::to_string(i));
     const std::string named = "motion " + motion.motion_id;
-    const json& annot = Field(m, "annot_id", source, named);
+    const json& annot = RequireJsonField(m, "annot_id", source, named);
     if (annot.is_string())
       motion.annot_id = annot.get<std::string>();
     else if (annot.is_array() && annot.size() == 1 && annot[0].is_string())
       motion.annot_id = annot[0].get<std::string>();
     else
-      ThrowBadInput(source, named + ": \"annot_id\" must be one string", Brief(annot));
-    motion.motion_type = StringField(m, "motion_type", source, named);
+      ThrowBadInput(source, named + ": \"annot_id\" must be one string", BriefJson(annot));
+    motion.motion_type = RequireJsonString(m, "motion_type", source, named);
     if (motion.motion_type != "trans" && motion.motion_type != "rot")
       ThrowBadInput(source, named + ": unknown motion_type", motion.motion_type,
                     "expected \"trans\" or \"rot\"");
-    motion.motion_dir = Vec3(Field(m, "motion_dir", source, named), source, named + " motion_dir");
-    const json& origin = Field(m, "motion_origin_idx", source, named);
+    motion.motion_dir =
+        Vec3(RequireJsonField(m, "motion_dir", source, named), source, named + " motion_dir");
+    const json& origin = RequireJsonField(m, "motion_origin_idx", source, named);
     if (!origin.is_number_integer() || origin.get<int64_t>() < 0)
       ThrowBadInput(source, named + ": motion_origin_idx must be a non-negative integer",
-                    Brief(origin));
+                    BriefJson(origin));
     motion.motion_origin_idx = origin.get<int64_t>();
     if (const auto it = m.find("motion_viz_orient"); it != m.end() && !it->is_null())
       motion.motion_viz_orient = it->is_string() ? it->get<std::string>() : it->dump();
@@ -310,8 +302,8 @@ void WriteMotions(const fs::path& path, const SceneMotions& m) {
 std::vector<ObjectBox> Read3dodAnnotation(const fs::path& path) {
   const std::string source = path.string();
   const json j = ReadJsonFile(path);
-  const json& data = Field(j, "data", source, "3dod annotation file");
-  if (!data.is_array()) ThrowBadInput(source, "\"data\" must be an array", Brief(data));
+  const json& data = RequireJsonField(j, "data", source, "3dod annotation file");
+  if (!data.is_array()) ThrowBadInput(source, "\"data\" must be an array", BriefJson(data));
   std::vector<ObjectBox> boxes;
   for (size_t i = 0; i < data.size(); ++i) {
     const json& o = data[i];
@@ -319,28 +311,28 @@ std::vector<ObjectBox> Read3dodAnnotation(const fs::path& path) {
     ObjectBox box;
     if (const auto it = o.find("uid"); it != o.end() && it->is_string())
       box.uid = it->get<std::string>();
-    box.label = StringField(o, "label", source, where);
-    const json& obb =
-        Field(Field(o, "segments", source, where), "obbAligned", source, where + " segments");
+    box.label = RequireJsonString(o, "label", source, where);
+    const json& obb = RequireJsonField(RequireJsonField(o, "segments", source, where), "obbAligned",
+                                       source, where + " segments");
     const Eigen::Vector3d centroid =
-        Vec3(Field(obb, "centroid", source, where), source, where + " centroid");
+        Vec3(RequireJsonField(obb, "centroid", source, where), source, where + " centroid");
     const Eigen::Vector3d lengths =
-        Vec3(Field(obb, "axesLengths", source, where), source, where + " axesLengths");
-    const json& axes = Field(obb, "normalizedAxes", source, where);
+        Vec3(RequireJsonField(obb, "axesLengths", source, where), source, where + " axesLengths");
+    const json& axes = RequireJsonField(obb, "normalizedAxes", source, where);
     if (!axes.is_array() || axes.size() != 9)
-      ThrowBadInput(source, where + ": normalizedAxes must hold 9 numbers", Brief(axes));
+      ThrowBadInput(source, where + ": normalizedAxes must hold 9 numbers", BriefJson(axes));
     Eigen::Matrix3d r;  // row-major; row k is box axis k
     for (int k = 0; k < 9; ++k) {
       if (!axes[k].is_number())
-        ThrowBadInput(source, where + ": normalizedAxes must hold numbers", Brief(axes));
+        ThrowBadInput(source, where + ": normalizedAxes must hold numbers", BriefJson(axes));
       r(k / 3, k % 3) = axes[k].get<double>();
     }
     if (!r.allFinite() ||
         (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3)
-      ThrowBadInput(source, where + ": normalizedAxes is not a rotation matrix", Brief(axes));
+      ThrowBadInput(source, where + ": normalizedAxes is not a rotation matrix", BriefJson(axes));
     if ((lengths.array() < 0).any())
       ThrowBadInput(source, where + ": negative axesLengths",
-                    Brief(Field(obb, "axesLengths", source, where)));
+                    BriefJson(RequireJsonField(obb, "axesLengths", source, where)));
     box.box.world_from_box.linear() = Orthonormalized(r.transpose());
     box.box.world_from_box.translation() = centroid;
     box.box.extent_m = lengths;
