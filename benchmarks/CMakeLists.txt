@@ -4,7 +4,7 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cp
 foreach(src ${bench_sources})
   get_filename_component(bench ${src} NAME_WE)
   add_executable(${bench} ${src})
-  target_link_libraries(${bench} PRIVATE fungraph::eval fungraph::synth benchmark::benchmark
+  target_link_libraries(${bench} PRIVATE fungraph::eval fungraph::graph fungraph::synth benchmark::benchmark
                                          Open3D::Open3D)
   set_target_properties(${bench} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endforeach()

@@ -40,7 +40,7 @@ pybind11_add_module(fungraph_python MODULE NO_EXTRAS
                     ${CMAKE_CURRENT_SOURCE_DIR}/src/module.cpp
                     ${CMAKE_CURRENT_SOURCE_DIR}/src/bind_jobs.cpp)
 target_include_directories(fungraph_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fungraph_python PRIVATE fungraph::eval fungraph_warnings)
+target_link_libraries(fungraph_python PRIVATE fungraph::eval fungraph::graph fungraph_warnings)
 set_target_properties(fungraph_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY
                                                  ${package_dir})
 

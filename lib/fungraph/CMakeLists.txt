@@ -1,14 +1,16 @@
-# Lower rooms never include higher ones: core <- io <- (synth, dataset <- detect) <- graph <- query <- eval <- bench.
-# Open3D is private to the rooms that use its point-cloud algorithms: its headers are slow to compile.
+# Lower rooms never include higher ones. Each room links exactly the rooms it includes:
+#   core <- io <- synth, dataset <- detect <- graph;  io <- query <- eval;  bench, view on top.
+# Scoring (query, eval) needs no detector, builder or Open3D, so a change there rebuilds only them.
+# Open3D is private to graph, the room that uses its point-cloud algorithms (slow headers).
 fungraph_module(core DEPS Eigen3::Eigen TBB::tbb opencv_core nlohmann_json::nlohmann_json Threads::Threads)
 fungraph_module(io DEPS fungraph::core opencv_imgcodecs opencv_imgproc)
 fungraph_module(synth DEPS fungraph::io)
 fungraph_module(dataset DEPS fungraph::io)
 fungraph_module(detect DEPS fungraph::dataset opencv_dnn)
 fungraph_module(graph DEPS fungraph::detect PRIVATE_DEPS Open3D::Open3D)
-fungraph_module(query DEPS fungraph::graph)
-fungraph_module(eval DEPS fungraph::query PRIVATE_DEPS Open3D::Open3D)
-fungraph_module(bench DEPS fungraph::eval fungraph::synth)
+fungraph_module(query DEPS fungraph::io)
+fungraph_module(eval DEPS fungraph::query)
+fungraph_module(bench DEPS fungraph::eval fungraph::graph fungraph::synth)
 # The renderer's per-pixel loops only vectorise when sqrt need not set errno and FP ops may be
 # evaluated unconditionally; neither flag changes any result (no fast-math reassociation).
 target_compile_options(fungraph_synth PRIVATE -fno-math-errno -fno-trapping-math)
