@@ -6,11 +6,14 @@
 #include <sstream>
 
 #include "io_test_util.h"
+#include "support/eigen_matchers.h"
 #include "support/test_support.h"
 
 namespace fungraph::io {
 namespace {
+using fungraph::testing::EigenNear;
 using fungraph::testing::ExpectError;
+using fungraph::testing::IsometryNear;
 
 TEST(Traj, ParsesWorldToCameraPoses) {
   // Rotation of +90 degrees about z, then translation (1, 2, 3): p_cam = R p_world + t.
@@ -20,12 +23,12 @@ TEST(Traj, ParsesWorldToCameraPoses) {
   EXPECT_EQ(poses[0].timestamp_text, "3081.960");
   EXPECT_DOUBLE_EQ(poses[0].timestamp_s, 3081.96);
   const Eigen::Vector3d p_cam = poses[0].cam_from_world * Eigen::Vector3d(1, 0, 0);
-  EXPECT_NEAR((p_cam - Eigen::Vector3d(1, 3, 3)).norm(), 0, 1e-12);
+  EXPECT_THAT(p_cam, EigenNear(Eigen::Vector3d(1, 3, 3), 1e-12));
   // Camera centre in the world: -R^T t = -(2, -1, 3).
   const Eigen::Vector3d centre = poses[0].cam_from_world.inverse().translation();
-  EXPECT_NEAR((centre - Eigen::Vector3d(-2, 1, -3)).norm(), 0, 1e-12);
+  EXPECT_THAT(centre, EigenNear(Eigen::Vector3d(-2, 1, -3), 1e-12));
   EXPECT_EQ(poses[1].timestamp_text, "3082.060");
-  EXPECT_TRUE(poses[1].cam_from_world.isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_THAT(poses[1].cam_from_world, IsometryNear(Eigen::Isometry3d::Identity(), 1e-12));
 }
 
 TEST(Traj, RoundTripsThroughStreamAndFile) {

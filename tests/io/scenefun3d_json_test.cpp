@@ -7,11 +7,14 @@
 
 #include "fungraph/io/files.h"
 #include "io_test_util.h"
+#include "support/eigen_matchers.h"
 #include "support/test_support.h"
 
 namespace fungraph::io {
 namespace {
+using fungraph::testing::EigenNear;
 using fungraph::testing::ExpectError;
+using fungraph::testing::IsometryNear;
 using fungraph::testing::TempDir;
 using fungraph::testing::WriteText;
 
@@ -227,13 +230,13 @@ TEST(ThreeDod, NormalizedAxesRowsAreBoxAxes) {
   EXPECT_EQ(boxes[0].uid, "o1");
   // Corner (+a/2, +b/2, +c/2) = centroid + 1 * row0 + 2 * row1 + 3 * row2 = (-1, 3, 6).
   const auto corners = boxes[0].box.Corners();
-  EXPECT_NEAR((corners[7] - Eigen::Vector3d(-1, 3, 6)).norm(), 0, 1e-12);
+  EXPECT_THAT(corners[7], EigenNear(Eigen::Vector3d(-1, 3, 6), 1e-12));
   EXPECT_TRUE(boxes[0].box.Contains({1, 2 + 0.9, 3}));  // along axis 0 (half length 1)
   EXPECT_FALSE(boxes[0].box.Contains({1, 2 + 1.5, 3}));
   EXPECT_TRUE(boxes[0].box.Contains({1 + 1.9, 2, 3}));  // world x is -axis 1 (half length 2)
   Write3dodAnnotation(dir / "w.json", boxes);
   const auto back = Read3dodAnnotation(dir / "w.json");
-  EXPECT_TRUE(back[0].box.world_from_box.isApprox(boxes[0].box.world_from_box));
+  EXPECT_THAT(back[0].box.world_from_box, IsometryNear(boxes[0].box.world_from_box, 1e-9));
   EXPECT_EQ(back[0].box.extent_m, boxes[0].box.extent_m);
   WriteText(dir / "bad.json",
             R"({"data": [{"label": "x", "segments": {"obbAligned": {"centroid": [0, 0, 0],
