@@ -235,7 +235,7 @@ TEST(RuleGrounder, MinConfidenceSuppressesWeakAnswers) {
 TEST(RuleGrounder, BadOptionsAreRejected) {
   QueryOptions o;
   o.level_tolerance_m = 0;
-  o.up_axis = {0, 0};
+  o.up_axis = "up";
   o.guess_penalty = 1.5;
   try {
     RuleGrounder grounder(o);

@@ -1,5 +1,7 @@
 #include "fungraph/graph/options.h"
 
+#include "fungraph/core/up_axis.h"
+
 namespace fungraph::graph {
 
 const OptionTable<DetectionFilterOptions>& DetectionFilterOptions::Table() {
@@ -116,7 +118,7 @@ const OptionTable<RelationOptions>& RelationOptions::Table() {
   using O = RelationOptions;
   static const OptionTable<O> t(
       "relations",
-      {Opt("up_axis", &O::up_axis, "", "world up axis", OneOf({"x", "y", "z", "-x", "-y", "-z"})),
+      {Opt("up_axis", &O::up_axis, "", "world up axis", OneOf(UpAxisNames())),
        Opt("contact_tolerance_m", &O::contact_tolerance_m, "m", "on_top_of contact tolerance",
            InRange(0, 10)),
        Opt("next_to_distance_m", &O::next_to_distance_m, "m", "next_to maximum horizontal gap",

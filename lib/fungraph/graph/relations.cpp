@@ -3,24 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "fungraph/core/up_axis.h"
+
 namespace fungraph::graph {
 namespace {
-
-struct Axes {
-  int up = 2;
-  double sign = 1;
-  int h0 = 0, h1 = 1;
-};
-
-Axes ParseUp(const std::string& up) {
-  Axes a;
-  a.sign = up.front() == '-' ? -1.0 : 1.0;
-  const char c = up.back();
-  a.up = c == 'x' ? 0 : c == 'y' ? 1 : 2;
-  a.h0 = (a.up + 1) % 3;
-  a.h1 = (a.up + 2) % 3;
-  return a;
-}
 
 double Overlap1d(double a0, double a1, double b0, double b1) {
   return std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
@@ -42,32 +28,32 @@ std::vector<GraphEdge> HasPartEdges(const SceneGraph& graph) {
 std::string SpatialRelation(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b,
                             const RelationOptions& options) {
   if (a.isEmpty() || b.isEmpty()) return "";
-  const Axes ax = ParseUp(options.up_axis);
+  // The option table checked the name (RelationOptions::Table).
+  const UpAxis up = ParseUpAxis(options.up_axis).value_or(UpAxis{});
+  const int up_k = up.axis, h0 = up.horizontal0(), h1 = up.horizontal1();
   // Heights along "up": flip the axis when up is negative.
   auto lo = [&](const Eigen::AlignedBox3d& x) {
-    return ax.sign > 0 ? x.min()[ax.up] : -x.max()[ax.up];
+    return up.sign > 0 ? x.min()[up_k] : -x.max()[up_k];
   };
   auto hi = [&](const Eigen::AlignedBox3d& x) {
-    return ax.sign > 0 ? x.max()[ax.up] : -x.min()[ax.up];
+    return up.sign > 0 ? x.max()[up_k] : -x.min()[up_k];
   };
   const double volume_a = a.volume();
   const Eigen::AlignedBox3d common = a.intersection(b);
   const double common_volume = common.isEmpty() ? 0.0 : common.volume();
   if (volume_a > 0 && volume_a < b.volume() && common_volume >= options.inside_fraction * volume_a)
     return "inside";
-  const double fa = (a.max()[ax.h0] - a.min()[ax.h0]) * (a.max()[ax.h1] - a.min()[ax.h1]);
-  const double footprint =
-      Overlap1d(a.min()[ax.h0], a.max()[ax.h0], b.min()[ax.h0], b.max()[ax.h0]) *
-      Overlap1d(a.min()[ax.h1], a.max()[ax.h1], b.min()[ax.h1], b.max()[ax.h1]);
+  const double fa = (a.max()[h0] - a.min()[h0]) * (a.max()[h1] - a.min()[h1]);
+  const double footprint = Overlap1d(a.min()[h0], a.max()[h0], b.min()[h0], b.max()[h0]) *
+                           Overlap1d(a.min()[h1], a.max()[h1], b.min()[h1], b.max()[h1]);
   const bool stacked = fa > 0 && footprint >= options.min_footprint_overlap * fa;
   if (stacked) {
     if (std::abs(lo(a) - hi(b)) <= options.contact_tolerance_m) return "on_top_of";
     if (lo(a) > hi(b)) return "above";
     if (hi(a) < lo(b)) return "below";
   }
-  const double gap =
-      std::hypot(Gap1d(a.min()[ax.h0], a.max()[ax.h0], b.min()[ax.h0], b.max()[ax.h0]),
-                 Gap1d(a.min()[ax.h1], a.max()[ax.h1], b.min()[ax.h1], b.max()[ax.h1]));
+  const double gap = std::hypot(Gap1d(a.min()[h0], a.max()[h0], b.min()[h0], b.max()[h0]),
+                                Gap1d(a.min()[h1], a.max()[h1], b.min()[h1], b.max()[h1]));
   if (gap <= options.next_to_distance_m && Overlap1d(lo(a), hi(a), lo(b), hi(b)) > 0 && !stacked)
     return "next_to";
   return "";

@@ -2,6 +2,7 @@
 
 #include <set>
 
+#include "fungraph/core/up_axis.h"
 #include "fungraph/query/llm_grounder.h"
 #include "fungraph/query/rule_grounder.h"
 
@@ -18,13 +19,8 @@ const OptionTable<QueryOptions>& QueryOptions::Table() {
            "baseline: the best matching object nodes)",
            OneOf({kAnswerElements, kAnswerObjects})),
        Opt("up_axis", &O::up_axis, "",
-           "gravity-up direction in the graph's world frame (3 numbers)",
-           [](const nlohmann::json& v) -> std::string {
-             if (v.size() != 3) return "must have 3 numbers";
-             double n2 = 0;
-             for (const auto& x : v) n2 += x.get<double>() * x.get<double>();
-             return n2 > 0 ? "" : "must not be the zero vector";
-           }),
+           "gravity-up direction in the graph's world frame: x, y, z, -x, -y or -z",
+           OneOf(UpAxisNames())),
        Opt("affordance_weight", &O::affordance_weight, "", "score weight: expected affordance",
            InRange(0.0, 1000.0)),
        Opt("object_weight", &O::object_weight, "", "score weight: target noun vs labels",

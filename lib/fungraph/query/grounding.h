@@ -49,9 +49,9 @@ struct QueryOptions {
   std::string grounder = "rules";  // "rules" (offline, deterministic) or "llm"
   // "elements" (FunGraph: functional elements) or "objects" (ConceptGraphs-style: object nodes).
   std::string answer_kind = kAnswerElements;
-  // Gravity ("up") direction in the graph's world frame. SceneFun3D laser scans and our
-  // synthetic scenes are z-up.
-  std::vector<double> up_axis = {0, 0, 1};
+  // Gravity ("up") direction in the graph's world frame, as relations.up_axis says it
+  // (core/up_axis.h). SceneFun3D laser scans and our synthetic scenes are z-up.
+  std::string up_axis = "z";
   // Rule grounder: weights of the score terms of a candidate element.
   double affordance_weight = 1.0;  // expected affordance of the verb / element noun
   double object_weight = 1.0;      // target noun vs the parent object's / element's label

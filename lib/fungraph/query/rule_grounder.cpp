@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "fungraph/core/up_axis.h"
 #include "fungraph/query/task_lexicon.h"
 
 namespace fungraph::query {
@@ -14,11 +15,9 @@ namespace {
 
 constexpr double kMinFrontNorm_m = 0.02;
 
+// The option table checked the name (QueryOptions::Table).
 Eigen::Vector3d UnitUp(const QueryOptions& o) {
-  Eigen::Vector3d up(o.up_axis.size() > 0 ? o.up_axis[0] : 0,
-                     o.up_axis.size() > 1 ? o.up_axis[1] : 0,
-                     o.up_axis.size() > 2 ? o.up_axis[2] : 1);
-  return up.norm() > 0 ? up.normalized() : Eigen::Vector3d::UnitZ();
+  return ParseUpAxis(o.up_axis).value_or(UpAxis{}).vector();
 }
 
 Eigen::Vector3d HorizontalPart(const Eigen::Vector3d& v, const Eigen::Vector3d& up) {

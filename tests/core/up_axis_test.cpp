@@ -1,0 +1,28 @@
+// One way to say the world's up direction (graph relations, naming and query share it).
+#include "fungraph/core/up_axis.h"
+
+#include <gtest/gtest.h>
+
+namespace fungraph {
+namespace {
+
+TEST(UpAxis, ParsesTheSixNames) {
+  for (const std::string& name : UpAxisNames()) EXPECT_TRUE(ParseUpAxis(name)) << name;
+  const UpAxis z = *ParseUpAxis("z");
+  EXPECT_EQ(z.axis, 2);
+  EXPECT_EQ(z.vector(), Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(z.horizontal0(), 0);
+  EXPECT_EQ(z.horizontal1(), 1);
+  const UpAxis minus_y = *ParseUpAxis("-y");
+  EXPECT_EQ(minus_y.vector(), Eigen::Vector3d(0, -1, 0));
+  EXPECT_EQ(minus_y.horizontal0(), 2);
+  EXPECT_EQ(minus_y.horizontal1(), 0);
+}
+
+TEST(UpAxis, RejectsAnythingElse) {
+  for (const char* bad : {"", "w", "+z", "--z", "zz", "Z", "0,0,1", "-"})
+    EXPECT_FALSE(ParseUpAxis(bad)) << bad;
+}
+
+}  // namespace
+}  // namespace fungraph
