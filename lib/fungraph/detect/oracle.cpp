@@ -1,9 +1,11 @@
 #include "fungraph/detect/oracle.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <stdexcept>
 
 #include "fungraph/core/camera.h"
 #include "fungraph/core/error.h"
@@ -105,11 +107,12 @@ cv::Mat DensifiedMask(const std::vector<Eigen::Vector2i>& pixels, const FrameInf
 }
 
 // Bounding box of a mask's pixels in the centres-at-integers convention; empty if no pixel.
-Box2d MaskBox(const cv::Mat& mask) {
-  const cv::Rect r = cv::boundingRect(mask);
+Box2d RectBox(const cv::Rect& r) {
   if (r.area() == 0) return {};
   return {r.x - 0.5, r.y - 0.5, r.x + r.width - 0.5, r.y + r.height - 0.5};
 }
+
+Box2d MaskBox(const cv::Mat& mask) { return RectBox(cv::boundingRect(mask)); }
 
 Box2d ClipToImage(const Box2d& b, int width, int height) {
   return {std::clamp(b.x_min, -0.5, width - 0.5), std::clamp(b.y_min, -0.5, height - 0.5),
@@ -120,12 +123,6 @@ Box2d ClipToImage(const Box2d& b, int width, int height) {
 std::pair<int, int> PixelRange(double a, double b, int n) {
   return {std::clamp(static_cast<int>(std::ceil(a)), 0, n),
           std::clamp(static_cast<int>(std::ceil(b)), 0, n)};
-}
-
-cv::Mat InstanceMask(const cv::Mat& instance_ids, uint16_t id) {
-  if (instance_ids.empty() || id == 0) return {};
-  cv::Mat mask = (instance_ids == id);
-  return cv::countNonZero(mask) > 0 ? mask : cv::Mat();
 }
 
 std::vector<float> NoisyFeature(const std::string& label, const OracleOptions& o, Rng& rng) {
@@ -158,11 +155,25 @@ std::vector<float> LabelEmbedding(const std::string& label, int dim) {
   return f;
 }
 
+PointSetBlocks OracleBlocks(const OracleGroundTruth& gt) {
+  std::vector<std::span<const uint32_t>> sets;
+  for (const auto& obj : gt.scan_objects) sets.emplace_back(obj.scan_indices);
+  for (const auto& a : gt.annotations.annotations) sets.emplace_back(a.indices);
+  return PointSetBlocks(gt.scan_points_world, sets);
+}
+
 std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
                                                     const FrameInfo& info, const cv::Mat& depth_m,
                                                     const cv::Mat& instance_ids,
                                                     const dataset::ProjectionOptions& projection,
                                                     const OracleOptions& options) {
+  return GroundTruthInFrame(gt, OracleBlocks(gt), info, depth_m, instance_ids, projection, options);
+}
+
+namespace {
+
+void CheckInstanceImage(const OracleGroundTruth& gt, const FrameInfo& info,
+                        const cv::Mat& instance_ids) {
   const int w = info.intrinsics.width, h = info.intrinsics.height;
   if (!instance_ids.empty() &&
       (instance_ids.cols != w || instance_ids.rows != h || instance_ids.type() != CV_16UC1))
@@ -171,87 +182,136 @@ std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
         "instance-id image of frame " + info.frame_id + " must be uint16 of the frame size",
         std::to_string(instance_ids.cols) + "x" + std::to_string(instance_ids.rows),
         "expected " + std::to_string(w) + "x" + std::to_string(h));
+}
+
+// Objects of a synthetic scene: the scan objects whose projection passes the object thresholds,
+// masked by their instance ids (with their parts') or, without those, by their visible points.
+void AddScanObjects(const OracleGroundTruth& gt, const PointSetBlocks& blocks,
+                    const FrameCull& cull, const FrameInfo& info, const cv::Mat& depth_m,
+                    const InstanceIndex& instances, const dataset::ProjectionOptions& projection,
+                    const OracleOptions& options, std::vector<GroundTruthInstance>& out) {
+  const int w = info.intrinsics.width, h = info.intrinsics.height;
+  const double min_area_px2 =
+      gt.scan_objects.empty() ? 0.0 : dataset::MinBoxAreaPx2(projection, w, h);
+  std::vector<uint16_t> ids;
+  for (size_t k = 0; k < gt.scan_objects.size(); ++k) {
+    const auto& obj = gt.scan_objects[k];
+    ids.assign(1, obj.instance_id);
+    ids.insert(ids.end(), obj.part_instance_ids.begin(), obj.part_instance_ids.end());
+    // Pixels are needed only for a mask without instance ids; ask for them then.
+    const bool has_instance_mask = instances.Bounds(ids).area() > 0;
+    const auto p = blocks.Project(k, gt.scan_points_world, info, depth_m, projection, cull,
+                                  /*want_pixels=*/!has_instance_mask);
+    if (p.num_visible == 0 || p.box_px.area() < min_area_px2 ||
+        p.visible_fraction < options.object_min_visible_fraction)
+      continue;
+    GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
+    if (has_instance_mask) {
+      g.mask = instances.Mask(ids);
+      g.box_px = RectBox(instances.Bounds(ids));
+    } else {
+      g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
+    }
+    out.push_back(std::move(g));
+  }
+}
+
+// Objects of a real scene: its 3dod boxes; the mask holds the pixels whose depth back-projects
+// inside the box.
+void AddBoxObjects(const OracleGroundTruth& gt, const FrameInfo& info, const cv::Mat& depth_m,
+                   const dataset::ProjectionOptions& projection, const OracleOptions& options,
+                   std::vector<GroundTruthInstance>& out) {
+  const int w = info.intrinsics.width, h = info.intrinsics.height;
+  const Eigen::Isometry3d cam_from_world = info.world_from_cam.inverse();
+  for (const auto& obj : gt.box_objects) {
+    Box2d corner_box{1e300, 1e300, -1e300, -1e300};
+    bool all_in_front = true;
+    for (const auto& c : obj.box.Corners()) {
+      const Eigen::Vector3d pc = cam_from_world * c;
+      if (pc.z() <= projection.min_depth_m) {
+        all_in_front = false;
+        break;
+      }
+      const Eigen::Vector2d uv = ProjectToPixel(info.intrinsics, pc);
+      corner_box = {std::min(corner_box.x_min, uv.x()), std::min(corner_box.y_min, uv.y()),
+                    std::max(corner_box.x_max, uv.x()), std::max(corner_box.y_max, uv.y())};
+    }
+    const Box2d region =
+        all_in_front ? ClipToImage(corner_box, w, h) : Box2d{-0.5, -0.5, w - 0.5, h - 0.5};
+    if (region.empty()) continue;
+    cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
+    const auto [c0, c1] = PixelRange(region.x_min, region.x_max, w);
+    const auto [r0, r1] = PixelRange(region.y_min, region.y_max, h);
+    const double margin_m = projection.depth_tolerance_m * 0.5;
+    for (int r = r0; r < r1; ++r)
+      for (int c = c0; c < c1; ++c) {
+        const float d = DepthAt(depth_m, w, h, c, r);
+        if (!(d > 0) || !std::isfinite(d)) continue;
+        const Eigen::Vector3d pw = info.world_from_cam * BackProject(info.intrinsics, c, r, d);
+        if (obj.box.Contains(pw, margin_m)) mask.ptr<uint8_t>(r)[c] = 255;
+      }
+    if (cv::countNonZero(mask) < std::max(1.0, options.object_min_mask_px)) continue;
+    GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt,
+                          all_in_front ? region : MaskBox(mask), mask};
+    out.push_back(std::move(g));
+  }
+}
+
+// Functional elements: the annotations that pass the projection thresholds (as
+// dataset::ProjectAnnotations decides), masked by their instance id or their visible points.
+void AddElements(const OracleGroundTruth& gt, const PointSetBlocks& blocks, const FrameCull& cull,
+                 const FrameInfo& info, const cv::Mat& depth_m, const InstanceIndex& instances,
+                 const dataset::ProjectionOptions& projection, const OracleOptions& options,
+                 std::vector<GroundTruthInstance>& out) {
+  const auto& annotations = gt.annotations.annotations;
+  for (size_t i = 0; i < annotations.size(); ++i) {
+    const Annotation& a = annotations[i];
+    if (!a.label || *a.label == Affordance::kExclude) continue;
+    const uint16_t id = i < gt.element_instance_ids.size() ? gt.element_instance_ids[i] : 0;
+    const bool has_instance_mask = instances.Count(id) > 0;
+    const auto p = blocks.Project(gt.scan_objects.size() + i, gt.scan_points_world, info, depth_m,
+                                  projection, cull, /*want_pixels=*/!has_instance_mask);
+    if (!dataset::PassesThresholds(p, projection, info.intrinsics.width, info.intrinsics.height))
+      continue;
+    const Affordance label = *a.label;
+    GroundTruthInstance g{
+        DetectionKind::kElement, std::string(AffordanceName(label)), label, p.box_px, {}};
+    if (has_instance_mask) {
+      const std::array<uint16_t, 1> one{id};
+      g.mask = instances.Mask(one);
+      g.box_px = RectBox(instances.Bounds(one));
+    } else {
+      g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
+    }
+    out.push_back(std::move(g));
+  }
+}
+
+}  // namespace
+
+std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
+                                                    const PointSetBlocks& blocks,
+                                                    const FrameInfo& info, const cv::Mat& depth_m,
+                                                    const cv::Mat& instance_ids,
+                                                    const dataset::ProjectionOptions& projection,
+                                                    const OracleOptions& options) {
+  CheckInstanceImage(gt, info, instance_ids);
+  if (blocks.num_sets() != gt.scan_objects.size() + gt.annotations.annotations.size())
+    throw std::logic_error("GroundTruthInFrame: blocks of another scene (" +
+                           std::to_string(blocks.num_sets()) + " point sets) for " + gt.source);
+  // The depth image is checked as projecting any set would (culled blocks never reach it).
+  if ((options.objects && !gt.scan_objects.empty()) ||
+      (options.elements && !gt.annotations.annotations.empty()))
+    dataset::ProjectPointSet(gt.scan_points_world, {}, info, depth_m, projection);
+  const InstanceIndex instances(instance_ids);
+  const FrameCull cull(info, depth_m, projection);
   std::vector<GroundTruthInstance> out;
-
   if (options.objects) {
-    const double min_area_px2 =
-        gt.scan_objects.empty() ? 0.0 : dataset::MinBoxAreaPx2(projection, w, h);
-    for (const auto& obj : gt.scan_objects) {
-      const auto p = dataset::ProjectPointSet(gt.scan_points_world, obj.scan_indices, info, depth_m,
-                                              projection, /*want_pixels=*/true);
-      if (p.num_visible == 0 || p.box_px.area() < min_area_px2 ||
-          p.visible_fraction < options.object_min_visible_fraction)
-        continue;
-      GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
-      g.mask = InstanceMask(instance_ids, obj.instance_id);
-      for (uint16_t part : obj.part_instance_ids) {
-        const cv::Mat part_mask = InstanceMask(instance_ids, part);
-        if (part_mask.empty()) continue;
-        if (g.mask.empty())
-          g.mask = part_mask;
-        else
-          g.mask |= part_mask;
-      }
-      if (g.mask.empty())
-        g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
-      else
-        g.box_px = MaskBox(g.mask);
-      out.push_back(std::move(g));
-    }
-    const Eigen::Isometry3d cam_from_world = info.world_from_cam.inverse();
-    for (const auto& obj : gt.box_objects) {
-      Box2d corner_box{1e300, 1e300, -1e300, -1e300};
-      bool all_in_front = true;
-      for (const auto& c : obj.box.Corners()) {
-        const Eigen::Vector3d pc = cam_from_world * c;
-        if (pc.z() <= projection.min_depth_m) {
-          all_in_front = false;
-          break;
-        }
-        const Eigen::Vector2d uv = ProjectToPixel(info.intrinsics, pc);
-        corner_box = {std::min(corner_box.x_min, uv.x()), std::min(corner_box.y_min, uv.y()),
-                      std::max(corner_box.x_max, uv.x()), std::max(corner_box.y_max, uv.y())};
-      }
-      const Box2d region =
-          all_in_front ? ClipToImage(corner_box, w, h) : Box2d{-0.5, -0.5, w - 0.5, h - 0.5};
-      if (region.empty()) continue;
-      // Mask: pixels whose depth back-projects inside the 3D box (the visible surface of it).
-      cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
-      const auto [c0, c1] = PixelRange(region.x_min, region.x_max, w);
-      const auto [r0, r1] = PixelRange(region.y_min, region.y_max, h);
-      const double margin_m = projection.depth_tolerance_m * 0.5;
-      for (int r = r0; r < r1; ++r)
-        for (int c = c0; c < c1; ++c) {
-          const float d = DepthAt(depth_m, w, h, c, r);
-          if (!(d > 0) || !std::isfinite(d)) continue;
-          const Eigen::Vector3d pw = info.world_from_cam * BackProject(info.intrinsics, c, r, d);
-          if (obj.box.Contains(pw, margin_m)) mask.ptr<uint8_t>(r)[c] = 255;
-        }
-      if (cv::countNonZero(mask) < std::max(1.0, options.object_min_mask_px)) continue;
-      GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt,
-                            all_in_front ? region : MaskBox(mask), mask};
-      out.push_back(std::move(g));
-    }
+    AddScanObjects(gt, blocks, cull, info, depth_m, instances, projection, options, out);
+    AddBoxObjects(gt, info, depth_m, projection, options, out);
   }
-
-  if (options.elements) {
-    const auto projected = dataset::ProjectAnnotations(gt.scan_points_world, gt.annotations, info,
-                                                       depth_m, projection, /*want_pixels=*/true);
-    for (const auto& p : projected) {
-      if (!p.kept || !p.has_label || p.label == Affordance::kExclude) continue;
-      GroundTruthInstance g{
-          DetectionKind::kElement, std::string(AffordanceName(p.label)), p.label, p.box_px, {}};
-      const uint16_t id = p.annotation_idx < gt.element_instance_ids.size()
-                              ? gt.element_instance_ids[p.annotation_idx]
-                              : 0;
-      g.mask = InstanceMask(instance_ids, id);
-      if (g.mask.empty())
-        g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
-      else
-        g.box_px = MaskBox(g.mask);
-      out.push_back(std::move(g));
-    }
-  }
+  if (options.elements)
+    AddElements(gt, blocks, cull, info, depth_m, instances, projection, options, out);
   return out;
 }
 
@@ -303,22 +363,19 @@ FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
     if (o.masks && !g.mask.empty()) {
       const int radius =
           o.mask_dilate_px + static_cast<int>(std::lround(morph * o.mask_morph_sigma_px));
+      cv::Mat morphed = g.mask;  // read only: without a radius there is nothing to copy
       if (radius > 0)
-        cv::dilate(g.mask, d.mask, Disk(radius));
+        cv::dilate(g.mask, morphed, Disk(radius));
       else if (radius < 0)
-        cv::erode(g.mask, d.mask, Disk(-radius));
-      else
-        d.mask = g.mask.clone();
+        cv::erode(g.mask, morphed, Disk(-radius));
       // A box-prompted segmenter answers inside its box.
       const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
       const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
-      cv::Mat clipped = cv::Mat::zeros(height, width, CV_8UC1);
-      if (c1 > c0 && r1 > r0) {
-        const cv::Rect roi(c0, r0, c1 - c0, r1 - r0);
-        d.mask(roi).copyTo(clipped(roi));
-      }
-      d.mask = clipped;
-      if (cv::countNonZero(d.mask) == 0) continue;  // nothing left: the detector missed it
+      d.mask = cv::Mat::zeros(height, width, CV_8UC1);
+      if (c1 <= c0 || r1 <= r0) continue;  // nothing left: the detector missed it
+      const cv::Rect roi(c0, r0, c1 - c0, r1 - r0);
+      morphed(roi).copyTo(d.mask(roi));
+      if (cv::countNonZero(d.mask(roi)) == 0) continue;
     }
     d.feature = NoisyFeature(g.label, o, rng);  // what a CLIP crop sees: the true class
     out.detections.push_back(std::move(d));
@@ -391,7 +448,10 @@ void CheckOrderedBounds(const OracleOptions& o) {
 
 OracleDetector::OracleDetector(OracleGroundTruth gt, OracleOptions options,
                                dataset::ProjectionOptions projection)
-    : gt_(std::move(gt)), options_(std::move(options)), projection_(projection) {
+    : gt_(std::move(gt)),
+      blocks_(OracleBlocks(gt_)),
+      options_(std::move(options)),
+      projection_(projection) {
   CheckOrderedBounds(options_);
   std::set<std::string> objects, elements;
   for (const auto& o : gt_.scan_objects) objects.insert(o.label);
@@ -410,8 +470,8 @@ FrameDetections OracleDetector::Detect(const Frame& frame, size_t frame_idx) con
         io::SyntheticInstancePath(gt_.visit_dir, gt_.video_id, frame.info.frame_id));
   dataset::LogMinBoxAreaOnce(projection_, frame.info.intrinsics.width, frame.info.intrinsics.height,
                              "oracle");
-  const auto truth =
-      GroundTruthInFrame(gt_, frame.info, frame.depth_m, instance_ids, projection_, options_);
+  const auto truth = GroundTruthInFrame(gt_, blocks_, frame.info, frame.depth_m, instance_ids,
+                                        projection_, options_);
   return ApplyOracleNoise(truth, frame.info.frame_id, frame.info.intrinsics.width,
                           frame.info.intrinsics.height, frame_idx, options_, object_labels_,
                           element_labels_);

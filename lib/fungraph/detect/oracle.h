@@ -36,6 +36,7 @@
 #include "fungraph/core/options.h"
 #include "fungraph/core/scene_types.h"
 #include "fungraph/dataset/projection.h"
+#include "fungraph/detect/oracle_blocks.h"
 #include "fungraph/detect/source.h"
 
 namespace fungraph::detect {
@@ -105,7 +106,18 @@ OracleGroundTruth LoadOracleGroundTruth(const std::filesystem::path& visit_dir,
 // The synthetic instance-id image of a frame (CV_16UC1), or an empty Mat when absent.
 cv::Mat ReadInstanceImage(const std::filesystem::path& path);
 
+// The scene's point sets in blocks (oracle_blocks.h): its scan objects', then its annotations'.
+// Built once per scene; GroundTruthInFrame projects only the blocks a frame can see.
+PointSetBlocks OracleBlocks(const OracleGroundTruth& gt);
+
 // Noise-free ground truth of one frame. `instance_ids` is the frame's instance-id image or empty.
+// `blocks` is OracleBlocks(gt); the overload without it builds them (for a single frame).
+std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
+                                                    const PointSetBlocks& blocks,
+                                                    const FrameInfo& info, const cv::Mat& depth_m,
+                                                    const cv::Mat& instance_ids,
+                                                    const dataset::ProjectionOptions& projection,
+                                                    const OracleOptions& options);
 std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
                                                     const FrameInfo& info, const cv::Mat& depth_m,
                                                     const cv::Mat& instance_ids,
@@ -136,6 +148,7 @@ class OracleDetector : public DetectionSource {
 
  private:
   OracleGroundTruth gt_;
+  PointSetBlocks blocks_;  // OracleBlocks(gt_)
   OracleOptions options_;
   dataset::ProjectionOptions projection_;
   std::vector<std::string> object_labels_, element_labels_;
