@@ -363,11 +363,14 @@ FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
     if (o.masks && !g.mask.empty()) {
       const int radius =
           o.mask_dilate_px + static_cast<int>(std::lround(morph * o.mask_morph_sigma_px));
-      cv::Mat morphed = g.mask;  // read only: without a radius there is nothing to copy
+      // Without a radius the truth's mask is only read (no copy); a morphology writes a new one.
+      cv::Mat morphed;
       if (radius > 0)
         cv::dilate(g.mask, morphed, Disk(radius));
       else if (radius < 0)
         cv::erode(g.mask, morphed, Disk(-radius));
+      else
+        morphed = g.mask;
       // A box-prompted segmenter answers inside its box.
       const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
       const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);

@@ -169,10 +169,13 @@ struct SceneGraphBuilder::Node {
   }
   mutable std::unique_ptr<PointGrid> grid;
   double grid_cell = 0;
+  NodeBoxIndex* box_index = nullptr;  // the builder's index of this kind's node boxes
+  int node_idx = -1;
 
   void Touch() {
     grid.reset();
     bbox = Bounds(points);
+    if (box_index) box_index->Set(node_idx, alive ? bbox : Eigen::AlignedBox3d());
   }
   const PointGrid& Grid(double cell) const {
     if (!grid || grid_cell != cell) {
@@ -208,6 +211,8 @@ SceneGraphBuilder::Node& SceneGraphBuilder::NewNode(const Segment& s, DetectionI
   n->points = s.points_m;
   n->feature = s.feature;
   n->AddDetection({id, s.score, VoteKey(s)});
+  n->box_index = n->is_object ? &object_boxes_ : &element_boxes_;
+  n->node_idx = static_cast<int>(nodes_.size());
   n->Touch();
   nodes_.push_back(std::move(n));
   return *nodes_.back();
@@ -277,8 +282,13 @@ int SceneGraphBuilder::AddObjectSegment(const Segment& s, DetectionId id) {
   const double r = options_.object_merge.overlap_radius_m;
   const PointGrid grid(s.points_m, r);
   const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, s.label};
-  std::vector<int> index;
-  const std::vector<MergeView> candidates = LiveViews(/*objects=*/true, r, index);
+  // Only nodes whose boxes may touch (the decision skips the others first anyway), in node order.
+  std::vector<int>& index = near_nodes_;
+  object_boxes_.Query(view.bbox_m, r, index);
+  std::erase_if(index, [&](int i) { return !nodes_[static_cast<size_t>(i)]->alive; });
+  std::vector<MergeView> candidates;
+  candidates.reserve(index.size());
+  for (int i : index) candidates.push_back(nodes_[static_cast<size_t>(i)]->View(r));
   const ObjectMergeDecision d = DecideObjectMerge(view, candidates, options_.object_merge);
   if (d.candidate_idx < 0) {
     ++counts_.object_new;
@@ -310,7 +320,9 @@ void SceneGraphBuilder::AddElementSegment(const Segment& s, DetectionId id, int 
   const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, VoteKey(s)};
   std::vector<MergeView> candidates;
   std::vector<int> index;
-  for (size_t i = 0; i < nodes_.size(); ++i) {
+  element_boxes_.Query(view.bbox_m, r, near_nodes_);
+  for (const int near : near_nodes_) {
+    const size_t i = static_cast<size_t>(near);
     const Node& n = *nodes_[i];
     if (!n.alive || n.is_object) continue;
     // With a parent: only that object's elements (paper). An orphan segment may join any element
@@ -447,6 +459,8 @@ SceneGraph SceneGraphBuilder::Finish(const std::string& scene_id, const ElementN
   AddEdges(graph, relations);
   CountGraph(graph);
   nodes_.clear();
+  object_boxes_.Clear();
+  element_boxes_.Clear();
   return graph;
 }
 

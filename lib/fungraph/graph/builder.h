@@ -103,6 +103,8 @@ class SceneGraphBuilder {
 
   BuilderOptions options_;
   std::vector<std::unique_ptr<Node>> nodes_;
+  NodeBoxIndex object_boxes_, element_boxes_;  // boxes of the live nodes (Node::Touch)
+  std::vector<int> near_nodes_;                // query scratch
   size_t frames_since_batch_ = 0;
   int frames_added_ = 0;  // numbers frames whose segments carry no frame position
   BuildCounts counts_;

@@ -1,5 +1,7 @@
 #include "fungraph/graph/merge.h"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 
@@ -42,6 +44,95 @@ std::vector<std::vector<int>> Group(size_t n, Pass&& pass) {
 }
 
 }  // namespace
+
+NodeBoxIndex::CellRange NodeBoxIndex::RangeOf(const Eigen::AlignedBox3d& box, double grow_m) const {
+  CellRange r;
+  for (int a = 0; a < 3; ++a) {
+    // Clamped so that any finite box maps into int cells (far boxes share the edge cells).
+    const auto cell = [&](double x) {
+      return static_cast<int>(std::clamp(std::floor(x / cell_m_), -1e9, 1e9));
+    };
+    r.lo[a] = cell(box.min()[a] - grow_m);
+    r.hi[a] = cell(box.max()[a] + grow_m);
+  }
+  return r;
+}
+
+uint64_t NodeBoxIndex::Key(int x, int y, int z) {
+  // A hash key, not a packing: distinct cells may share a key, which only adds candidates.
+  uint64_t h = static_cast<uint32_t>(x);
+  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<uint32_t>(y);
+  h = h * 0x9E3779B97F4A7C15ull ^ static_cast<uint32_t>(z);
+  return h;
+}
+
+void NodeBoxIndex::Remove(int node) {
+  if (node < 0 || static_cast<size_t>(node) >= ranges_.size()) return;
+  CellRange& r = ranges_[static_cast<size_t>(node)];
+  const auto erase = [node](std::vector<int>& v) { std::erase(v, node); };
+  if (r.in_large) erase(large_);
+  if (r.in_cells)
+    for (int x = r.lo.x(); x <= r.hi.x(); ++x)
+      for (int y = r.lo.y(); y <= r.hi.y(); ++y)
+        for (int z = r.lo.z(); z <= r.hi.z(); ++z) {
+          const auto it = cells_.find(Key(x, y, z));
+          if (it != cells_.end()) erase(it->second);
+        }
+  r = {};
+}
+
+void NodeBoxIndex::Set(int node, const Eigen::AlignedBox3d& box) {
+  if (node < 0) return;
+  if (static_cast<size_t>(node) >= ranges_.size()) ranges_.resize(static_cast<size_t>(node) + 1);
+  CellRange r = box.isEmpty() || !box.min().allFinite() || !box.max().allFinite()
+                    ? CellRange{}
+                    : RangeOf(box, 0.0);
+  const CellRange& old = ranges_[static_cast<size_t>(node)];
+  if ((old.in_cells || old.in_large) && (old.lo == r.lo).all() && (old.hi == r.hi).all()) return;
+  Remove(node);
+  if ((r.hi < r.lo).any()) return;  // empty: removed
+  const Eigen::Array<int64_t, 3, 1> n = (r.hi - r.lo).cast<int64_t>() + 1;
+  if (n.prod() > kMaxCellsPerBox) {
+    r.in_large = true;
+    large_.push_back(node);
+  } else {
+    r.in_cells = true;
+    for (int x = r.lo.x(); x <= r.hi.x(); ++x)
+      for (int y = r.lo.y(); y <= r.hi.y(); ++y)
+        for (int z = r.lo.z(); z <= r.hi.z(); ++z) cells_[Key(x, y, z)].push_back(node);
+  }
+  ranges_[static_cast<size_t>(node)] = r;
+}
+
+void NodeBoxIndex::Clear() {
+  cells_.clear();
+  large_.clear();
+  ranges_.clear();
+}
+
+void NodeBoxIndex::Query(const Eigen::AlignedBox3d& box, double margin_m,
+                         std::vector<int>& out) const {
+  out.clear();
+  if (box.isEmpty() || !box.min().allFinite() || !box.max().allFinite()) return;
+  // BoxesTouch compares min - margin with max in either order; growing the query by the margin
+  // and a millimetre more keeps every such pair despite rounding.
+  const CellRange q = RangeOf(box, margin_m + 1e-3);
+  const Eigen::Array<int64_t, 3, 1> n = (q.hi - q.lo).cast<int64_t>() + 1;
+  if (n.prod() > kMaxCellsPerBox) {  // a huge query: every indexed node
+    for (size_t i = 0; i < ranges_.size(); ++i)
+      if (ranges_[i].in_cells || ranges_[i].in_large) out.push_back(static_cast<int>(i));
+    return;
+  }
+  out.insert(out.end(), large_.begin(), large_.end());
+  for (int x = q.lo.x(); x <= q.hi.x(); ++x)
+    for (int y = q.lo.y(); y <= q.hi.y(); ++y)
+      for (int z = q.lo.z(); z <= q.hi.z(); ++z) {
+        const auto it = cells_.find(Key(x, y, z));
+        if (it != cells_.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+      }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
 
 double ViewGeometricSimilarity(const MergeView& u, const MergeView& v, double radius_m) {
   if (!u.points || !v.points || u.points->empty() || v.points->empty()) return 0.0;

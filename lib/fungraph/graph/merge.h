@@ -15,6 +15,7 @@
 #include <map>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "fungraph/graph/options.h"
@@ -43,6 +44,37 @@ struct MergeView {
   Eigen::AlignedBox3d bbox_m;
   std::span<const float> feature;
   std::string label;
+};
+
+// Which nodes' boxes may touch a box: a uniform grid of cells over the node boxes, so that
+// finding a segment's merge candidates costs what its neighbourhood holds, not the node count.
+// A query returns every node whose box touches the query box grown by the margin (as
+// BoxesTouch decides), and maybe a few more; callers still run their exact tests on them.
+class NodeBoxIndex {
+ public:
+  explicit NodeBoxIndex(double cell_m = 1.0) : cell_m_(cell_m) {}
+  // Node `node`'s box is now `box`; an empty box removes the node.
+  void Set(int node, const Eigen::AlignedBox3d& box);
+  void Clear();
+  // Candidate nodes for `box` grown by `margin_m`, ascending and distinct, into `out` (cleared
+  // first; its capacity is reused).
+  void Query(const Eigen::AlignedBox3d& box, double margin_m, std::vector<int>& out) const;
+
+ private:
+  // A box over more cells than this is kept in `large_` and returned by every query.
+  static constexpr int64_t kMaxCellsPerBox = 4096;
+  struct CellRange {
+    Eigen::Array3i lo = Eigen::Array3i::Zero(), hi = Eigen::Array3i::Constant(-1);  // inclusive
+    bool in_cells = false, in_large = false;
+  };
+  CellRange RangeOf(const Eigen::AlignedBox3d& box, double grow_m) const;
+  static uint64_t Key(int x, int y, int z);
+  void Remove(int node);
+
+  double cell_m_;
+  std::unordered_map<uint64_t, std::vector<int>> cells_;
+  std::vector<int> large_;
+  std::vector<CellRange> ranges_;  // by node
 };
 
 struct ObjectMergeDecision {
