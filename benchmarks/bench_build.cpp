@@ -5,11 +5,14 @@
 // voxel grid instead of fungraph's own grid implementations.
 //
 //   bench_build --benchmark_counters_tabular=true
-// Environment: FUNGRAPH_BENCH_FRAMES (default 40), FUNGRAPH_BENCH_SIZE (default 1920x1440).
+// Environment: FUNGRAPH_BENCH_FRAMES (default 40), FUNGRAPH_BENCH_SIZE (default 1920x1440),
+// FUNGRAPH_BENCH_PRESET (default tiny).
 #include <benchmark/benchmark.h>
 #include <open3d/geometry/PointCloud.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -42,7 +45,7 @@ const Data& GetData() {
     auto d = std::make_unique<Data>();
     d->root = fs::temp_directory_path() / ("fungraph_bench_build_" + std::to_string(::getpid()));
     synth::SynthOptions o;
-    o.preset = "tiny";
+    o.preset = std::getenv("FUNGRAPH_BENCH_PRESET") ? std::getenv("FUNGRAPH_BENCH_PRESET") : "tiny";
     o.frames =
         std::getenv("FUNGRAPH_BENCH_FRAMES") ? std::atoi(std::getenv("FUNGRAPH_BENCH_FRAMES")) : 40;
     o.size = std::getenv("FUNGRAPH_BENCH_SIZE") ? std::getenv("FUNGRAPH_BENCH_SIZE") : "1920x1440";
@@ -87,6 +90,47 @@ void BM_BuildAfterDetection(benchmark::State& state) {
   state.counters["frames_per_s"] = benchmark::Counter(
       static_cast<double>(d.frames.size()) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["nodes"] = static_cast<double>(nodes);
+}
+
+// Merging (SceneGraphBuilder::AddFrame) per frame as the graph grows: the median over frames
+// 25-35 against frames 290-300 (FUNGRAPH_BENCH_FRAMES=300; shorter runs compare their first and
+// last ten frames). Medians leave out the frames that also run a batch merge. Flat in the node
+// count when only nodes near the segment are tested (NodeBoxIndex).
+void BM_MergePerFrame(benchmark::State& state) {
+  const Data& d = GetData();
+  std::vector<graph::FrameSegments> segs(d.frames.size());
+  tbb::parallel_for(size_t{0}, d.frames.size(), [&](size_t i) {
+    segs[i] = graph::ProcessFrame(d.frames[i], d.detections[i], d.options, d.segmenter);
+  });
+  const size_t n = segs.size();
+  const size_t late_end = n, late_begin = n >= 20 ? n - 10 : n / 2;
+  const size_t early_begin = n >= 300 ? 25 : 0,
+               early_end = n >= 300 ? 35 : std::min<size_t>(10, n / 2);
+  std::vector<double> ms(n);
+  size_t nodes_early = 0, nodes_late = 0;
+  for (auto _ : state) {
+    graph::SceneGraphBuilder builder(d.options);
+    for (size_t i = 0; i < n; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      builder.AddFrame(segs[i]);
+      ms[i] =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (i + 1 == early_end) nodes_early = builder.num_live_nodes();
+    }
+    nodes_late = builder.num_live_nodes();
+  }
+  const auto median = [&](size_t b, size_t e) {
+    std::vector<double> v(ms.begin() + static_cast<long>(b), ms.begin() + static_cast<long>(e));
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const double early = median(early_begin, early_end), late = median(late_begin, late_end);
+  state.counters["merge_ms_early"] = early;
+  state.counters["merge_ms_late"] = late;
+  state.counters["late_over_early"] = early > 0 ? late / early : 0.0;
+  state.counters["nodes_early"] = static_cast<double>(nodes_early);
+  state.counters["nodes_late"] = static_cast<double>(nodes_late);
 }
 
 // Lifting of one frame's detections, fungraph's grid DBSCAN + voxel grid.
@@ -139,6 +183,7 @@ void BM_LiftFrames_Open3dBaseline(benchmark::State& state) {
 }
 
 BENCHMARK(BM_BuildAfterDetection)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_MergePerFrame)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_LiftFrames_Fungraph)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(BM_LiftFrames_Open3dBaseline)
     ->Unit(benchmark::kMillisecond)
