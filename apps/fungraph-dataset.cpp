@@ -28,6 +28,13 @@ std::string Fmt(double v) {
   return out.str();
 }
 
+// A list of strings as a --set value: "a,b,c".
+std::string ClassList(const std::vector<std::string>& names) {
+  std::string text;
+  for (const auto& name : names) text += (text.empty() ? "" : ",") + name;
+  return text;
+}
+
 // The output folder of `project` may be resumed, but must be ours when it is not empty.
 void CheckOutDir(const fs::path& out) {
   std::error_code ec;
@@ -122,9 +129,7 @@ int main(int argc, char** argv) {
     Config config = app::LoadConfig(flags);
     const auto guard = app::LimitThreads(flags.threads);
     if (all_classes)
-      config.AddOverrides(
-          {"dataset.classes=rotate,key_press,tip_push,hook_pull,pinch_pull,"
-           "hook_turn,foot_push,plug_in,unplug"});
+      config.AddOverrides({"dataset.classes=" + ClassList(dataset::AllClassNames())});
     if (!split_lists.empty())
       config.AddOverrides({"dataset.split=official", "dataset.split_lists_dir=" + split_lists});
     if (!image_mode.empty()) config.AddOverrides({"dataset.image_mode=" + image_mode});

@@ -75,8 +75,7 @@ const BenchData& Data() {
       annots.annotations.push_back(std::move(copy));
     }
     dataset::DatasetOptions options;
-    options.classes = {"rotate",    "key_press", "tip_push", "hook_pull", "pinch_pull",
-                       "hook_turn", "foot_push", "plug_in",  "unplug"};
+    options.classes = dataset::AllClassNames();
     dataset::SceneStats stats;
     std::vector<dataset::Problem> problems;
     auto ctx =

@@ -28,10 +28,12 @@ constexpr std::array<Entry, 10> kEntries{{
 }  // namespace
 
 const std::array<Affordance, kNumAffordanceClasses>& AllAffordanceClasses() {
-  static const std::array<Affordance, kNumAffordanceClasses> classes = {
-      Affordance::kRotate,   Affordance::kKeyPress,  Affordance::kTipPush,
-      Affordance::kHookPull, Affordance::kPinchPull, Affordance::kHookTurn,
-      Affordance::kFootPush, Affordance::kPlugIn,    Affordance::kUnplug};
+  // From the enum's class ids, so that kEntries stays the only hand-written list.
+  static const std::array<Affordance, kNumAffordanceClasses> classes = [] {
+    std::array<Affordance, kNumAffordanceClasses> out{};
+    for (int id = 1; id <= kNumAffordanceClasses; ++id) out[id - 1] = static_cast<Affordance>(id);
+    return out;
+  }();
   return classes;
 }
 

@@ -21,15 +21,27 @@ OptionCheck ValidClassNames() {
     for (const auto& name : v) {
       const auto a = name.is_string() ? FindAffordance(name.get<std::string>()) : std::nullopt;
       if (!a || *a == Affordance::kExclude)
-        return "must name classes among rotate, key_press, tip_push, hook_pull, pinch_pull, "
-               "hook_turn, foot_push, plug_in, unplug (exclude is never a class; bad: " +
-               name.dump() + ")";
+        return "must name classes among " + ValidAffordanceNames() +
+               " (exclude is never a class; bad: " + name.dump() + ")";
     }
     return "";
   };
 }
 
 }  // namespace
+
+std::vector<std::string> AllClassNames() {
+  std::vector<std::string> names;
+  for (Affordance a : AllAffordanceClasses()) names.emplace_back(AffordanceName(a));
+  return names;
+}
+
+std::vector<std::string> PaperClassNames() {
+  std::vector<std::string> names = AllClassNames();
+  std::erase_if(names,
+                [](const std::string& name) { return name == "plug_in" || name == "unplug"; });
+  return names;
+}
 
 const OptionTable<DatasetOptions>& DatasetOptions::Table() {
   static const OptionTable<DatasetOptions> t(
@@ -72,9 +84,7 @@ std::vector<Affordance> SelectedClasses(const DatasetOptions& options) {
   for (const auto& name : options.classes) {
     const auto a = FindAffordance(name);
     if (!a || *a == Affordance::kExclude)
-      ThrowConfig("dataset.classes", "not a class", name,
-                  "valid: rotate, key_press, tip_push, hook_pull, pinch_pull, hook_turn, "
-                  "foot_push, plug_in, unplug");
+      ThrowConfig("dataset.classes", "not a class", name, "valid: " + ValidAffordanceNames());
     out.push_back(*a);
   }
   std::sort(out.begin(), out.end(),

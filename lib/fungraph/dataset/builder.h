@@ -35,10 +35,14 @@ class SceneFun3DScene;
 
 namespace fungraph::dataset {
 
+// The nine class names of core's list (AllAffordanceClasses), in class-id order.
+std::vector<std::string> AllClassNames();
+// The FunGraph paper's seven training classes (Sec. V): the nine without plug_in and unplug.
+std::vector<std::string> PaperClassNames();
+
 struct DatasetOptions {
   // Classes written to the dataset (paper: 7, plug_in and unplug dropped). `exclude` is never one.
-  std::vector<std::string> classes = {"rotate",     "key_press", "tip_push", "hook_pull",
-                                      "pinch_pull", "hook_turn", "foot_push"};
+  std::vector<std::string> classes = PaperClassNames();
   double background_fraction = 0.01;   // share of each split's images with no element
   double val_fraction = 0.2;           // split = "random": share of scenes in val
   std::string split = "random";        // "random" (seeded, by scene) or "official" (file lists)
