@@ -103,23 +103,6 @@ TEST(DnnNms, PerClassAndAgnostic) {
   EXPECT_DOUBLE_EQ(agnostic[0].score, 0.9);
 }
 
-TEST(DnnSahi, SliceGridMatchesSahi) {
-  // FORMATS.md §5: 2048x1365, 512x512 slices, overlap 0.4 width / 0.1 height -> 18 slices, the
-  // 4th at [924, 0, 1436, 512].
-  const auto grid = SliceGrid(2048, 1365, 512, 512, 0.4, 0.1);
-  ASSERT_EQ(grid.size(), 18u);
-  EXPECT_EQ(grid[3], cv::Rect(924, 0, 512, 512));
-  for (const auto& r : grid) {
-    EXPECT_GE(r.x, 0);
-    EXPECT_LE(r.x + r.width, 2048);
-    EXPECT_LE(r.y + r.height, 1365);
-  }
-  EXPECT_EQ(grid.back(), cv::Rect(2048 - 512, 1365 - 512, 512, 512));
-  // An image smaller than a slice is one slice of the image.
-  EXPECT_EQ(SliceGrid(300, 200, 640, 640, 0.2, 0.2),
-            std::vector<cv::Rect>{cv::Rect(0, 0, 300, 200)});
-}
-
 TEST(DnnClasses, ReadsNamesAndRejectsGaps) {
   TempDir dir;
   testing::WriteText(dir / "a.names", "person\n bicycle \ncar\n\n");
@@ -171,10 +154,10 @@ TEST(DnnDetectorErrors, BadModelFiles) {
 
 fs::path ModelDir() { return testing::SharedModelDir("yolo-fastest-1.1-coco"); }
 
-std::unique_ptr<DnnDetector> YoloFastest(DnnOptions o = {}) {
+std::unique_ptr<DnnDetector> YoloFastest(DnnOptions o = {}, dataset::SlicingOptions slicing = {}) {
   const fs::path d = ModelDir();
   return std::make_unique<DnnDetector>(d / "yolo-fastest-1.1.cfg", d / "yolo-fastest-1.1.weights",
-                                       d / "coco.names", o);
+                                       d / "coco.names", o, slicing);
 }
 
 // Best IoU of `box` (fungraph convention) with the COCO GT boxes.
@@ -197,8 +180,9 @@ TEST(DnnYoloFastest, FindsThePeopleOnTerrain1) {
   for (const bool sahi : {false, true}) {
     DnnOptions o;
     o.sahi = sahi;
-    o.slice_width_px = o.slice_height_px = 512;
-    const auto detector = YoloFastest(o);
+    dataset::SlicingOptions slicing;
+    slicing.slice_width_px = slicing.slice_height_px = 512;
+    const auto detector = YoloFastest(o, slicing);
     const auto dets = detector->DetectRaw(image);
     int people = 0, matched = 0;
     for (const auto& d : dets) {
@@ -218,6 +202,31 @@ TEST(DnnYoloFastest, FindsThePeopleOnTerrain1) {
     EXPECT_GE(matched * 10, people * 7);  // most person boxes are real people
     for (const auto& d : dets) EXPECT_LE(d.score, 1.0);
   }
+}
+
+// The SAHI slices come from the slicing group (dataset::SliceGrid): a slice as large as the image
+// is the whole frame, so sliced inference without the full-frame pass equals a plain run; small
+// slices find more.
+TEST(DnnYoloFastest, SahiSlicesFollowTheSlicingGroup) {
+  FUNGRAPH_REQUIRE_SHARED(ModelDir(), "models/yolo-fastest-1.1-coco");
+  const fs::path data = testing::SharedDataDir("sahi-terrain1");
+  FUNGRAPH_REQUIRE_SHARED(data, "data/sahi-terrain1");
+  const cv::Mat image = io::ReadColorImage(data / "terrain1.jpg");
+  const auto plain = YoloFastest()->DetectRaw(image);
+  DnnOptions sliced;
+  sliced.sahi = true;
+  sliced.sahi_full_frame = false;
+  dataset::SlicingOptions whole;
+  whole.slice_width_px = whole.slice_height_px = 8192;
+  const auto one_slice = YoloFastest(sliced, whole)->DetectRaw(image);
+  ASSERT_EQ(one_slice.size(), plain.size());
+  for (size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_EQ(one_slice[i].box_px, plain[i].box_px);
+    EXPECT_EQ(one_slice[i].score, plain[i].score);
+  }
+  dataset::SlicingOptions small;
+  small.slice_width_px = small.slice_height_px = 512;
+  EXPECT_GT(YoloFastest(sliced, small)->DetectRaw(image).size(), plain.size());
 }
 
 TEST(DnnYoloFastest, KitchenFramesAreDeterministicWithAnyThreadCount) {

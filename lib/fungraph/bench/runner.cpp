@@ -14,6 +14,7 @@
 #include "fungraph/core/json_fields.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/dataset/projection.h"
+#include "fungraph/dataset/slicing.h"
 #include "fungraph/detect/box_segmenter.h"
 #include "fungraph/detect/detections_io.h"
 #include "fungraph/detect/dnn_detector.h"
@@ -109,6 +110,7 @@ json DetectorOptionsUsed(const std::string& kind, Config config) {
     config.Get(dataset::ProjectionOptions::Table());
   } else if (kind == "dnn") {
     config.Get(detect::DnnOptions::Table());
+    config.Get(dataset::SlicingOptions::Table());  // the SAHI grid
   }
   return config.Used();
 }

@@ -73,6 +73,11 @@ std::vector<SliceBox> SliceGrid(int image_width, int image_height, int slice_wid
   return boxes;
 }
 
+std::vector<SliceBox> SliceGrid(int image_width, int image_height, const SlicingOptions& options) {
+  return SliceGrid(image_width, image_height, options.slice_width_px, options.slice_height_px,
+                   options.overlap_width_ratio, options.overlap_height_ratio);
+}
+
 double PolygonArea(const Polygon2d& polygon) {
   const size_t n = polygon.size();
   if (n < 3) return 0;
@@ -291,9 +296,7 @@ SliceResult SliceCoco(const io::CocoDataset& input, const SlicingOptions& option
     const std::filesystem::path name(image.file_name);
     const std::string stem = name.stem().string();
     const std::string ext = options.out_ext.empty() ? name.extension().string() : options.out_ext;
-    for (const SliceBox& box :
-         SliceGrid(image.width, image.height, options.slice_width_px, options.slice_height_px,
-                   options.overlap_width_ratio, options.overlap_height_ratio)) {
+    for (const SliceBox& box : SliceGrid(image.width, image.height, options)) {
       std::vector<io::CocoAnnotation> sliced;
       for (const auto& [a_idx, g] : geometries) {
         io::CocoAnnotation s;

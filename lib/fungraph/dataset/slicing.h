@@ -53,10 +53,14 @@ struct SlicingOptions {
 
 using SliceBox = std::array<int, 4>;  // x_min, y_min, x_max, y_max (px, integer grid)
 
-// SAHI's get_slice_bboxes. Throws a kConfig Error for non-positive sizes or ratios outside [0, 1).
+// SAHI's get_slice_bboxes: the one slice grid, used for the training set (SliceCoco) and for
+// the DNN detector's sliced inference. Throws a kConfig Error for non-positive sizes or ratios
+// outside [0, 1), a kBadInput Error for a non-positive image size.
 std::vector<SliceBox> SliceGrid(int image_width, int image_height, int slice_width,
                                 int slice_height, double overlap_width_ratio,
                                 double overlap_height_ratio);
+// The grid of options' slice size and overlaps.
+std::vector<SliceBox> SliceGrid(int image_width, int image_height, const SlicingOptions& options);
 
 // A polygon as (x, y) vertices without the closing point.
 using Polygon2d = std::vector<std::array<double, 2>>;

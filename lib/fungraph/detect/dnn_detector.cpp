@@ -35,13 +35,8 @@ const OptionTable<DnnOptions>& DnnOptions::Table() {
        Opt("element_classes", &O::element_classes, "",
            "model class names reported as functional elements (others are objects)"),
        Opt("keep_classes", &O::keep_classes, "", "only these class names (empty: all)"),
-       Opt("sahi", &O::sahi, "", "SAHI-sliced inference, merged with NMS"),
-       Opt("slice_width_px", &O::slice_width_px, "px", "SAHI slice width", InRange(16, 8192)),
-       Opt("slice_height_px", &O::slice_height_px, "px", "SAHI slice height", InRange(16, 8192)),
-       Opt("overlap_width_ratio", &O::overlap_width_ratio, "", "SAHI horizontal overlap",
-           InRange(0.0, 0.95)),
-       Opt("overlap_height_ratio", &O::overlap_height_ratio, "", "SAHI vertical overlap",
-           InRange(0.0, 0.95)),
+       Opt("sahi", &O::sahi, "",
+           "SAHI-sliced inference on the slicing group's grid, merged with NMS"),
        Opt("sahi_full_frame", &O::sahi_full_frame, "", "with sahi, also run on the whole frame")});
   return t;
 }
@@ -176,33 +171,6 @@ std::vector<RawDetection> NonMaximumSuppression(const std::vector<RawDetection>&
   return kept;
 }
 
-std::vector<cv::Rect> SliceGrid(int image_width, int image_height, int slice_width,
-                                int slice_height, double overlap_width_ratio,
-                                double overlap_height_ratio) {
-  // SAHI's get_slice_bboxes: a row (slice) ends once the previous one reached the edge.
-  std::vector<cv::Rect> out;
-  const int x_overlap = static_cast<int>(overlap_width_ratio * slice_width);
-  const int y_overlap = static_cast<int>(overlap_height_ratio * slice_height);
-  int y_min = 0, y_max = 0;
-  while (y_max < image_height) {
-    int x_min = 0, x_max = 0;
-    y_max = y_min + slice_height;
-    while (x_max < image_width) {
-      x_max = x_min + slice_width;
-      if (y_max > image_height || x_max > image_width) {
-        const int xmax = std::min(image_width, x_max), ymax = std::min(image_height, y_max);
-        const int xmin = std::max(0, xmax - slice_width), ymin = std::max(0, ymax - slice_height);
-        out.emplace_back(xmin, ymin, xmax - xmin, ymax - ymin);
-      } else {
-        out.emplace_back(x_min, y_min, slice_width, slice_height);
-      }
-      x_min = x_max - x_overlap;
-    }
-    y_min = y_max - y_overlap;
-  }
-  return out;
-}
-
 std::vector<std::string> ReadClassNames(const fs::path& path) {
   std::ifstream in(path);
   if (!in || fs::is_directory(path)) ThrowMissingInput(path);
@@ -249,11 +217,13 @@ struct DnnDetector::Impl {
   }
 };
 
-DnnDetector::DnnDetector(fs::path model, fs::path weights, fs::path classes, DnnOptions options)
+DnnDetector::DnnDetector(fs::path model, fs::path weights, fs::path classes, DnnOptions options,
+                         dataset::SlicingOptions slicing)
     : model_(std::move(model)),
       weights_(std::move(weights)),
       classes_(std::move(classes)),
       options_(std::move(options)),
+      slicing_(std::move(slicing)),
       impl_(std::make_unique<Impl>()) {
   const std::string ext = model_.extension().string();
   if (ext == ".cfg")
@@ -345,9 +315,8 @@ std::vector<RawDetection> DnnDetector::DetectRaw(const cv::Mat& bgr) const {
   std::vector<RawDetection> candidates;
   if (!options_.sahi || options_.sahi_full_frame) candidates = RunOnce(bgr, 0, 0);
   if (options_.sahi) {
-    for (const cv::Rect& s :
-         SliceGrid(bgr.cols, bgr.rows, options_.slice_width_px, options_.slice_height_px,
-                   options_.overlap_width_ratio, options_.overlap_height_ratio)) {
+    for (const dataset::SliceBox& b : dataset::SliceGrid(bgr.cols, bgr.rows, slicing_)) {
+      const cv::Rect s(b[0], b[1], b[2] - b[0], b[3] - b[1]);
       auto dets = RunOnce(bgr(s), s.x, s.y);
       candidates.insert(candidates.end(), dets.begin(), dets.end());
     }

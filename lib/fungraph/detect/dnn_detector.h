@@ -23,6 +23,7 @@
 
 #include "fungraph/core/detection.h"
 #include "fungraph/core/options.h"
+#include "fungraph/dataset/slicing.h"
 #include "fungraph/detect/source.h"
 
 namespace fungraph::detect {
@@ -39,10 +40,9 @@ struct DnnOptions {
   bool class_agnostic_nms = false;
   std::vector<std::string> element_classes;  // model class names reported as functional elements
   std::vector<std::string> keep_classes;     // if non-empty, only these class names are kept
-  // SAHI-sliced inference (FORMATS.md §5 grid); the full frame is also run when sahi_full_frame.
+  // SAHI-sliced inference on the grid of the "slicing" group (dataset::SliceGrid, the one the
+  // training set is sliced with); the full frame is also run when sahi_full_frame.
   bool sahi = false;
-  int slice_width_px = 640, slice_height_px = 640;
-  double overlap_width_ratio = 0.2, overlap_height_ratio = 0.2;
   bool sahi_full_frame = true;
 
   static const OptionTable<DnnOptions>& Table();  // group "dnn"
@@ -78,12 +78,6 @@ YoloLayout GuessOnnxLayout(const cv::Mat& output, int num_classes, const std::st
 std::vector<RawDetection> NonMaximumSuppression(const std::vector<RawDetection>& candidates,
                                                 double iou_threshold, bool class_agnostic);
 
-// SAHI slice grid (FORMATS.md §5): [x_min, y_min, x_max, y_max] in pixel-edge coordinates,
-// row-major.
-std::vector<cv::Rect> SliceGrid(int image_width, int image_height, int slice_width,
-                                int slice_height, double overlap_width_ratio,
-                                double overlap_height_ratio);
-
 // Class names, one per line (Darknet .names); surrounding blanks trimmed, trailing empty lines
 // ignored. Throws kMissingInput / kBadInput (no names, empty name in the middle).
 std::vector<std::string> ReadClassNames(const std::filesystem::path& path);
@@ -91,9 +85,11 @@ std::vector<std::string> ReadClassNames(const std::filesystem::path& path);
 class DnnDetector : public DetectionSource {
  public:
   // `weights` is required for a Darknet .cfg and ignored for .onnx. Loads the model once to check
-  // it (kBadInput naming the file when OpenCV cannot read it).
+  // it (kBadInput naming the file when OpenCV cannot read it). With options.sahi, frames are cut
+  // on the grid of `slicing`'s slice size and overlaps (its other fields are not used).
   DnnDetector(std::filesystem::path model, std::filesystem::path weights,
-              std::filesystem::path classes, DnnOptions options);
+              std::filesystem::path classes, DnnOptions options,
+              dataset::SlicingOptions slicing = {});
   ~DnnDetector() override;
   std::string name() const override { return "dnn:" + model_.filename().string(); }
   // Needs frame.rgb. Thread-safe: each thread gets its own cv::dnn::Net (built from the model
@@ -108,6 +104,7 @@ class DnnDetector : public DetectionSource {
   std::vector<RawDetection> RunOnce(const cv::Mat& bgr, double offset_x, double offset_y) const;
   std::filesystem::path model_, weights_, classes_;
   DnnOptions options_;
+  dataset::SlicingOptions slicing_;
   std::vector<std::string> class_names_;
   std::unique_ptr<Impl> impl_;
 };

@@ -2,6 +2,7 @@
 
 #include "fungraph/core/error.h"
 #include "fungraph/dataset/projection.h"
+#include "fungraph/dataset/slicing.h"
 #include "fungraph/detect/dnn_detector.h"
 #include "fungraph/detect/file_source.h"
 #include "fungraph/detect/oracle.h"
@@ -26,7 +27,8 @@ std::unique_ptr<DetectionSource> MakeDetectionSource(const SourceSpec& spec,
       throw Error(ErrorKind::kUsage, {}, "--detector dnn needs --model X.cfg|X.onnx and --classes",
                   spec.model_path.string());
     return std::make_unique<DnnDetector>(spec.model_path, spec.weights_path, spec.classes_path,
-                                         config.Get(DnnOptions::Table()));
+                                         config.Get(DnnOptions::Table()),
+                                         config.Get(dataset::SlicingOptions::Table()));
   }
   throw Error(ErrorKind::kUsage, {}, "unknown detector", spec.detector,
               "expected oracle, file or dnn");
