@@ -4,8 +4,12 @@
 //   fungraph-dataset project --scenes ROOT --out DIR [--shard K/N] [--visits ID,...]
 //   fungraph-dataset merge --out DIR
 //   fungraph-dataset slice --coco FILE --images DIR --out DIR [--size 640] [--overlap 0.2]
+//
+// Each subcommand is a row of the table in main(): its flags and its job. The library returns
+// typed summaries; this file turns flags into option overrides and prints the summaries' fields.
 
 #include <filesystem>
+#include <functional>
 #include <iostream>
 
 #include "app_common.h"
@@ -15,6 +19,7 @@
 #include "fungraph/dataset/dataset_io.h"
 #include "fungraph/dataset/slicing.h"
 #include "fungraph/io/output_dir.h"
+#include "fungraph/io/safe_paths.h"
 
 namespace fs = std::filesystem;
 using namespace fungraph;
@@ -28,6 +33,28 @@ std::string Fmt(double v) {
   return out.str();
 }
 
+struct Invocation {
+  int argc;
+  char** argv;
+};
+
+// Flags of project and merge that are shorthands for dataset.* options.
+struct DatasetFlags {
+  std::string split_lists, image_mode, masks;
+  bool all_classes = false;
+
+  void AddOverridesTo(Config& config) const {
+    if (all_classes)
+      config.AddOverrides(
+          {"dataset.classes=rotate,key_press,tip_push,hook_pull,pinch_pull,"
+           "hook_turn,foot_push,plug_in,unplug"});
+    if (!split_lists.empty())
+      config.AddOverrides({"dataset.split=official", "dataset.split_lists_dir=" + split_lists});
+    if (!image_mode.empty()) config.AddOverrides({"dataset.image_mode=" + image_mode});
+    if (!masks.empty()) config.AddOverrides({"dataset.masks=" + masks});
+  }
+};
+
 // The output folder of `project` may be resumed, but must be ours when it is not empty.
 void CheckOutDir(const fs::path& out) {
   std::error_code ec;
@@ -40,6 +67,11 @@ void CheckOutDir(const fs::path& out) {
                 "pick an empty or new folder");
 }
 
+void PrintSceneStage(const dataset::SceneStageSummary& s) {
+  LogInfo("scenes: ", s.processed.size(), " processed, ", s.skipped_finished.size(),
+          " already finished, ", s.failed.size(), " failed");
+}
+
 void PrintMerge(const dataset::MergeSummary& m, const fs::path& out) {
   for (const auto& [split, n] : m.images_per_split)
     LogInfo(split, ": ", n, " images (", m.background_per_split.at(split), " background), ",
@@ -49,6 +81,191 @@ void PrintMerge(const dataset::MergeSummary& m, const fs::path& out) {
   if (m.problems > 0)
     LogWarn(m.problems, " problem(s) reported in ", (out / "problems.json").string());
 }
+
+void PrintSlice(const dataset::SliceFilesSummary& s, const fs::path& out) {
+  LogInfo(s.images_in, " images -> ", s.slices, " slices, ", s.annotations, " annotations");
+  if (!s.problems.empty())
+    LogWarn(s.problems.size(), " problem(s); see ", (out / "problems.json").string());
+}
+
+// ---- project ----
+
+struct ProjectArgs {
+  dataset::SceneStageOptions stage;
+  std::string shard;
+  std::vector<std::string> visits;
+  bool no_merge = false;
+  DatasetFlags dataset;
+};
+
+CLI::App* AddProject(CLI::App& app, ProjectArgs& a) {
+  auto* sub =
+      app.add_subcommand("project", "Project annotations into frames and build the dataset");
+  sub->add_option("--scenes", a.stage.scenes_root,
+                  "folder of SceneFun3D visits (<root>/<visit_id>/)")
+      ->required();
+  sub->add_option("--out", a.stage.out_dir, "output folder (re-running resumes it)")->required();
+  sub->add_option("--visits", a.visits, "only these visit ids (comma-separated)")->delimiter(',');
+  sub->add_option("--shard", a.shard, "K/N: process the visits with index % N == K, no merge");
+  sub->add_option("--split-lists", a.dataset.split_lists,
+                  "official split lists folder (sets dataset.split=official)");
+  sub->add_flag("--all-classes", a.dataset.all_classes,
+                "all nine classes (keeps plug_in and unplug)");
+  sub->add_option("--images", a.dataset.image_mode,
+                  "symlink, copy or reencode (dataset.image_mode)");
+  sub->add_option("--masks", a.dataset.masks, "none, polygon or rle (dataset.masks)");
+  sub->add_flag("--no-merge", a.no_merge, "only the scene stage; run `merge` later");
+  return sub;
+}
+
+void ParseShard(const std::string& shard, dataset::SceneStageOptions* stage) {
+  if (shard.empty()) return;
+  const auto slash = shard.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument(shard);
+    stage->shard_index = std::stoi(shard.substr(0, slash));
+    stage->shard_count = std::stoi(shard.substr(slash + 1));
+  } catch (const std::exception&) {
+    throw Error(ErrorKind::kUsage, {}, "malformed --shard", shard, "expected K/N, e.g. 3/16");
+  }
+}
+
+void RunProject(ProjectArgs& a, Config& config, const Invocation& inv) {
+  a.dataset.AddOverridesTo(config);
+  const auto projection = config.Get(dataset::ProjectionOptions::Table());
+  const auto options = config.Get(dataset::DatasetOptions::Table());
+  config.CheckOverridesConsumed();
+  ParseShard(a.shard, &a.stage);
+  a.stage.visit_ids = a.visits;
+  CheckOutDir(a.stage.out_dir);
+  // A visit id names the file scenes/<visit>.json: refused before anything is written.
+  for (const auto& v : a.visits) io::ValidateFileNameId(v, "visit id", "--visits");
+  // Shards of one dataset write one --out at once: each locks only its own shard.
+  const auto lock = app::LockOutput(
+      a.stage.shard_count > 1 ? a.stage.out_dir / ("shard-" + std::to_string(a.stage.shard_index) +
+                                                   "-of-" + std::to_string(a.stage.shard_count))
+                              : a.stage.out_dir,
+      inv.argc, inv.argv);
+  PrintSceneStage(dataset::RunSceneStage(a.stage, projection, options));
+  const auto write_config_used = [&] {
+    app::WriteConfigUsed(a.stage.out_dir / "config_used.json", config, inv.argc, inv.argv,
+                         {{"scenes", a.stage.scenes_root.string()}, {"shard", a.shard}});
+  };
+  if (a.stage.shard_count > 1 || a.no_merge) {
+    write_config_used();
+    LogInfo("scene stage done; run `fungraph-dataset merge --out ", a.stage.out_dir.string(),
+            "` once every shard has finished");
+    return;
+  }
+  // config_used.json only beside a finished dataset: a failed merge leaves the scene stage's
+  // results (resumable) and no sign of a finished run.
+  PrintMerge(dataset::MergeDataset(a.stage.out_dir, options), a.stage.out_dir);
+  write_config_used();
+}
+
+// ---- merge ----
+
+struct MergeArgs {
+  fs::path out;
+  DatasetFlags dataset;
+};
+
+CLI::App* AddMerge(CLI::App& app, MergeArgs& a) {
+  auto* sub = app.add_subcommand("merge", "Combine scene results (all shards) into the dataset");
+  sub->add_option("--out", a.out, "the folder the project shards wrote")->required();
+  sub->add_option("--split-lists", a.dataset.split_lists, "official split lists folder");
+  sub->add_flag("--all-classes", a.dataset.all_classes,
+                "all nine classes (must match the scene stage)");
+  sub->add_option("--images", a.dataset.image_mode,
+                  "symlink, copy or reencode (dataset.image_mode)");
+  return sub;
+}
+
+void RunMerge(MergeArgs& a, Config& config, const Invocation& inv) {
+  a.dataset.AddOverridesTo(config);
+  const auto options = config.Get(dataset::DatasetOptions::Table());
+  config.CheckOverridesConsumed();
+  const auto lock = app::LockOutput(a.out, inv.argc, inv.argv);
+  PrintMerge(dataset::MergeDataset(a.out, options), a.out);
+  app::WriteConfigUsed(a.out / "config_used_merge.json", config, inv.argc, inv.argv,
+                       {{"out", a.out.string()}});
+}
+
+// ---- slice ----
+
+struct SliceArgs {
+  fs::path coco, images, out;
+  std::string name = "sliced";
+  std::optional<int> size, width, height;
+  std::optional<double> overlap, overlap_w, overlap_h, min_area_ratio;
+  bool yolo = false, ignore_negative = false, overwrite = false;
+};
+
+CLI::App* AddSlice(CLI::App& app, SliceArgs& a) {
+  auto* sub = app.add_subcommand("slice", "SAHI-slice a COCO dataset (images + annotations)");
+  sub->add_option("--coco", a.coco, "COCO detection JSON")->required();
+  sub->add_option("--images", a.images, "folder the COCO file_names are relative to")->required();
+  sub->add_option("--out", a.out, "output folder")->required();
+  sub->add_option("--name", a.name, "writes <out>/<name>_coco.json")->capture_default_str();
+  // The same ranges as the slicing option group's.
+  sub->add_option("--size", a.size, "slice width and height, px (slicing.slice_*_px)")
+      ->check(app::CountIn(16, 8192));
+  sub->add_option("--width", a.width, "slice width, px")->check(app::CountIn(16, 8192));
+  sub->add_option("--height", a.height, "slice height, px")->check(app::CountIn(16, 8192));
+  sub->add_option("--overlap", a.overlap, "overlap ratio, both directions")
+      ->check(app::NumberIn(0, 0.999));
+  sub->add_option("--overlap-width", a.overlap_w, "overlap ratio along x")
+      ->check(app::NumberIn(0, 0.999));
+  sub->add_option("--overlap-height", a.overlap_h, "overlap ratio along y")
+      ->check(app::NumberIn(0, 0.999));
+  sub->add_option("--min-area-ratio", a.min_area_ratio, "keep crops with >= this share of the area")
+      ->check(app::NumberIn(0, 1));
+  sub->add_flag("--ignore-negative", a.ignore_negative, "drop slices without annotations");
+  sub->add_flag("--yolo", a.yolo, "also write YOLO labels and data.yaml");
+  sub->add_flag("--overwrite", a.overwrite, "allow a non-empty --out");
+  return sub;
+}
+
+void AddSliceOverrides(const SliceArgs& a, Config& config) {
+  if (a.size)
+    config.AddOverrides({"slicing.slice_width_px=" + std::to_string(*a.size),
+                         "slicing.slice_height_px=" + std::to_string(*a.size)});
+  if (a.width) config.AddOverrides({"slicing.slice_width_px=" + std::to_string(*a.width)});
+  if (a.height) config.AddOverrides({"slicing.slice_height_px=" + std::to_string(*a.height)});
+  if (a.overlap)
+    config.AddOverrides({"slicing.overlap_width_ratio=" + Fmt(*a.overlap),
+                         "slicing.overlap_height_ratio=" + Fmt(*a.overlap)});
+  if (a.overlap_w) config.AddOverrides({"slicing.overlap_width_ratio=" + Fmt(*a.overlap_w)});
+  if (a.overlap_h) config.AddOverrides({"slicing.overlap_height_ratio=" + Fmt(*a.overlap_h)});
+  if (a.min_area_ratio) config.AddOverrides({"slicing.min_area_ratio=" + Fmt(*a.min_area_ratio)});
+  if (a.ignore_negative) config.AddOverrides({"slicing.ignore_negative_samples=true"});
+}
+
+void RunSlice(SliceArgs& a, Config& config, const Invocation& inv) {
+  AddSliceOverrides(a, config);
+  const auto options = config.Get(dataset::SlicingOptions::Table());
+  config.CheckOverridesConsumed();
+  // Bad and missing inputs are reported before anything is written (exit 3 / 4, not a per-image
+  // problem).
+  if (!fs::is_regular_file(a.coco)) ThrowMissingInput(a.coco, "--coco: a COCO JSON file");
+  if (!fs::is_directory(a.images))
+    ThrowMissingInput(a.images, "--images: the folder the COCO file_names are relative to");
+  io::ValidateFileNameId(a.name, "the dataset name", "--name");
+  const auto lock = app::LockOutput(a.out, inv.argc, inv.argv);
+  // Written beside --out and moved in when complete: a failed slice leaves no COCO file.
+  io::StagedOutputDir staged(a.out, a.overwrite, io::StagedOutputDir::Commit::kReplaceEntries);
+  const auto s = dataset::SliceCocoFiles(a.coco, a.images, staged.path(), a.name, options, a.yolo,
+                                         staged.target());
+  app::WriteConfigUsed(staged.path() / "config_used.json", config, inv.argc, inv.argv,
+                       {{"coco", a.coco.string()}, {"images", a.images.string()}});
+  staged.CommitToTarget();
+  PrintSlice(s, a.out);
+}
+
+struct Subcommand {
+  CLI::App* app;
+  std::function<void(Config&)> run;
+};
 
 }  // namespace
 
@@ -60,153 +277,20 @@ int main(int argc, char** argv) {
   app::CommonFlags flags;
   app::AddCommonFlags(app, flags);
 
-  // project
-  auto* project =
-      app.add_subcommand("project", "Project annotations into frames and build the dataset");
-  dataset::SceneStageOptions stage;
-  std::string shard, split_lists, image_mode, masks;
-  std::vector<std::string> visits;
-  bool all_classes = false, no_merge = false;
-  project
-      ->add_option("--scenes", stage.scenes_root,
-                   "folder of SceneFun3D visits (<root>/<visit_id>/)")
-      ->required();
-  project->add_option("--out", stage.out_dir, "output folder (re-running resumes it)")->required();
-  project->add_option("--visits", visits, "only these visit ids (comma-separated)")->delimiter(',');
-  project->add_option("--shard", shard, "K/N: process the visits with index % N == K, no merge");
-  project->add_option("--split-lists", split_lists,
-                      "official split lists folder (sets dataset.split=official)");
-  project->add_flag("--all-classes", all_classes, "all nine classes (keeps plug_in and unplug)");
-  project->add_option("--images", image_mode, "symlink, copy or reencode (dataset.image_mode)");
-  project->add_option("--masks", masks, "none, polygon or rle (dataset.masks)");
-  project->add_flag("--no-merge", no_merge, "only the scene stage; run `merge` later");
-
-  // merge
-  auto* merge = app.add_subcommand("merge", "Combine scene results (all shards) into the dataset");
-  fs::path merge_out;
-  merge->add_option("--out", merge_out, "the folder the project shards wrote")->required();
-  merge->add_option("--split-lists", split_lists, "official split lists folder");
-  merge->add_flag("--all-classes", all_classes, "all nine classes (must match the scene stage)");
-  merge->add_option("--images", image_mode, "symlink, copy or reencode (dataset.image_mode)");
-
-  // slice
-  auto* slice = app.add_subcommand("slice", "SAHI-slice a COCO dataset (images + annotations)");
-  fs::path coco_path, images_dir, slice_out;
-  std::string name = "sliced";
-  std::optional<int> size, width, height;
-  std::optional<double> overlap, overlap_w, overlap_h, min_area_ratio;
-  bool yolo = false, ignore_negative = false, overwrite = false;
-  slice->add_option("--coco", coco_path, "COCO detection JSON")->required();
-  slice->add_option("--images", images_dir, "folder the COCO file_names are relative to")
-      ->required();
-  slice->add_option("--out", slice_out, "output folder")->required();
-  slice->add_option("--name", name, "writes <out>/<name>_coco.json")->capture_default_str();
-  // The same ranges as the slicing option group's.
-  slice->add_option("--size", size, "slice width and height, px (slicing.slice_*_px)")
-      ->check(app::CountIn(16, 8192));
-  slice->add_option("--width", width, "slice width, px")->check(app::CountIn(16, 8192));
-  slice->add_option("--height", height, "slice height, px")->check(app::CountIn(16, 8192));
-  slice->add_option("--overlap", overlap, "overlap ratio, both directions")
-      ->check(app::NumberIn(0, 0.999));
-  slice->add_option("--overlap-width", overlap_w, "overlap ratio along x")
-      ->check(app::NumberIn(0, 0.999));
-  slice->add_option("--overlap-height", overlap_h, "overlap ratio along y")
-      ->check(app::NumberIn(0, 0.999));
-  slice->add_option("--min-area-ratio", min_area_ratio, "keep crops with >= this share of the area")
-      ->check(app::NumberIn(0, 1));
-  slice->add_flag("--ignore-negative", ignore_negative, "drop slices without annotations");
-  slice->add_flag("--yolo", yolo, "also write YOLO labels and data.yaml");
-  slice->add_flag("--overwrite", overwrite, "allow a non-empty --out");
+  const Invocation inv{argc, argv};
+  ProjectArgs project;
+  MergeArgs merge;
+  SliceArgs slice;
+  const std::vector<Subcommand> subcommands = {
+      {AddProject(app, project), [&](Config& c) { RunProject(project, c, inv); }},
+      {AddMerge(app, merge), [&](Config& c) { RunMerge(merge, c, inv); }},
+      {AddSlice(app, slice), [&](Config& c) { RunSlice(slice, c, inv); }},
+  };
 
   return app::Run(app, argc, argv, [&] {
     Config config = app::LoadConfig(flags);
     const auto guard = app::LimitThreads(flags.threads);
-    if (all_classes)
-      config.AddOverrides(
-          {"dataset.classes=rotate,key_press,tip_push,hook_pull,pinch_pull,"
-           "hook_turn,foot_push,plug_in,unplug"});
-    if (!split_lists.empty())
-      config.AddOverrides({"dataset.split=official", "dataset.split_lists_dir=" + split_lists});
-    if (!image_mode.empty()) config.AddOverrides({"dataset.image_mode=" + image_mode});
-    if (!masks.empty()) config.AddOverrides({"dataset.masks=" + masks});
-
-    if (*project) {
-      const auto projection = config.Get(dataset::ProjectionOptions::Table());
-      const auto options = config.Get(dataset::DatasetOptions::Table());
-      config.CheckOverridesConsumed();
-      if (!shard.empty()) {
-        const auto slash = shard.find('/');
-        try {
-          if (slash == std::string::npos) throw std::invalid_argument(shard);
-          stage.shard_index = std::stoi(shard.substr(0, slash));
-          stage.shard_count = std::stoi(shard.substr(slash + 1));
-        } catch (const std::exception&) {
-          throw Error(ErrorKind::kUsage, {}, "malformed --shard", shard, "expected K/N, e.g. 3/16");
-        }
-      }
-      stage.visit_ids = visits;
-      CheckOutDir(stage.out_dir);
-      // Shards of one dataset write one --out at once: each locks only its own shard.
-      const auto lock = app::LockOutput(
-          stage.shard_count > 1 ? stage.out_dir / ("shard-" + std::to_string(stage.shard_index) +
-                                                   "-of-" + std::to_string(stage.shard_count))
-                                : stage.out_dir,
-          argc, argv);
-      const auto s = dataset::RunSceneStage(stage, projection, options);
-      LogInfo("scenes: ", s.processed.size(), " processed, ", s.skipped_finished.size(),
-              " already finished, ", s.failed.size(), " failed");
-      const auto write_config_used = [&] {
-        app::WriteConfigUsed(stage.out_dir / "config_used.json", config, argc, argv,
-                             {{"scenes", stage.scenes_root.string()}, {"shard", shard}});
-      };
-      if (stage.shard_count > 1 || no_merge) {
-        write_config_used();
-        LogInfo("scene stage done; run `fungraph-dataset merge --out ", stage.out_dir.string(),
-                "` once every shard has finished");
-        return;
-      }
-      // config_used.json only beside a finished dataset: a failed merge leaves the scene stage's
-      // results (resumable) and no sign of a finished run.
-      PrintMerge(dataset::MergeDataset(stage.out_dir, options), stage.out_dir);
-      write_config_used();
-    } else if (*merge) {
-      const auto options = config.Get(dataset::DatasetOptions::Table());
-      config.CheckOverridesConsumed();
-      const auto lock = app::LockOutput(merge_out, argc, argv);
-      PrintMerge(dataset::MergeDataset(merge_out, options), merge_out);
-      app::WriteConfigUsed(merge_out / "config_used_merge.json", config, argc, argv,
-                           {{"out", merge_out.string()}});
-    } else {
-      if (size)
-        config.AddOverrides({"slicing.slice_width_px=" + std::to_string(*size),
-                             "slicing.slice_height_px=" + std::to_string(*size)});
-      if (width) config.AddOverrides({"slicing.slice_width_px=" + std::to_string(*width)});
-      if (height) config.AddOverrides({"slicing.slice_height_px=" + std::to_string(*height)});
-      if (overlap)
-        config.AddOverrides({"slicing.overlap_width_ratio=" + Fmt(*overlap),
-                             "slicing.overlap_height_ratio=" + Fmt(*overlap)});
-      if (overlap_w) config.AddOverrides({"slicing.overlap_width_ratio=" + Fmt(*overlap_w)});
-      if (overlap_h) config.AddOverrides({"slicing.overlap_height_ratio=" + Fmt(*overlap_h)});
-      if (min_area_ratio) config.AddOverrides({"slicing.min_area_ratio=" + Fmt(*min_area_ratio)});
-      if (ignore_negative) config.AddOverrides({"slicing.ignore_negative_samples=true"});
-      const auto options = config.Get(dataset::SlicingOptions::Table());
-      config.CheckOverridesConsumed();
-      // Missing inputs are reported before anything is written (exit 4, not a per-image problem).
-      if (!fs::is_regular_file(coco_path)) ThrowMissingInput(coco_path, "--coco: a COCO JSON file");
-      if (!fs::is_directory(images_dir))
-        ThrowMissingInput(images_dir, "--images: the folder the COCO file_names are relative to");
-      const auto lock = app::LockOutput(slice_out, argc, argv);
-      // Written beside --out and moved in when complete: a failed slice leaves no COCO file.
-      io::StagedOutputDir staged(slice_out, overwrite,
-                                 io::StagedOutputDir::Commit::kReplaceEntries);
-      const auto s = dataset::SliceCocoFiles(coco_path, images_dir, staged.path(), name, options,
-                                             yolo, staged.target());
-      app::WriteConfigUsed(staged.path() / "config_used.json", config, argc, argv,
-                           {{"coco", coco_path.string()}, {"images", images_dir.string()}});
-      staged.CommitToTarget();
-      LogInfo(s.images_in, " images -> ", s.slices, " slices, ", s.annotations, " annotations");
-      if (!s.problems.empty())
-        LogWarn(s.problems.size(), " problem(s); see ", (slice_out / "problems.json").string());
-    }
+    for (const Subcommand& s : subcommands)
+      if (*s.app) s.run(config);
   });
 }

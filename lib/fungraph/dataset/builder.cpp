@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <variant>
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/random.h"
@@ -31,43 +32,86 @@ OptionCheck ValidClassNames() {
 
 }  // namespace
 
-const OptionTable<DatasetOptions>& DatasetOptions::Table() {
-  static const OptionTable<DatasetOptions> t(
+const OptionTable<DatasetSceneOptions>& DatasetSceneOptions::Table() {
+  using O = DatasetSceneOptions;
+  static const OptionTable<O> t(
       "dataset",
-      {Opt("classes", &DatasetOptions::classes, "",
+      {Opt("classes", &O::classes, "",
            "classes written (paper: 7; add plug_in, unplug for all nine)", ValidClassNames()),
-       Opt("background_fraction", &DatasetOptions::background_fraction, "",
-           "share of each split's images with no visible element", InRange(0.0, 0.5)),
-       Opt("val_fraction", &DatasetOptions::val_fraction, "",
-           "split = random: share of the scenes in val", InRange(0.0, 1.0)),
-       Opt("split", &DatasetOptions::split, "", "random (seeded, by scene) or official",
-           OneOf({"random", "official"})),
-       Opt("split_lists_dir", &DatasetOptions::split_lists_dir, "",
-           "split = official: folder with train_scenes.txt, val_scenes.txt, test_scenes.txt"),
-       Opt("seed", &DatasetOptions::seed, "", "seed of the split, background and preview choices"),
-       Opt("stream", &DatasetOptions::stream, "", "frames: hires or lowres",
-           OneOf({"hires", "lowres"})),
-       Opt("frame_stride", &DatasetOptions::frame_stride, "", "use every n-th frame",
-           InRange(1, 100000)),
-       Opt("verify_images", &DatasetOptions::verify_images, "",
+       Opt("stream", &O::stream, "", "frames: hires or lowres", OneOf({"hires", "lowres"})),
+       Opt("frame_stride", &O::frame_stride, "", "use every n-th frame", InRange(1, 100000)),
+       Opt("verify_images", &O::verify_images, "",
            "decode each used RGB frame (1/8 scale) and report unreadable ones"),
-       Opt("image_mode", &DatasetOptions::image_mode, "", "symlink, copy or reencode",
-           OneOf({"symlink", "copy", "reencode"})),
-       Opt("jpeg_quality", &DatasetOptions::jpeg_quality, "", "image_mode = reencode",
-           InRange(1, 100)),
-       Opt("masks", &DatasetOptions::masks, "", "per-instance masks: none, polygon or rle",
+       Opt("masks", &O::masks, "", "per-instance masks: none, polygon or rle",
            OneOf({"none", "polygon", "rle"})),
-       Opt("mask_closing_px", &DatasetOptions::mask_closing_px, "px",
-           "closing kernel joining the projected points into a mask", InRange(1, 255)),
-       Opt("num_previews", &DatasetOptions::num_previews, "", "preview images with boxes",
-           InRange(0, 100000)),
-       Opt("max_parallel_scenes", &DatasetOptions::max_parallel_scenes, "",
-           "scenes processed at once (each holds its annotation points and frame list)",
-           InRange(1, 1024))});
+       Opt("mask_closing_px", &O::mask_closing_px, "px",
+           "closing kernel joining the projected points into a mask", InRange(1, 255))});
   return t;
 }
 
-std::vector<Affordance> SelectedClasses(const DatasetOptions& options) {
+const OptionTable<DatasetMergeOptions>& DatasetMergeOptions::Table() {
+  using O = DatasetMergeOptions;
+  static const OptionTable<O> t(
+      "dataset",
+      {Opt("background_fraction", &O::background_fraction, "",
+           "share of each split's images with no visible element", InRange(0.0, 0.5)),
+       Opt("val_fraction", &O::val_fraction, "", "split = random: share of the scenes in val",
+           InRange(0.0, 1.0)),
+       Opt("split", &O::split, "", "random (seeded, by scene) or official",
+           OneOf({"random", "official"})),
+       Opt("split_lists_dir", &O::split_lists_dir, "",
+           "split = official: folder with train_scenes.txt, val_scenes.txt, test_scenes.txt"),
+       Opt("seed", &O::seed, "", "seed of the split, background and preview choices"),
+       Opt("image_mode", &O::image_mode, "", "symlink, copy or reencode",
+           OneOf({"symlink", "copy", "reencode"})),
+       Opt("jpeg_quality", &O::jpeg_quality, "", "image_mode = reencode", InRange(1, 100)),
+       Opt("num_previews", &O::num_previews, "", "preview images with boxes", InRange(0, 100000))});
+  return t;
+}
+
+namespace {
+
+template <class T>
+struct MemberType;
+template <class M, class C>
+struct MemberType<M C::*> {
+  using type = M;
+};
+
+// A field of one part's table as a field of the whole group (a member of a base class is a
+// member of DatasetOptions).
+template <class Part>
+OptionField<DatasetOptions> AsDatasetField(const OptionField<Part>& f) {
+  OptionField<DatasetOptions> out{f.name, {}, f.unit, f.help, f.check};
+  std::visit(
+      [&](auto member) {
+        using M = typename MemberType<decltype(member)>::type;
+        out.member = static_cast<M DatasetOptions::*>(member);
+      },
+      f.member);
+  return out;
+}
+
+std::vector<OptionField<DatasetOptions>> DatasetFields() {
+  std::vector<OptionField<DatasetOptions>> fields;
+  for (const auto& f : DatasetSceneOptions::Table().fields()) fields.push_back(AsDatasetField(f));
+  for (const auto& f : DatasetMergeOptions::Table().fields()) fields.push_back(AsDatasetField(f));
+  fields.push_back(Opt("max_parallel_scenes", &DatasetOptions::max_parallel_scenes, "",
+                       "scenes processed at once (each holds its annotation points and frame "
+                       "list)",
+                       InRange(1, 1024)));
+  return fields;
+}
+
+}  // namespace
+
+// Declared once, in the parts; the whole group is their union (config keys unchanged).
+const OptionTable<DatasetOptions>& DatasetOptions::Table() {
+  static const OptionTable<DatasetOptions> t("dataset", DatasetFields());
+  return t;
+}
+
+std::vector<Affordance> SelectedClasses(const DatasetSceneOptions& options) {
   std::vector<Affordance> out;
   for (const auto& name : options.classes) {
     const auto a = FindAffordance(name);
@@ -133,8 +177,9 @@ void SceneStats::Merge(const SceneStats& o) {
 
 SceneContext MakeSceneContext(const std::string& visit_id, const std::vector<Eigen::Vector3d>& scan,
                               const SceneAnnotations& annotations,
-                              const std::string& annotations_path, const DatasetOptions& options,
-                              SceneStats* stats, std::vector<Problem>* problems) {
+                              const std::string& annotations_path,
+                              const DatasetSceneOptions& options, SceneStats* stats,
+                              std::vector<Problem>* problems) {
   SceneContext ctx;
   ctx.visit_id = visit_id;
   ctx.classes = SelectedClasses(options);
@@ -179,7 +224,7 @@ SceneContext MakeSceneContext(const std::string& visit_id, const std::vector<Eig
 }
 
 nlohmann::json MaskSegmentation(const std::vector<Eigen::Vector2i>& visible_pixels, int width,
-                                int height, const DatasetOptions& options) {
+                                int height, const DatasetSceneOptions& options) {
   if (visible_pixels.empty() || options.masks == "none") return nullptr;
   // Work in a padded crop around the pixels: masks are small next to the frame.
   int c0 = width, r0 = height, c1 = -1, r1 = -1;
@@ -228,7 +273,7 @@ nlohmann::json MaskSegmentation(const std::vector<Eigen::Vector2i>& visible_pixe
 
 FrameOutcome ProcessFrame(const SceneContext& ctx, const std::string& video_id,
                           const FrameInfo& info, const cv::Mat& depth_m,
-                          const ProjectionOptions& projection, const DatasetOptions& options) {
+                          const ProjectionOptions& projection, const DatasetSceneOptions& options) {
   FrameOutcome out;
   out.record.video_id = video_id;
   out.record.frame_id = info.frame_id;
@@ -279,17 +324,14 @@ FrameOutcome ProcessFrame(const SceneContext& ctx, const std::string& video_id,
   return out;
 }
 
-std::string SceneFingerprint(const ProjectionOptions& projection, const DatasetOptions& options) {
-  // Only what changes a scene file: the merge-stage options (split, background, images,
-  // previews) can change without redoing the projection.
+std::string SceneFingerprint(const ProjectionOptions& projection,
+                             const DatasetSceneOptions& options) {
+  // The scene part's own JSON: the merge-stage options (split, background, images, previews) and
+  // max_parallel_scenes can change without redoing the projection. Format 1 (before 2026-12) had
+  // a hand-picked subset at the top level; its scenes are re-projected once.
   nlohmann::json j = {{"projection", ProjectionOptions::Table().ToJson(projection)},
-                      {"classes", options.classes},
-                      {"stream", options.stream},
-                      {"frame_stride", options.frame_stride},
-                      {"verify_images", options.verify_images},
-                      {"masks", options.masks},
-                      {"mask_closing_px", options.mask_closing_px},
-                      {"format", 1}};
+                      {"dataset", DatasetSceneOptions::Table().ToJson(options)},
+                      {"format", 2}};
   return j.dump();
 }
 
@@ -303,7 +345,7 @@ uint64_t StableHash(const std::string& text) {
 }
 
 std::map<std::string, std::string> SplitScenes(const std::vector<std::string>& visit_ids,
-                                               const DatasetOptions& options,
+                                               const DatasetMergeOptions& options,
                                                const OfficialSplit* official) {
   std::map<std::string, std::string> split;
   if (options.split == "official") {
@@ -327,7 +369,7 @@ std::map<std::string, std::string> SplitScenes(const std::vector<std::string>& v
 }
 
 std::vector<size_t> ChooseBackground(const std::vector<std::string>& candidate_keys,
-                                     size_t num_positive, const DatasetOptions& options) {
+                                     size_t num_positive, const DatasetMergeOptions& options) {
   const double f = options.background_fraction;
   size_t wanted = f > 0 ? static_cast<size_t>(std::llround(f * num_positive / (1.0 - f))) : 0;
   wanted = std::min(wanted, candidate_keys.size());

@@ -28,6 +28,7 @@
 #include "fungraph/core/options.h"
 #include "fungraph/core/scene_types.h"
 #include "fungraph/dataset/projection.h"
+#include "fungraph/io/coco.h"
 
 namespace fungraph::io {
 class SceneFun3DScene;
@@ -35,31 +36,48 @@ class SceneFun3DScene;
 
 namespace fungraph::dataset {
 
-struct DatasetOptions {
+// Options group "dataset", declared in two parts by the stage that reads them.
+
+// What the scene stage's results depend on. Its JSON (with the projection options) is the scene
+// fingerprint: changing any of these re-projects a scene on the next `project`.
+struct DatasetSceneOptions {
   // Classes written to the dataset (paper: 7, plug_in and unplug dropped). `exclude` is never one.
   std::vector<std::string> classes = {"rotate",     "key_press", "tip_push", "hook_pull",
                                       "pinch_pull", "hook_turn", "foot_push"};
+  std::string stream = "hires";  // "hires" (1920x1440, the paper) or "lowres"
+  int frame_stride = 1;          // use every n-th frame of each video
+  bool verify_images = true;     // decode each labelled frame's RGB (1/8 scale) to check it
+  std::string masks = "none";    // "none", "polygon" or "rle" per-instance masks
+  int mask_closing_px = 5;       // closing kernel joining the sparse projected points
+
+  static const OptionTable<DatasetSceneOptions>& Table();  // the scene part of group "dataset"
+};
+
+// What only the merge stage reads: changing these re-merges the scene results as they are.
+struct DatasetMergeOptions {
   double background_fraction = 0.01;   // share of each split's images with no element
   double val_fraction = 0.2;           // split = "random": share of scenes in val
   std::string split = "random";        // "random" (seeded, by scene) or "official" (file lists)
   std::string split_lists_dir;         // split = "official": folder with train/val/test_scenes.txt
   uint64_t seed = 0;                   // split, background and preview choices
-  std::string stream = "hires";        // "hires" (1920x1440, the paper) or "lowres"
-  int frame_stride = 1;                // use every n-th frame of each video
-  bool verify_images = true;           // decode each labelled frame's RGB (1/8 scale) to check it
   std::string image_mode = "symlink";  // "symlink", "copy" or "reencode" (JPEG)
   int jpeg_quality = 92;               // image_mode = "reencode"
-  std::string masks = "none";          // "none", "polygon" or "rle" per-instance masks
-  int mask_closing_px = 5;             // closing kernel joining the sparse projected points
   int num_previews = 16;               // preview images with boxes drawn (seeded sample)
-  int max_parallel_scenes = 2;         // scenes in flight at once (bounds memory)
 
-  static const OptionTable<DatasetOptions>& Table();  // group "dataset"
+  static const OptionTable<DatasetMergeOptions>& Table();  // the merge part of group "dataset"
+};
+
+struct DatasetOptions : DatasetSceneOptions, DatasetMergeOptions {
+  // How the scene stage runs, not what it makes: outside the fingerprint.
+  int max_parallel_scenes = 2;  // scenes in flight at once (bounds memory)
+
+  // Group "dataset": the fields of both parts' tables and max_parallel_scenes.
+  static const OptionTable<DatasetOptions>& Table();
 };
 
 // The classes as affordances in class-id order; throws a kConfig Error for unknown names or
 // `exclude`.
-std::vector<Affordance> SelectedClasses(const DatasetOptions& options);
+std::vector<Affordance> SelectedClasses(const DatasetSceneOptions& options);
 
 struct FrameLabel {
   size_t annotation_idx = 0;
@@ -144,8 +162,9 @@ struct SceneContext {
 // or without a label are removed and reported (path = `annotations_path`).
 SceneContext MakeSceneContext(const std::string& visit_id, const std::vector<Eigen::Vector3d>& scan,
                               const SceneAnnotations& annotations,
-                              const std::string& annotations_path, const DatasetOptions& options,
-                              SceneStats* stats, std::vector<Problem>* problems);
+                              const std::string& annotations_path,
+                              const DatasetSceneOptions& options, SceneStats* stats,
+                              std::vector<Problem>* problems);
 
 struct FrameOutcome {
   FrameRecord record;
@@ -155,20 +174,22 @@ struct FrameOutcome {
 // Labels one frame (pure; thread-safe).
 FrameOutcome ProcessFrame(const SceneContext& ctx, const std::string& video_id,
                           const FrameInfo& info, const cv::Mat& depth_m,
-                          const ProjectionOptions& projection, const DatasetOptions& options);
+                          const ProjectionOptions& projection, const DatasetSceneOptions& options);
 
 // Mask of a projected annotation (its visible pixels joined by a closing of mask_closing_px) as
 // COCO polygons or RLE, in the COCO pixel convention.
 nlohmann::json MaskSegmentation(const std::vector<Eigen::Vector2i>& visible_pixels, int width,
-                                int height, const DatasetOptions& options);
+                                int height, const DatasetSceneOptions& options);
 
-// Options fingerprint of the scene stage.
-std::string SceneFingerprint(const ProjectionOptions& projection, const DatasetOptions& options);
+// Options fingerprint of the scene stage: {"projection": <group JSON>, "dataset": <scene part's
+// JSON>, "format": 2}.
+std::string SceneFingerprint(const ProjectionOptions& projection,
+                             const DatasetSceneOptions& options);
 
 // Runs the scene stage on one visit; never throws for bad scene content (the result is marked
 // failed with the reason), only for programming errors.
 SceneResult ProcessScene(const io::SceneFun3DScene& scene, const ProjectionOptions& projection,
-                         const DatasetOptions& options);
+                         const DatasetSceneOptions& options);
 
 struct SceneStageOptions {
   std::filesystem::path scenes_root;  // <root>/<visit_id>/...
@@ -194,8 +215,84 @@ struct MergeSummary {
   std::vector<std::string> failed_scenes;
 };
 
-// Reads <out>/scenes/*.json and writes the dataset into `out_dir` (see docs/dataset.md).
+// Reads <out>/scenes/*.json and writes the dataset into `out_dir` (see docs/dataset.md), in the
+// stages below: LoadSceneResults, SplitScenes, ChooseFramesPerSplit, then per split WriteSplit and
+// WritePreviews, then WriteStats. Everything is staged beside `out_dir` and moved in at the end.
 MergeSummary MergeDataset(const std::filesystem::path& out_dir, const DatasetOptions& options);
+
+// A problem of the merged dataset (problems.json), in the order the stages met them.
+struct MergeProblem {
+  std::string visit_id, path, reason;
+};
+
+struct SceneResults {
+  std::filesystem::path scenes_dir;
+  std::vector<SceneResult> scenes;    // every <visit_id>.json, in file-name order
+  std::vector<std::string> finished;  // visit ids of the scenes that did not fail, in order
+  std::vector<std::string> failed;    // visit ids of the failed scenes, in order
+  SceneStats total;                   // over the finished scenes
+  std::map<std::string, SceneStats> per_scene;  // finished scenes
+  std::vector<MergeProblem> problems;           // every scene's problems, in scene order
+};
+
+// Stage 1: reads <out_dir>/scenes/*.json (in parallel), checks that they share one fingerprint
+// and that its classes are `options.classes`. Throws kMissingInput without scene results,
+// kConfig for mixed fingerprints or other classes, kBadInput for a fingerprint without classes.
+SceneResults LoadSceneResults(const std::filesystem::path& out_dir,
+                              const DatasetSceneOptions& options);
+
+// Scene split of the finished scenes (reads the official lists when split = official).
+std::map<std::string, std::string> AssignSplits(const std::vector<std::string>& visit_ids,
+                                                const DatasetMergeOptions& options);
+
+struct ChosenFrame {
+  const SceneResult* scene = nullptr;  // points into SceneResults::scenes
+  const FrameRecord* frame = nullptr;
+  std::string image_name;  // <visit>_<video>_<frame_id><ext of the RGB file, default .jpg>
+  bool background = false;
+};
+using FramesPerSplit = std::map<std::string, std::vector<ChosenFrame>>;
+
+// Stage 2: every labelled frame of each split's scenes plus its seeded background frames
+// (ChooseBackground), in scene then frame order. A split with no frame is still present. Scenes
+// with no split (official lists) are left out and reported in `problems`.
+FramesPerSplit ChooseFramesPerSplit(const SceneResults& scenes,
+                                    const std::map<std::string, std::string>& split_of,
+                                    const DatasetMergeOptions& options,
+                                    std::vector<MergeProblem>* problems);
+
+// The dataset's classes as COCO categories and YOLO indices, in class-id order.
+struct DatasetCategories {
+  io::CocoDataset base;                    // info and categories, no images
+  std::map<int64_t, int> yolo_index;       // COCO category id -> YOLO class index
+  std::map<int64_t, std::string> name_of;  // COCO category id -> class name
+  std::vector<std::string> names;          // by YOLO index
+};
+DatasetCategories MakeCategories(const std::vector<Affordance>& classes);
+
+struct WrittenSplit {
+  io::CocoDataset coco;  // as written to annotations/instances_<split>.json
+  uint64_t background_images = 0;
+  std::vector<const ChosenFrame*> labelled;  // written frames with labels (preview pool)
+};
+
+// Stage 3: images/<split>/ (MaterializeImage, in parallel), labels/<split>/ (YOLO) and
+// annotations/instances_<split>.json under `dataset_dir`. A frame whose image cannot be written is
+// left out and reported; an output failure (kOutput) throws.
+WrittenSplit WriteSplit(const std::filesystem::path& dataset_dir, const std::string& split,
+                        const std::vector<ChosenFrame>& frames, const DatasetCategories& categories,
+                        const DatasetMergeOptions& options, std::vector<MergeProblem>* problems);
+
+// Stage 4: previews/<split>_<image stem>.jpg for the num_previews labelled frames with the
+// smallest seeded keys; none (and no folder) when num_previews = 0.
+void WritePreviews(const std::filesystem::path& dataset_dir, const std::string& split,
+                   const WrittenSplit& written, const DatasetCategories& categories,
+                   const DatasetMergeOptions& options, std::vector<MergeProblem>* problems);
+
+// Stage 5: problems.json, stats.json and stats.md under `dataset_dir`.
+void WriteStats(const std::filesystem::path& dataset_dir, const SceneResults& scenes,
+                const std::map<std::string, std::string>& split_of, const MergeSummary& summary,
+                const std::vector<Affordance>& classes, const std::vector<MergeProblem>& problems);
 
 // The official scene lists (train_scenes.txt, val_scenes.txt, test_scenes.txt).
 struct OfficialSplit {
@@ -207,13 +304,13 @@ OfficialSplit ReadOfficialSplit(const std::filesystem::path& lists_dir);
 // or "train" / "val" / "test" (split = official; visits in no list are absent from the map and
 // reported by the caller).
 std::map<std::string, std::string> SplitScenes(const std::vector<std::string>& visit_ids,
-                                               const DatasetOptions& options,
+                                               const DatasetMergeOptions& options,
                                                const OfficialSplit* official = nullptr);
 
 // Background frames for one split: how many (round(fraction * positives / (1 - fraction)), at
 // most the candidates) and which (the smallest Rng(seed, StableHash(key)) values), by key.
 std::vector<size_t> ChooseBackground(const std::vector<std::string>& candidate_keys,
-                                     size_t num_positive, const DatasetOptions& options);
+                                     size_t num_positive, const DatasetMergeOptions& options);
 
 // Stable 64-bit FNV-1a hash (seeded choices keyed by names, not by positions).
 uint64_t StableHash(const std::string& text);

@@ -284,7 +284,8 @@ SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& imag
                                  const fs::path& out_dir, const std::string& name,
                                  const SlicingOptions& options, bool write_yolo,
                                  const fs::path& final_out_dir) {
-  io::ValidateFileNameId(name, "the dataset name", "--name");
+  io::ValidateFileNameId(name, "the dataset name",
+                         final_out_dir.empty() ? out_dir.string() : final_out_dir.string());
   const io::CocoDataset input = io::ReadCoco(coco_path);
   // Every image is read from inside --images: an absolute or "../" file_name is refused up front.
   std::vector<fs::path> sources;
