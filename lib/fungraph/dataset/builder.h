@@ -7,10 +7,12 @@
 //     wrong (frames without pose/depth, unreadable depth or RGB, annotations with out-of-range
 //     indices or no label) by path. The result is one JSON per scene, written atomically to
 //     <out>/scenes/<visit_id>.json; re-running skips scenes whose file exists with the same
-//     options fingerprint, so an interrupted job resumes, and `--shard K/N` runs a share.
-//  2. Merge stage (MergeDataset): split by scene (official lists or a seeded 80/20), add the
-//     seeded ~1 % background frames per split, materialise images (symlink / copy / re-encode),
-//     and write COCO JSON per split, YOLO labels + dataset YAML, a statistics report and previews.
+//     options fingerprint (the DatasetSceneOptions), so an interrupted job resumes, and a shard
+//     (SceneStageOptions::shard_index / shard_count) runs a share.
+//  2. Merge stage (MergeDataset, reading only DatasetMergeOptions besides the classes):
+//     LoadSceneResults, split by scene (official lists or a seeded 80/20), ChooseFramesPerSplit
+//     (adds the seeded ~1 % background frames per split), WriteSplit (images by symlink / copy /
+//     re-encode, YOLO labels, COCO JSON), WritePreviews, WriteStats.
 //
 // Both stages are deterministic: the same inputs, options and seed give byte-identical files with
 // 1 or N threads (per-frame results are collected by index; random choices use Rng(seed, hash)).

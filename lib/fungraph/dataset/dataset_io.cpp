@@ -280,60 +280,65 @@ void WritePreview(const fs::path& src, const fs::path& dst,
   io::WriteColorImage(dst, img, 90);
 }
 
-SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& images_dir,
-                                 const fs::path& out_dir, const std::string& name,
-                                 const SlicingOptions& options, bool write_yolo,
-                                 const fs::path& final_out_dir) {
-  io::ValidateFileNameId(name, "the dataset name",
-                         final_out_dir.empty() ? out_dir.string() : final_out_dir.string());
-  const io::CocoDataset input = io::ReadCoco(coco_path);
-  // Every image is read from inside --images: an absolute or "../" file_name is refused up front.
+namespace {
+
+// Every image is read from inside `images_dir`: an absolute or "../" file_name is refused up front.
+std::vector<fs::path> SliceSources(const io::CocoDataset& input, const fs::path& images_dir,
+                                   const fs::path& coco_path) {
   std::vector<fs::path> sources;
   for (size_t i = 0; i < input.images.size(); ++i)
     sources.push_back(io::ResolveListedPath(
         images_dir, input.images[i].file_name,
         coco_path.string() + ": images[" + std::to_string(i) + "].file_name"));
-  SliceResult sliced = SliceCoco(input, options, coco_path.string());
-  SliceFilesSummary summary;
-  summary.images_in = input.images.size();
-  summary.problems = sliced.problems;
-  const fs::path slice_dir = out_dir / "images";
-  io::CreateOutputFolder(slice_dir);
+  return sources;
+}
 
-  // Crop and write per source image, in parallel; problems are collected by image index.
+// Crops and writes one source image's slices; throws for an unreadable or mis-sized image.
+void WriteImageSlices(const fs::path& src, const io::CocoImage& entry, const SliceResult& sliced,
+                      const std::vector<size_t>& slices, const fs::path& slice_dir,
+                      int jpeg_quality) {
+  const cv::Mat img = io::ReadColorImage(src);
+  if (img.cols != entry.width || img.rows != entry.height)
+    ThrowBadInput(src, "image size differs from the COCO entry",
+                  std::to_string(img.cols) + "x" + std::to_string(img.rows),
+                  "expected " + std::to_string(entry.width) + "x" + std::to_string(entry.height));
+  for (size_t s : slices) {
+    const SliceBox& b = sliced.slices[s].box;
+    const cv::Mat crop = img(cv::Rect(b[0], b[1], b[2] - b[0], b[3] - b[1]));
+    io::RequireInsideOutput(slice_dir, slice_dir / sliced.slices[s].file_name);
+    io::WriteColorImage(slice_dir / sliced.slices[s].file_name, crop, jpeg_quality);
+  }
+}
+
+// Crops and writes per source image, in parallel; returns each image's problem ("" = none).
+std::vector<std::string> WriteSlices(const io::CocoDataset& input,
+                                     const std::vector<fs::path>& sources,
+                                     const SliceResult& sliced, const fs::path& slice_dir,
+                                     int jpeg_quality) {
   std::vector<std::vector<size_t>> slices_of(input.images.size());
   for (size_t i = 0; i < sliced.slices.size(); ++i)
     slices_of[sliced.slices[i].source_image_idx].push_back(i);
   std::vector<std::string> image_problem(input.images.size());
-  {
-    Progress progress("images sliced", input.images.size());
-    tbb::parallel_for(size_t(0), input.images.size(), [&](size_t image_idx) {
-      if (slices_of[image_idx].empty()) {
-        progress.Advance();
-        return;
-      }
-      const fs::path& src = sources[image_idx];
+  Progress progress("images sliced", input.images.size());
+  tbb::parallel_for(size_t(0), input.images.size(), [&](size_t image_idx) {
+    if (!slices_of[image_idx].empty()) {
       try {
-        const cv::Mat img = io::ReadColorImage(src);
-        if (img.cols != input.images[image_idx].width || img.rows != input.images[image_idx].height)
-          ThrowBadInput(src, "image size differs from the COCO entry",
-                        std::to_string(img.cols) + "x" + std::to_string(img.rows),
-                        "expected " + std::to_string(input.images[image_idx].width) + "x" +
-                            std::to_string(input.images[image_idx].height));
-        for (size_t s : slices_of[image_idx]) {
-          const SliceBox& b = sliced.slices[s].box;
-          const cv::Mat crop = img(cv::Rect(b[0], b[1], b[2] - b[0], b[3] - b[1]));
-          io::RequireInsideOutput(slice_dir, slice_dir / sliced.slices[s].file_name);
-          io::WriteColorImage(slice_dir / sliced.slices[s].file_name, crop, options.jpeg_quality);
-        }
+        WriteImageSlices(sources[image_idx], input.images[image_idx], sliced, slices_of[image_idx],
+                         slice_dir, jpeg_quality);
       } catch (const Error& e) {
         if (e.kind() == ErrorKind::kOutput) throw;  // disk full, read-only: not an input problem
         image_problem[image_idx] = e.what();
       }
-      progress.Advance();
-    });
-  }
-  // Drop the slices of unreadable images and renumber like slice_coco would without them.
+    }
+    progress.Advance();
+  });
+  return image_problem;
+}
+
+// The sliced COCO set without the slices of unreadable images, renumbered like slice_coco would
+// number it without them.
+io::CocoDataset DropUnslicedImages(const SliceResult& sliced,
+                                   const std::vector<std::string>& image_problem) {
   io::CocoDataset out;
   out.categories = sliced.coco.categories;
   out.info = sliced.coco.info;
@@ -352,34 +357,57 @@ SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& imag
     a.id = static_cast<int64_t>(out.annotations.size()) + 1;
     out.annotations.push_back(std::move(a));
   }
-  for (size_t i = 0; i < image_problem.size(); ++i)
-    if (!image_problem[i].empty())
-      summary.problems.push_back(image_problem[i] + "; image not sliced");
-  io::WriteCoco(out_dir / (name + "_coco.json"), out);
+  return out;
+}
 
-  if (write_yolo) {
-    std::map<int64_t, int> class_index;
-    std::vector<std::string> names;
-    for (const auto& c : out.categories) {
-      class_index[c.id] = static_cast<int>(names.size());
-      names.push_back(c.name);
-    }
-    std::map<int64_t, std::vector<const io::CocoAnnotation*>> by_image;
-    for (const auto& a : out.annotations) by_image[a.image_id].push_back(&a);
-    io::CreateOutputFolder(out_dir / "labels");
-    for (const auto& im : out.images)
-      io::WriteTextAtomically(
-          out_dir / "labels" / (fs::path(im.file_name).stem().string() + ".txt"),
-          YoloLabelText(by_image[im.id], im.width, im.height, class_index));
-    // Ultralytics: images/ and labels/ side by side; one split named after `name`.
-    std::string yaml =
-        "# Ultralytics dataset written by fungraph-dataset slice\npath: " +
-        fs::absolute(final_out_dir.empty() ? out_dir : final_out_dir).lexically_normal().string() +
-        "\ntrain: images\nval: images\nnc: " + std::to_string(names.size()) + "\nnames:\n";
-    for (size_t i = 0; i < names.size(); ++i)
-      yaml += "  " + std::to_string(i) + ": " + names[i] + "\n";
-    io::WriteTextAtomically(out_dir / "data.yaml", yaml);
+// labels/<image stem>.txt and data.yaml; the YAML's path is `final_dir`.
+void WriteSliceYolo(const io::CocoDataset& out, const fs::path& out_dir,
+                    const fs::path& final_dir) {
+  std::map<int64_t, int> class_index;
+  std::vector<std::string> names;
+  for (const auto& c : out.categories) {
+    class_index[c.id] = static_cast<int>(names.size());
+    names.push_back(c.name);
   }
+  std::map<int64_t, std::vector<const io::CocoAnnotation*>> by_image;
+  for (const auto& a : out.annotations) by_image[a.image_id].push_back(&a);
+  io::CreateOutputFolder(out_dir / "labels");
+  for (const auto& im : out.images)
+    io::WriteTextAtomically(out_dir / "labels" / (fs::path(im.file_name).stem().string() + ".txt"),
+                            YoloLabelText(by_image[im.id], im.width, im.height, class_index));
+  // Ultralytics: images/ and labels/ side by side; one split named after `name`.
+  std::string yaml = "# Ultralytics dataset written by fungraph-dataset slice\npath: " +
+                     fs::absolute(final_dir).lexically_normal().string() +
+                     "\ntrain: images\nval: images\nnc: " + std::to_string(names.size()) +
+                     "\nnames:\n";
+  for (size_t i = 0; i < names.size(); ++i)
+    yaml += "  " + std::to_string(i) + ": " + names[i] + "\n";
+  io::WriteTextAtomically(out_dir / "data.yaml", yaml);
+}
+
+}  // namespace
+
+SliceFilesSummary SliceCocoFiles(const fs::path& coco_path, const fs::path& images_dir,
+                                 const fs::path& out_dir, const std::string& name,
+                                 const SlicingOptions& options, bool write_yolo,
+                                 const fs::path& final_out_dir) {
+  const fs::path final_dir = final_out_dir.empty() ? out_dir : final_out_dir;
+  io::ValidateFileNameId(name, "the dataset name", final_dir.string());
+  const io::CocoDataset input = io::ReadCoco(coco_path);
+  const std::vector<fs::path> sources = SliceSources(input, images_dir, coco_path);
+  const SliceResult sliced = SliceCoco(input, options, coco_path.string());
+  SliceFilesSummary summary;
+  summary.images_in = input.images.size();
+  summary.problems = sliced.problems;
+  const fs::path slice_dir = out_dir / "images";
+  io::CreateOutputFolder(slice_dir);
+  const std::vector<std::string> image_problem =
+      WriteSlices(input, sources, sliced, slice_dir, options.jpeg_quality);
+  const io::CocoDataset out = DropUnslicedImages(sliced, image_problem);
+  for (const auto& problem : image_problem)
+    if (!problem.empty()) summary.problems.push_back(problem + "; image not sliced");
+  io::WriteCoco(out_dir / (name + "_coco.json"), out);
+  if (write_yolo) WriteSliceYolo(out, out_dir, final_dir);
   summary.slices = out.images.size();
   summary.annotations = out.annotations.size();
   if (!summary.problems.empty()) {
