@@ -1,14 +1,229 @@
 // fungraph-eval: SceneFun3D Task 1 / Task 2 AP exactly as the official toolkit, FunGraph's AP10
 // and per-query grounding success, COCO bbox mAP, and export of official submission folders.
-// Flags and outputs: docs/cli/eval.md. All work is in lib/fungraph/eval/commands.h.
+// Flags and outputs: docs/cli/eval.md. All work is in lib/fungraph/eval/commands.h; this file
+// declares each subcommand's flags, runs its job and prints the typed result by field.
 
+#include <functional>
 #include <iostream>
+#include <vector>
 
 #include "app_common.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/eval/commands.h"
+#include "fungraph/eval/job_report.h"
 
 namespace fe = fungraph::eval;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Numbers print as in the result JSON (shortest round trip; null for NaN).
+std::string Num(double v) { return nlohmann::json(v).dump(); }
+
+// What every subcommand's run needs beside its own flags.
+struct RunContext {
+  const fungraph::Config& config;
+  fe::ScanAssociationOptions association;
+  int argc;
+  char** argv;
+};
+
+// One subcommand: its flags (bound to `flags` in the table's closures), the output it locks, and
+// its run, which prints the result and writes the config record.
+struct Subcommand {
+  CLI::App* cmd = nullptr;
+  std::function<fs::path()> locked_output;  // empty path: nothing to lock
+  std::function<void(const RunContext&)> run;
+};
+
+// <out>.config_used.json beside a result .json.
+void WriteConfigBeside(const fs::path& out_json, const RunContext& ctx,
+                       const nlohmann::json& inputs) {
+  fs::path used = out_json;
+  used.replace_filename(out_json.stem().string() + ".config_used.json");
+  fungraph::app::WriteConfigUsed(used, ctx.config, ctx.argc, ctx.argv, inputs);
+}
+
+// seg (Task 1) and ground (Task 2) share their flags; seg also scores scene graphs.
+Subcommand AddSegmentation(CLI::App& app, fe::GtEncoding encoding) {
+  const bool task1 = encoding == fe::GtEncoding::kTask1;
+  auto job = std::make_shared<fe::SegmentationJob>();
+  auto classes = std::make_shared<std::string>("all");
+  job->encoding = encoding;
+  auto* sub =
+      task1 ? app.add_subcommand("seg", "Task 1 functionality segmentation AP/AP50/AP25/AP10")
+            : app.add_subcommand("ground", "Task 2 affordance grounding AP/AP50/AP25 (pooled)");
+  sub->add_option("--classes", *classes,
+                  "all (official nine classes) or paper7 (the paper's seven: no plug_in/unplug)")
+      ->capture_default_str();
+  sub->add_option("--gt", job->gt_dir, "official GT folder (<unit>.txt, one id per scan vertex)");
+  sub->add_option("--scenes", job->scenes_root,
+                  "SceneFun3D root: GT built from annotations.json (+ laser scans)");
+  sub->add_option("--pred", job->pred_dir, "official submission folder");
+  sub->add_option("--visits", job->visits, "only these visit ids");
+  sub->add_option("--out", job->out_json, "result JSON (.md/.tex/.csv written beside it)")
+      ->required();
+  sub->add_flag("--overwrite", job->overwrite, "replace existing outputs");
+  sub->add_flag("--strict", job->strict,
+                "lint: the canonical submission format only; list every problem, then exit 3 "
+                "(default: read it as the official scripts do)");
+  if (task1)
+    sub->add_option("--graphs", job->graphs_dir,
+                    "scene graphs <DIR>/<visit>/graph.json instead of --pred (needs --scenes)");
+  return {sub, [job] { return job->out_json; },
+          [job, classes](const RunContext& ctx) {
+            job->association = ctx.association;
+            job->classes = fe::ParseClassSet(*classes);
+            const auto r = fe::RunSegmentationJob(*job);
+            const auto& s = r.scores;
+            std::cout << "ap " << Num(s.ap) << "  ap50 " << Num(s.ap50) << "  ap25 " << Num(s.ap25)
+                      << "  ap10 " << Num(s.ap10) << "  (classes " << fe::ClassSetName(s.class_set)
+                      << ")\n";
+            WriteConfigBeside(job->out_json, ctx, fe::ToJson(*job, r)["inputs"]);
+          }};
+}
+
+Subcommand AddQueries(CLI::App& app) {
+  auto job = std::make_shared<fe::QueriesJob>();
+  auto classes = std::make_shared<std::string>("all");
+  auto* sub = app.add_subcommand("queries", "per-query grounding success (paper Table IV)");
+  sub->add_option("--scenes", job->scenes_root, "SceneFun3D root")->required();
+  sub->add_option("--pred", job->pred_dir, "Task 2 submission folder")->required();
+  sub->add_option("--visits", job->visits, "only these visit ids");
+  sub->add_option("--success-iou", job->success_iou, "IoU for success (>=)")
+      ->check(fungraph::app::NumberIn(0, 1))
+      ->capture_default_str();
+  sub->add_option("--classes", *classes,
+                  "all, or paper7 (drop tasks with plug_in/unplug annotations, as the paper)")
+      ->capture_default_str();
+  sub->add_option("--out", job->out_json, "result JSON")->required();
+  sub->add_flag("--overwrite", job->overwrite, "replace existing outputs");
+  sub->add_flag("--strict", job->strict,
+                "lint: the canonical submission format only; list every problem, then exit 3");
+  return {sub, [job] { return job->out_json; },
+          [job, classes](const RunContext& ctx) {
+            job->classes = fe::ParseClassSet(*classes);
+            const auto r = fe::RunQueriesJob(*job);
+            const auto& total = r.scores.total;
+            std::cout << "queries " << total.num_queries << "  ap25 " << Num(total.rate25)
+                      << "  ap>0 " << Num(total.rate_any);
+            if (job->classes != fe::ClassSet::kAll)
+              std::cout << "  (dropped " << r.read_report.units_dropped_class_set.size()
+                        << " plug_in/unplug tasks)";
+            std::cout << "\n";
+            WriteConfigBeside(job->out_json, ctx, fe::ToJson(*job, r)["inputs"]);
+          }};
+}
+
+Subcommand AddCoco(CLI::App& app) {
+  auto job = std::make_shared<fe::CocoJob>();
+  auto* sub = app.add_subcommand("coco", "COCO bbox mAP50:95 / mAP50 as pycocotools");
+  sub->add_option("--gt", job->gt_json, "COCO dataset JSON")->required();
+  sub->add_option("--results", job->results_json, "detection results JSON (flat list)")->required();
+  sub->add_option("--out", job->out_json, "result JSON")->required();
+  sub->add_flag("--overwrite", job->overwrite, "replace existing outputs");
+  return {sub, [job] { return job->out_json; },
+          [job](const RunContext& ctx) {
+            const auto r = fe::RunCocoJob(*job);
+            std::cout << "mAP50:95 " << Num(r.map) << "  mAP50 " << Num(r.map50) << "\n";
+            WriteConfigBeside(job->out_json, ctx, fe::ToJson(*job, r)["inputs"]);
+          }};
+}
+
+Subcommand AddExport(CLI::App& app) {
+  auto job = std::make_shared<fe::ExportJob>();
+  auto* sub =
+      app.add_subcommand("export", "write an official Task 1 (or Task 2) submission folder");
+  sub->add_option("--graphs", job->graphs_dir, "scene graphs <DIR>/<visit>/graph.json")->required();
+  sub->add_option("--scenes", job->scenes_root, "SceneFun3D root (laser scans)")->required();
+  sub->add_option(
+      "--grounding", job->grounding_json,
+      "Task 2: fungraph-query answers file or folder, or JSON {visit: {desc_id: [node ids]}}; "
+      "omit for Task 1");
+  sub->add_option("--visits", job->visits, "only these visit ids");
+  sub->add_option("--out", job->out_dir, "submission folder")->required();
+  sub->add_flag("--overwrite", job->overwrite, "replace a non-empty output folder");
+  return {sub, [job] { return job->out_dir; },
+          [job](const RunContext& ctx) {
+            job->association = ctx.association;
+            const auto r = fe::RunExportJob(*job);
+            std::cout << "wrote " << r.units_written << " prediction files, " << r.masks_written
+                      << " masks to " << job->out_dir.string() << "\n";
+            // Beside the folder, not inside: the leaderboard accepts no extra files in a
+            // submission.
+            fs::path used = job->out_dir.lexically_normal();
+            if (used.filename().empty()) used = used.parent_path();
+            used += ".config_used.json";
+            fungraph::app::WriteConfigUsed(used, ctx.config, ctx.argc, ctx.argv, fe::ToJson(r));
+          }};
+}
+
+void PrintValidateReport(const fe::ValidateResult& r) {
+  std::cout << "units " << r.units_expected << "  files " << r.files << "  bytes " << r.bytes
+            << "  missing " << r.missing_prediction_files.size() << "  unexpected "
+            << r.unexpected_entries.size() << "  leniencies " << r.read_report.leniencies.size()
+            << "\n"
+            << "official scripts would score it: " << (r.official_would_score ? "yes" : "no")
+            << "  strict: " << (r.strict_ok() ? "clean" : "problems") << "\n";
+  for (const auto& m : r.strict_problems) std::cout << "strict: " << m << "\n";
+  for (const auto& m : r.official_errors) std::cout << "error: " << m << "\n";
+  for (const auto& m : r.unexpected_entries) std::cout << "unexpected: " << m << "\n";
+  for (const auto& m : r.missing_prediction_files) std::cout << "missing: " << m << ".txt\n";
+}
+
+Subcommand AddValidate(CLI::App& app) {
+  auto job = std::make_shared<fe::ValidateJob>();
+  auto* sub = app.add_subcommand(
+      "validate", "pre-upload check of a submission folder (exit 3 if it would not be scored)");
+  sub->add_option("--pred", job->pred_dir, "submission folder")->required();
+  sub->add_option("--gt", job->gt_dir, "official GT folder (expected units and lengths)");
+  sub->add_option("--scenes", job->scenes_root,
+                  "SceneFun3D root: scans (+ descriptions for Task 2; annot_id not needed)");
+  sub->add_option("--task", job->task, "1 or 2")
+      ->check(fungraph::app::CountIn(1, 2))
+      ->capture_default_str();
+  sub->add_option("--visits", job->visits, "only these visit ids");
+  sub->add_option("--out", job->out_json, "report JSON (optional)");
+  sub->add_flag("--overwrite", job->overwrite, "replace an existing report");
+  return {sub, [job] { return job->out_json; },
+          [job](const RunContext&) {
+            const auto r = fe::RunValidateJob(*job);
+            PrintValidateReport(r);
+            if (!r.ok())
+              throw fungraph::Error(fungraph::ErrorKind::kBadInput, job->pred_dir.string(),
+                                    "the submission would not be scored as it is (see above)");
+          }};
+}
+
+Subcommand AddLinks(CLI::App& app) {
+  auto job = std::make_shared<fe::LinksJob>();
+  auto* sub = app.add_subcommand(
+      "links", "parent links of built graphs against synthetic ground truth (build check)");
+  sub->add_option("--scenes", job->scenes_root, "data root of synthetic scenes")->required();
+  sub->add_option("--graphs", job->graphs_dir, "scene graphs <DIR>/<visit>/graph.json")->required();
+  sub->add_option("--visits", job->visits, "only these visit ids");
+  sub->add_option("--min-element-iou", job->links.min_element_iou,
+                  "IoU an element node needs to match a GT element")
+      ->check(fungraph::app::NumberIn(0, 1))
+      ->capture_default_str();
+  sub->add_option("--min-object-share", job->links.min_object_share,
+                  "share of an object node's vertices its GT object must own")
+      ->check(fungraph::app::NumberIn(0, 1))
+      ->capture_default_str();
+  sub->add_option("--out", job->out_json, "result JSON (.md beside it)")->required();
+  sub->add_flag("--overwrite", job->overwrite, "replace existing outputs");
+  return {sub, [job] { return job->out_json; },
+          [job](const RunContext& ctx) {
+            job->association = ctx.association;
+            const auto r = fe::RunLinksJob(*job);
+            std::cout << "elements " << r.elements_total << "  matched " << r.elements_matched
+                      << "  parent detected " << r.parent_detected << "  linked "
+                      << r.linked_with_parent_detected << "\n";
+            WriteConfigBeside(job->out_json, ctx, fe::ToJson(*job, r)["inputs"]);
+          }};
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -18,190 +233,25 @@ int main(int argc, char** argv) {
   app.fallthrough();
   fungraph::app::CommonFlags common;
   fungraph::app::AddCommonFlags(app, common);
-
-  fe::SegmentationJob seg;
-  std::string seg_classes = "all", queries_classes = "all";
-  auto add_seg = [&](CLI::App* sub) {
-    sub->add_option("--classes", seg_classes,
-                    "all (official nine classes) or paper7 (the paper's seven: no plug_in/unplug)")
-        ->capture_default_str();
-    sub->add_option("--gt", seg.gt_dir, "official GT folder (<unit>.txt, one id per scan vertex)");
-    sub->add_option("--scenes", seg.scenes_root,
-                    "SceneFun3D root: GT built from annotations.json (+ laser scans)");
-    sub->add_option("--pred", seg.pred_dir, "official submission folder");
-    sub->add_option("--visits", seg.visits, "only these visit ids");
-    sub->add_option("--out", seg.out_json, "result JSON (.md/.tex/.csv written beside it)")
-        ->required();
-    sub->add_flag("--overwrite", seg.overwrite, "replace existing outputs");
-    sub->add_flag("--strict", seg.strict,
-                  "lint: the canonical submission format only; list every problem, then exit 3 "
-                  "(default: read it as the official scripts do)");
-  };
-  auto* seg_cmd = app.add_subcommand("seg", "Task 1 functionality segmentation AP/AP50/AP25/AP10");
-  add_seg(seg_cmd);
-  seg_cmd->add_option("--graphs", seg.graphs_dir,
-                      "scene graphs <DIR>/<visit>/graph.json instead of --pred (needs --scenes)");
-  auto* ground_cmd =
-      app.add_subcommand("ground", "Task 2 affordance grounding AP/AP50/AP25 (pooled)");
-  add_seg(ground_cmd);
-
-  fe::QueriesJob queries;
-  auto* q_cmd = app.add_subcommand("queries", "per-query grounding success (paper Table IV)");
-  q_cmd->add_option("--scenes", queries.scenes_root, "SceneFun3D root")->required();
-  q_cmd->add_option("--pred", queries.pred_dir, "Task 2 submission folder")->required();
-  q_cmd->add_option("--visits", queries.visits, "only these visit ids");
-  q_cmd->add_option("--success-iou", queries.success_iou, "IoU for success (>=)")
-      ->check(fungraph::app::NumberIn(0, 1))
-      ->capture_default_str();
-  q_cmd
-      ->add_option("--classes", queries_classes,
-                   "all, or paper7 (drop tasks with plug_in/unplug annotations, as the paper)")
-      ->capture_default_str();
-  q_cmd->add_option("--out", queries.out_json, "result JSON")->required();
-  q_cmd->add_flag("--overwrite", queries.overwrite, "replace existing outputs");
-  q_cmd->add_flag("--strict", queries.strict,
-                  "lint: the canonical submission format only; list every problem, then exit 3");
-
-  fe::CocoJob coco;
-  auto* c_cmd = app.add_subcommand("coco", "COCO bbox mAP50:95 / mAP50 as pycocotools");
-  c_cmd->add_option("--gt", coco.gt_json, "COCO dataset JSON")->required();
-  c_cmd->add_option("--results", coco.results_json, "detection results JSON (flat list)")
-      ->required();
-  c_cmd->add_option("--out", coco.out_json, "result JSON")->required();
-  c_cmd->add_flag("--overwrite", coco.overwrite, "replace existing outputs");
-
-  fe::ExportJob exp;
-  auto* e_cmd =
-      app.add_subcommand("export", "write an official Task 1 (or Task 2) submission folder");
-  e_cmd->add_option("--graphs", exp.graphs_dir, "scene graphs <DIR>/<visit>/graph.json")
-      ->required();
-  e_cmd->add_option("--scenes", exp.scenes_root, "SceneFun3D root (laser scans)")->required();
-  e_cmd->add_option(
-      "--grounding", exp.grounding_json,
-      "Task 2: fungraph-query answers file or folder, or JSON {visit: {desc_id: [node ids]}}; "
-      "omit for Task 1");
-  e_cmd->add_option("--visits", exp.visits, "only these visit ids");
-  e_cmd->add_option("--out", exp.out_dir, "submission folder")->required();
-  e_cmd->add_flag("--overwrite", exp.overwrite, "replace a non-empty output folder");
-
-  fe::ValidateJob val;
-  auto* v_cmd = app.add_subcommand(
-      "validate", "pre-upload check of a submission folder (exit 3 if it would not be scored)");
-  v_cmd->add_option("--pred", val.pred_dir, "submission folder")->required();
-  v_cmd->add_option("--gt", val.gt_dir, "official GT folder (expected units and lengths)");
-  v_cmd->add_option("--scenes", val.scenes_root,
-                    "SceneFun3D root: scans (+ descriptions for Task 2; annot_id not needed)");
-  v_cmd->add_option("--task", val.task, "1 or 2")
-      ->check(fungraph::app::CountIn(1, 2))
-      ->capture_default_str();
-  v_cmd->add_option("--visits", val.visits, "only these visit ids");
-  v_cmd->add_option("--out", val.out_json, "report JSON (optional)");
-  v_cmd->add_flag("--overwrite", val.overwrite, "replace an existing report");
-
-  fe::LinksJob links;
-  auto* l_cmd = app.add_subcommand(
-      "links", "parent links of built graphs against synthetic ground truth (build check)");
-  l_cmd->add_option("--scenes", links.scenes_root, "data root of synthetic scenes")->required();
-  l_cmd->add_option("--graphs", links.graphs_dir, "scene graphs <DIR>/<visit>/graph.json")
-      ->required();
-  l_cmd->add_option("--visits", links.visits, "only these visit ids");
-  l_cmd
-      ->add_option("--min-element-iou", links.links.min_element_iou,
-                   "IoU an element node needs to match a GT element")
-      ->check(fungraph::app::NumberIn(0, 1))
-      ->capture_default_str();
-  l_cmd
-      ->add_option("--min-object-share", links.links.min_object_share,
-                   "share of an object node's vertices its GT object must own")
-      ->check(fungraph::app::NumberIn(0, 1))
-      ->capture_default_str();
-  l_cmd->add_option("--out", links.out_json, "result JSON (.md beside it)")->required();
-  l_cmd->add_flag("--overwrite", links.overwrite, "replace existing outputs");
-
+  const std::vector<Subcommand> table = {AddSegmentation(app, fe::GtEncoding::kTask1),
+                                         AddSegmentation(app, fe::GtEncoding::kTask2),
+                                         AddQueries(app),
+                                         AddCoco(app),
+                                         AddExport(app),
+                                         AddValidate(app),
+                                         AddLinks(app)};
   return fungraph::app::Run(app, argc, argv, [&] {
     fungraph::Config config = fungraph::app::LoadConfig(common);
     const auto threads = fungraph::app::LimitThreads(common.threads);
     const auto association = config.Get(fe::ScanAssociationOptions::Table());
     config.CheckOverridesConsumed();
-    const std::string out_flag = seg_cmd->parsed() || ground_cmd->parsed() ? seg.out_json.string()
-                                 : q_cmd->parsed() ? queries.out_json.string()
-                                 : v_cmd->parsed() ? val.out_json.string()
-                                 : l_cmd->parsed() ? links.out_json.string()
-                                 : c_cmd->parsed() ? coco.out_json.string()
-                                                   : exp.out_dir.string();
-    std::unique_ptr<fungraph::io::OutputLock> lock;
-    if (!out_flag.empty()) lock = fungraph::app::LockOutput(out_flag, argc, argv);
-    std::filesystem::path out;
-    nlohmann::json inputs;
-    if (seg_cmd->parsed() || ground_cmd->parsed()) {
-      seg.encoding = seg_cmd->parsed() ? fe::GtEncoding::kTask1 : fe::GtEncoding::kTask2;
-      seg.association = association;
-      seg.classes = fe::ParseClassSet(seg_classes);
-      const auto j = fe::RunSegmentationJob(seg);
-      out = seg.out_json;
-      inputs = j["inputs"];
-      std::cout << "ap " << j["average"]["ap"] << "  ap50 " << j["average"]["ap50"] << "  ap25 "
-                << j["average"]["ap25"] << "  ap10 " << j["average"]["ap10"] << "  (classes "
-                << j["class_set"].get<std::string>() << ")\n";
-    } else if (q_cmd->parsed()) {
-      queries.classes = fe::ParseClassSet(queries_classes);
-      const auto j = fe::RunQueriesJob(queries);
-      out = queries.out_json;
-      inputs = j["inputs"];
-      std::cout << "queries " << j["total"]["queries"] << "  ap25 " << j["total"]["ap25"]
-                << "  ap>0 " << j["total"]["ap_gt0"];
-      if (queries.classes != fe::ClassSet::kAll)
-        std::cout << "  (dropped " << j["queries_dropped_class_set"] << " plug_in/unplug tasks)";
-      std::cout << "\n";
-    } else if (v_cmd->parsed()) {
-      const auto j = fe::RunValidateJob(val);
-      std::cout << "units " << j["units_expected"] << "  files " << j["files"] << "  bytes "
-                << j["bytes"] << "  missing " << j["missing_prediction_files"].size()
-                << "  unexpected " << j["unexpected_entries"].size() << "  leniencies "
-                << j["read_report"]["leniencies"].size() << "\n"
-                << "official scripts would score it: "
-                << (j["official_would_score"].get<bool>() ? "yes" : "no")
-                << "  strict: " << (j["strict_ok"].get<bool>() ? "clean" : "problems") << "\n";
-      for (const auto& m : j["strict_problems"])
-        std::cout << "strict: " << m.get<std::string>() << "\n";
-      for (const auto& m : j["official_errors"])
-        std::cout << "error: " << m.get<std::string>() << "\n";
-      for (const auto& m : j["unexpected_entries"])
-        std::cout << "unexpected: " << m.get<std::string>() << "\n";
-      for (const auto& m : j["missing_prediction_files"])
-        std::cout << "missing: " << m.get<std::string>() << ".txt\n";
-      if (!j["ok"].get<bool>())
-        throw fungraph::Error(fungraph::ErrorKind::kBadInput, val.pred_dir.string(),
-                              "the submission would not be scored as it is (see above)");
-      return;
-    } else if (l_cmd->parsed()) {
-      links.association = association;
-      const auto j = fe::RunLinksJob(links);
-      out = links.out_json;
-      inputs = j["inputs"];
-      const auto& t = j["total"];
-      std::cout << "elements " << t["elements_total"] << "  matched " << t["elements_matched"]
-                << "  parent detected " << t["parent_detected"] << "  linked "
-                << t["linked_with_parent_detected"] << "\n";
-    } else if (c_cmd->parsed()) {
-      const auto j = fe::RunCocoJob(coco);
-      out = coco.out_json;
-      inputs = j["inputs"];
-      std::cout << "mAP50:95 " << j["map"] << "  mAP50 " << j["map50"] << "\n";
-    } else {
-      exp.association = association;
-      const auto j = fe::RunExportJob(exp);
-      std::cout << "wrote " << j["units_written"] << " prediction files, " << j["masks_written"]
-                << " masks to " << exp.out_dir.string() << "\n";
-      // Beside the folder, not inside: the leaderboard accepts no extra files in a submission.
-      std::filesystem::path used = exp.out_dir.lexically_normal();
-      if (used.filename().empty()) used = used.parent_path();
-      used += ".config_used.json";
-      fungraph::app::WriteConfigUsed(used, config, argc, argv, j);
+    for (const auto& sub : table) {
+      if (!sub.cmd->parsed()) continue;
+      std::unique_ptr<fungraph::io::OutputLock> lock;
+      const fs::path out = sub.locked_output();
+      if (!out.empty()) lock = fungraph::app::LockOutput(out.string(), argc, argv);
+      sub.run({config, association, argc, argv});
       return;
     }
-    std::filesystem::path used = out;
-    used.replace_filename(out.stem().string() + ".config_used.json");
-    fungraph::app::WriteConfigUsed(used, config, argc, argv, inputs);
   });
 }

@@ -11,6 +11,7 @@
 #include "fungraph/eval/commands.h"
 #include "fungraph/eval/grounding_success.h"
 #include "fungraph/eval/gt_build.h"
+#include "fungraph/eval/job_report.h"
 #include "fungraph/eval/report.h"
 #include "fungraph/eval/scan_association.h"
 #include "fungraph/eval/segmentation_ap.h"
@@ -350,7 +351,7 @@ void BindEvalCommands(py::module_& m) {
         nlohmann::json j;
         {
           py::gil_scoped_release release;
-          j = eval::RunSegmentationJob(job);
+          j = eval::ToJson(job, eval::RunSegmentationJob(job));
         }
         return JsonToPython(j);
       },
@@ -372,7 +373,7 @@ void BindEvalCommands(py::module_& m) {
         nlohmann::json j;
         {
           py::gil_scoped_release release;
-          j = eval::RunQueriesJob(job);
+          j = eval::ToJson(job, eval::RunQueriesJob(job));
         }
         return JsonToPython(j);
       },
@@ -387,7 +388,7 @@ void BindEvalCommands(py::module_& m) {
         nlohmann::json j;
         {
           py::gil_scoped_release release;
-          j = eval::RunCocoJob(job);
+          j = eval::ToJson(job, eval::RunCocoJob(job));
         }
         return JsonToPython(j);
       },
@@ -406,7 +407,7 @@ void BindEvalCommands(py::module_& m) {
         nlohmann::json j;
         {
           py::gil_scoped_release release;
-          j = eval::RunExportJob(job);
+          j = eval::ToJson(eval::RunExportJob(job));
         }
         return JsonToPython(j);
       },
@@ -424,7 +425,7 @@ void BindEvalCommands(py::module_& m) {
         nlohmann::json j;
         {
           py::gil_scoped_release release;
-          j = eval::RunValidateJob(job);
+          j = eval::ToJson(eval::RunValidateJob(job));
         }
         return JsonToPython(j);
       },
@@ -443,7 +444,7 @@ void BindEvalCommands(py::module_& m) {
         nlohmann::json j;
         {
           py::gil_scoped_release release;
-          j = eval::RunLinksJob(job);
+          j = eval::ToJson(job, eval::RunLinksJob(job));
         }
         return JsonToPython(j);
       },

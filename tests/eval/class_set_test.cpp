@@ -9,6 +9,7 @@
 
 #include "fungraph/core/error.h"
 #include "fungraph/eval/commands.h"
+#include "fungraph/eval/job_report.h"
 #include "fungraph/eval/scenes_io.h"
 #include "fungraph/eval/segmentation_ap.h"
 #include "fungraph/eval/submission_io.h"
@@ -130,7 +131,8 @@ TEST(ClassSet, Task2DropsUnitsNeedingPlugInAndRefusesUnknownLabels) {
   a.annotation_classes_known = false;
   const auto e = CatchError([&] { ScoreSegmentation({a}, GtEncoding::kTask2, ClassSet::kPaper7); });
   EXPECT_EQ(e.kind(), ErrorKind::kUsage);
-  EXPECT_NE(std::string(e.what()).find("--scenes"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("build the GT from the scene folders"), std::string::npos)
+      << e.what();
   EXPECT_NO_THROW(ScoreSegmentation({a}, GtEncoding::kTask2));
 }
 
@@ -223,7 +225,11 @@ TEST(ClassSet, JobsRecordTheClassSetAndRefuseTask2FromAGtFolder) {
   seg.pred_dir = tmp / "pred";
   seg.out_json = tmp / "seg.json";
   seg.classes = ClassSet::kPaper7;
-  const auto j = RunSegmentationJob(seg);
+  const auto seg_result = RunSegmentationJob(seg);
+  EXPECT_EQ(seg_result.scores.classes.size(), 7u);
+  EXPECT_DOUBLE_EQ(seg_result.scores.ap, 0.5);
+  const auto j = ToJson(seg, seg_result);
+  EXPECT_EQ(io::ReadJsonFile(seg.out_json), j);  // the job wrote what ToJson makes
   EXPECT_EQ(j["class_set"], "paper7");
   EXPECT_EQ(j["options"]["classes"], "paper7");
   EXPECT_EQ(j["classes"].size(), 7u);
@@ -235,7 +241,7 @@ TEST(ClassSet, JobsRecordTheClassSetAndRefuseTask2FromAGtFolder) {
   SegmentationJob ground = seg;
   ground.encoding = GtEncoding::kTask2;
   ground.out_json = tmp / "ground.json";
-  const auto g = RunSegmentationJob(ground);
+  const auto g = ToJson(ground, RunSegmentationJob(ground));
   EXPECT_NEAR(g["average"]["ap"].get<double>(), 2.0 / 3.0, 1e-15);
   EXPECT_EQ(g["counts"]["units_dropped_class_set"], 1);
   EXPECT_EQ(g["units"], nlohmann::json({"420683_d1", "420683_d3"}));
@@ -247,14 +253,19 @@ TEST(ClassSet, JobsRecordTheClassSetAndRefuseTask2FromAGtFolder) {
   ground.out_json = tmp / "ground_gt.json";
   const auto e = CatchError([&] { RunSegmentationJob(ground); });
   EXPECT_EQ(e.kind(), ErrorKind::kUsage);
-  EXPECT_NE(std::string(e.what()).find("--scenes"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("take the ground truth from the scenes root"),
+            std::string::npos)
+      << e.what();
 
   QueriesJob q;
   q.scenes_root = tmp / "scenes";
   q.pred_dir = tmp / "pred";
   q.out_json = tmp / "q.json";
   q.classes = ClassSet::kPaper7;
-  const auto qj = RunQueriesJob(q);
+  const auto queries_result = RunQueriesJob(q);
+  EXPECT_EQ(queries_result.scores.total.num_queries, 2u);
+  const auto qj = ToJson(q, queries_result);
+  EXPECT_EQ(io::ReadJsonFile(q.out_json), qj);
   EXPECT_EQ(qj["class_set"], "paper7");
   EXPECT_EQ(qj["queries_dropped_class_set"], 1);
   EXPECT_EQ(qj["dropped_queries"], nlohmann::json({"420683_d2"}));

@@ -6,6 +6,7 @@
 
 #include "fungraph/core/error.h"
 #include "fungraph/eval/commands.h"
+#include "fungraph/eval/job_report.h"
 #include "fungraph/eval/submission_io.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
@@ -87,7 +88,7 @@ TEST(TestSplit, DescriptionsWithoutAnnotIdGoThroughQueryAndExport) {
   ejob.scenes_root = scenes;
   ejob.grounding_json = tmp / "answers.json";
   ejob.out_dir = tmp / "sub";
-  const auto summary = RunExportJob(ejob);
+  const auto summary = ToJson(RunExportJob(ejob));
   EXPECT_EQ(summary["units_written"], 2) << summary.dump();
   // Complete: one file per description; t1 holds the handle's mask (vertices 10, 11).
   EXPECT_EQ(ReadText(tmp / "sub" / "420683_t1.txt").rfind("predicted_masks/420683_t1_000.txt ", 0),
@@ -144,7 +145,8 @@ TEST(Task2Submission, OfficialReadingAndWhatTheOfficialScriptStopsOn) {
   job.gt_dir = tmp / "gt";
   job.pred_dir = tmp / "pred";
   job.out_json = tmp / "out.json";
-  const auto j = RunSegmentationJob(job);
+  const auto j = ToJson(job, RunSegmentationJob(job));
+  EXPECT_EQ(io::ReadJsonFile(job.out_json), j);
   const auto& rr = j["read_report"];
   EXPECT_EQ(rr["leniency_counts"]["rle_runs_unsorted"], 1);
   EXPECT_EQ(rr["leniency_counts"]["rle_run_past_end"], 1);
@@ -181,7 +183,7 @@ TEST(QueriesSubmission, LeniencyReportAndStrict) {
   q.scenes_root = tmp / "scenes";
   q.pred_dir = tmp / "pred";
   q.out_json = tmp / "q.json";
-  const auto j = RunQueriesJob(q);
+  const auto j = ToJson(q, RunQueriesJob(q));
   EXPECT_DOUBLE_EQ(j["total"]["ap25"].get<double>(), 1.0);
   EXPECT_EQ(j["read_report"]["leniency_counts"]["rle_runs_unsorted"], 2);
   EXPECT_EQ(j["read_report"]["leniency_counts"]["line_comment"], 1);
@@ -206,7 +208,10 @@ TEST(Validate, ReportsMissingUnexpectedAndStrictProblems) {
   ValidateJob job;
   job.pred_dir = tmp / "pred";
   job.gt_dir = tmp / "gt";
-  auto j = RunValidateJob(job);
+  const auto first = RunValidateJob(job);
+  EXPECT_EQ(first.missing_prediction_files, std::vector<std::string>{"420684"});
+  EXPECT_FALSE(first.ok());
+  auto j = ToJson(first);
   EXPECT_EQ(j["units_expected"], 2);
   EXPECT_EQ(j["missing_prediction_files"], std::vector<std::string>{"420684"});
   EXPECT_EQ(j["unexpected_entries"], std::vector<std::string>{"README.md"});
@@ -217,15 +222,15 @@ TEST(Validate, ReportsMissingUnexpectedAndStrictProblems) {
   EXPECT_EQ(j["files"], 3);
   fs::remove(tmp / "pred" / "README.md");
   WriteText(tmp / "pred" / "420684.txt", "predicted_masks/a.txt 4 1e-3\n");
-  j = RunValidateJob(job);
+  j = ToJson(RunValidateJob(job));
   EXPECT_EQ(j["official_would_score"], true) << j.dump();
   EXPECT_EQ(j["ok"], true) << j.dump();
   EXPECT_EQ(j["strict_ok"], false);
   WriteText(tmp / "pred" / "predicted_masks" / "a.txt", "1 2 5 2");
-  j = RunValidateJob(job);
+  j = ToJson(RunValidateJob(job));
   EXPECT_EQ(j["strict_ok"], true) << j.dump();
   WriteText(tmp / "pred" / "420684.txt", "predicted_masks/a.txt 4 nan\n");
-  j = RunValidateJob(job);
+  j = ToJson(RunValidateJob(job));
   EXPECT_EQ(j["official_would_score"], false);
   ASSERT_EQ(j["official_errors"].size(), 1u);
   EXPECT_NE(j["official_errors"][0].get<std::string>().find("finite"), std::string::npos);

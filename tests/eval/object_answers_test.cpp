@@ -7,6 +7,7 @@
 
 #include "fungraph/core/error.h"
 #include "fungraph/eval/commands.h"
+#include "fungraph/eval/job_report.h"
 #include "fungraph/eval/scenes_io.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
@@ -92,7 +93,7 @@ nlohmann::json Export(const fs::path& graphs, const fs::path& scenes, const fs::
   job.scenes_root = scenes;
   job.grounding_json = grounding;
   job.out_dir = out;
-  return RunExportJob(job);
+  return ToJson(RunExportJob(job));
 }
 
 double QueryIou(const fs::path& scenes, const fs::path& sub) {

@@ -224,7 +224,7 @@ TEST(SubmissionIo, NonCanonicalSubmissionScoresAsItsCanonicalForm) {
   EXPECT_EQ(report.leniencies.size(), 6u);
   size_t kind_warnings = 0;
   for (const auto& w : report.warnings)
-    kind_warnings += w.find("--strict refuses") != std::string::npos;
+    kind_warnings += w.find("the strict reading refuses") != std::string::npos;
   EXPECT_EQ(kind_warnings, 4u);  // one line per kind
   WriteSubmissionUnit(canon.path(), "100001", units[0].predictions, 20, GtEncoding::kTask1);
   ReadReport canon_report;

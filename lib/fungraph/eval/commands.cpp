@@ -5,17 +5,15 @@
 #include <algorithm>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include "fungraph/core/error.h"
 #include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
-#include "fungraph/eval/coco_eval.h"
-#include "fungraph/eval/grounding_success.h"
-#include "fungraph/eval/report.h"
+#include "fungraph/eval/job_report.h"
 #include "fungraph/eval/scenes_io.h"
-#include "fungraph/eval/submission_io.h"
 #include "fungraph/io/coco.h"
 #include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
@@ -36,41 +34,30 @@ void Usage(const std::string& what, const std::string& value = {}) {
   throw Error(ErrorKind::kUsage, {}, what, value);
 }
 
-fs::path WithExt(const fs::path& json, const std::string& ext) {
-  fs::path p = json;
-  p.replace_extension(ext);
-  return p;
-}
-
 void CheckOutput(const fs::path& out_json, bool overwrite) {
-  if (out_json.empty()) Usage("--out is required");
-  if (out_json.extension() != ".json") Usage("--out must name a .json file", out_json.string());
+  if (out_json.empty()) Usage("an output .json file is required");
+  if (out_json.extension() != ".json")
+    Usage("the output must name a .json file", out_json.string());
   if (fs::is_directory(out_json))
     throw Error(ErrorKind::kOutput, out_json.string(), "output path is a folder", {},
-                "--out names the result .json file");
+                "the output names the result .json file");
   if (fs::exists(out_json) && !overwrite)
-    throw Error(ErrorKind::kOutput, out_json.string(), "output exists (pass --overwrite)");
+    throw Error(ErrorKind::kOutput, out_json.string(), "output exists (overwriting not asked for)");
   if (out_json.has_parent_path()) io::CreateOutputFolder(out_json.parent_path());
 }
 
-nlohmann::json ReportJson(const ReadReport& r) {
-  nlohmann::json leniencies = nlohmann::json::array();
-  nlohmann::json counts = nlohmann::json::object();
-  for (const auto& kind : LeniencyKinds()) counts[kind] = 0;
-  for (const auto& l : r.leniencies) {
-    leniencies.push_back({{"kind", l.kind}, {"where", l.where}, {"detail", l.detail}});
-    counts[l.kind] = counts[l.kind].get<int>() + 1;
-  }
-  return {{"warnings", r.warnings},
-          {"units_without_prediction_file", r.units_without_prediction_file},
-          {"units_with_empty_prediction_file", r.units_with_empty_prediction_file},
-          {"units_dropped_class_set", r.units_dropped_class_set},
-          {"mode", r.strict ? "strict" : "official"},
-          {"leniencies", leniencies},
-          {"leniency_counts", counts},
-          {"predictions_skipped", r.predictions_skipped},
-          {"official_would_fail", r.official_would_fail},
-          {"official_would_score", r.official_would_fail.empty()}};
+std::string VisitOfUnit(const std::string& unit) { return unit.substr(0, unit.find('_')); }
+
+bool Contains(const std::vector<std::string>& list, const std::string& value) {
+  return std::find(list.begin(), list.end(), value) != list.end();
+}
+
+fs::path ScanPath(const fs::path& scenes_root, const std::string& visit) {
+  return scenes_root / visit / (visit + "_laser_scan.ply");
+}
+
+fs::path DescriptionsPath(const fs::path& scenes_root, const std::string& visit) {
+  return scenes_root / visit / (visit + "_descriptions.json");
 }
 
 void WarnOfficialWouldFail(ReadReport& r) {
@@ -94,14 +81,13 @@ void RequireGroundTruth(const fs::path& root, const std::vector<std::string>& as
       if (io::IsDirectoryEntry(e)) visits.push_back(e.path().filename().string());
   std::sort(visits.begin(), visits.end());
   const std::string hint =
-      "this split has no ground truth (the SceneFun3D test split's is private): make a "
-      "submission with fungraph-query and fungraph-eval export --grounding and score it on the "
-      "leaderboard";
+      "this split has no ground truth (the SceneFun3D test split's is private): export a Task 2 "
+      "submission from fungraph-query's answers and score it on the leaderboard";
   for (const auto& v : visits) {
     const fs::path dir = root / v;
     const fs::path ann = dir / (v + "_annotations.json");
-    const fs::path desc = dir / (v + "_descriptions.json");
-    const bool looks_like_visit = fs::is_regular_file(dir / (v + "_laser_scan.ply")) ||
+    const fs::path desc = DescriptionsPath(root, v);
+    const bool looks_like_visit = fs::is_regular_file(ScanPath(root, v)) ||
                                   fs::is_regular_file(desc) || fs::is_regular_file(ann);
     if (!looks_like_visit) continue;
     if (!fs::is_regular_file(ann))
@@ -141,8 +127,7 @@ SceneGraphPredictions GraphPredictions(const fs::path& graphs_dir, const fs::pat
   SceneGraphPredictions out;
   const fs::path graph_path = graphs_dir / visit / io::kGraphJsonName;
   out.graph = io::ReadSceneGraph(graph_path);
-  const fs::path scan_path = scenes_root / visit / (visit + "_laser_scan.ply");
-  const PointCloud scan = io::ReadPly(scan_path);
+  const PointCloud scan = io::ReadPly(ScanPath(scenes_root, visit));
   out.vertex_count = scan.size();
   out.index = std::make_unique<ScanIndex>(scan.positions, options.max_distance_m);
   out.masks = AssociatePredictions(
@@ -150,197 +135,195 @@ SceneGraphPredictions GraphPredictions(const fs::path& graphs_dir, const fs::pat
   return out;
 }
 
-}  // namespace
+// ----- seg / ground -----------------------------------------------------------------------------
 
-nlohmann::json RunSegmentationJob(const SegmentationJob& job) {
+void CheckSegmentationJob(const SegmentationJob& job) {
   if (job.gt_dir.empty() == job.scenes_root.empty() && job.graphs_dir.empty())
-    Usage("give exactly one of --gt and --scenes");
+    Usage("give the ground truth from exactly one source: an official GT folder or a scenes root");
   if (job.pred_dir.empty() == job.graphs_dir.empty())
-    Usage("give exactly one of --pred and --graphs");
+    Usage("give the predictions from exactly one source: a submission folder or a graphs folder");
   if (!job.graphs_dir.empty() && job.scenes_root.empty())
-    Usage("--graphs needs --scenes (the laser scans to associate the graph's points to)");
+    Usage(
+        "scoring scene graphs needs the scenes root (the laser scans to associate the graph's "
+        "points to)");
   if (!job.graphs_dir.empty() && job.encoding == GtEncoding::kTask2)
-    Usage("--graphs scores Task 1; for Task 2 export a submission with grounding results first");
+    Usage(
+        "scene graphs are scored for Task 1 only; for Task 2 export a submission with grounding "
+        "results first");
   if (job.encoding == GtEncoding::kTask2 && job.classes != ClassSet::kAll && !job.gt_dir.empty())
-    Usage("--classes " + ClassSetName(job.classes) +
+    Usage("class set " + ClassSetName(job.classes) +
               " for Task 2 needs the annotations' labels, which an official GT folder does not "
-              "hold: give --scenes instead of --gt, or --classes all",
+              "hold: take the ground truth from the scenes root, or use class set all",
           job.gt_dir.string());
   CheckOutput(job.out_json, job.overwrite);
   job.association.Table().Validate(job.association, "scan_association");
+}
 
+// GT only (predictions come from graphs): every unit of the GT folder.
+std::vector<EvalUnit> ReadGtUnits(const fs::path& gt_dir) {
+  std::vector<EvalUnit> units;
+  for (const auto& name : ListGtUnits(gt_dir)) {
+    EvalUnit u;
+    u.name = name;
+    u.gt_ids = ReadGtFile(gt_dir / (name + ".txt"));
+    units.push_back(std::move(u));
+  }
+  return units;
+}
+
+// The units with their GT, from a GT folder or the scenes' annotations, and the submission's
+// predictions when there is one.
+std::vector<EvalUnit> LoadSegmentationUnits(const SegmentationJob& job, ReadReport& report) {
+  const ReadOptions read_options{job.strict};
+  if (!job.gt_dir.empty()) {
+    if (job.pred_dir.empty()) return ReadGtUnits(job.gt_dir);
+    return LoadUnitsFromGtDir(job.gt_dir, job.pred_dir, job.encoding, report, read_options);
+  }
+  auto units = BuildUnitsFromScenes(job.scenes_root, job.visits, job.encoding);
+  if (!job.pred_dir.empty())
+    AttachPredictions(units, job.pred_dir, job.encoding, report, read_options);
+  return units;
+}
+
+void KeepAskedVisits(std::vector<EvalUnit>& units, const std::vector<std::string>& visits) {
+  if (visits.empty()) return;
+  std::vector<EvalUnit> kept;
+  for (auto& u : units)
+    if (Contains(visits, VisitOfUnit(u.name))) kept.push_back(std::move(u));
+  units = std::move(kept);
+}
+
+// Task 1 predictions from the built graphs, one visit at a time (scans are large).
+void AttachGraphPredictions(const SegmentationJob& job, std::vector<EvalUnit>& units) {
+  if (!fs::is_directory(job.graphs_dir))
+    ThrowMissingInput(job.graphs_dir, "expected a folder of scene graphs <DIR>/<visit>/graph.json");
+  for (auto& u : units) {
+    // Graphs are our own outputs: a missing one is a build that did not run, not an empty
+    // prediction (unlike a submission's missing file, which the official scripts score as 0).
+    const fs::path graph_path = job.graphs_dir / u.name / io::kGraphJsonName;
+    if (!fs::is_regular_file(graph_path))
+      ThrowMissingInput(graph_path, "no scene graph for visit " + u.name +
+                                        ": build it with fungraph-build into " +
+                                        job.graphs_dir.string() +
+                                        ", or score only the visits that were built");
+    auto g = GraphPredictions(job.graphs_dir, job.scenes_root, u.name, job.association);
+    if (g.vertex_count != u.gt_ids.size())
+      ThrowBadInput(job.scenes_root / u.name, "laser scan vertex count differs from the GT length",
+                    std::to_string(g.vertex_count) + " vs " + std::to_string(u.gt_ids.size()));
+    u.predictions = std::move(g.masks);
+  }
+}
+
+// The official Task 2 script asserts on a description whose masks all lie on excluded vertices.
+void NoteTask2UnitsWithoutKeptMask(const std::vector<EvalUnit>& units, ReadReport& report) {
+  for (const auto& u : units) {
+    if (u.predictions_missing || Contains(report.units_with_empty_prediction_file, u.name))
+      continue;  // already listed
+    const bool any_kept =
+        std::any_of(u.predictions.begin(), u.predictions.end(), [&](const auto& p) {
+          return std::any_of(p.vertex_indices.begin(), p.vertex_indices.end(), [&](uint32_t v) {
+            return v < u.gt_ids.size() && u.gt_ids[v] != kExcludeId;
+          });
+        });
+    if (!any_kept)
+      report.official_would_fail.push_back(
+          "description " + u.name +
+          ": no mask is left after exclusion (the official Task 2 script asserts on it)");
+  }
+}
+
+std::vector<std::string> ScoredUnitNames(const std::vector<EvalUnit>& units,
+                                         const SegmentationResult& scores) {
+  std::vector<std::string> names;
+  for (const auto& u : units)
+    if (!Contains(scores.units_dropped_class_set, u.name)) names.push_back(u.name);
+  return names;
+}
+
+}  // namespace
+
+SegmentationJobResult RunSegmentationJob(const SegmentationJob& job) {
+  CheckSegmentationJob(job);
   if (!job.scenes_root.empty() && job.gt_dir.empty())
     RequireGroundTruth(job.scenes_root, job.visits, job.encoding == GtEncoding::kTask2);
-  const ReadOptions read_options{job.strict};
-  ReadReport report;
-  report.strict = job.strict;
-  std::vector<EvalUnit> units;
-  if (!job.gt_dir.empty()) {
-    if (!job.pred_dir.empty()) {
-      units = LoadUnitsFromGtDir(job.gt_dir, job.pred_dir, job.encoding, report, read_options);
-    } else {
-      for (const auto& name : ListGtUnits(job.gt_dir)) {
-        EvalUnit u;
-        u.name = name;
-        u.gt_ids = ReadGtFile(job.gt_dir / (name + ".txt"));
-        units.push_back(std::move(u));
-      }
-    }
-  } else {
-    units = BuildUnitsFromScenes(job.scenes_root, job.visits, job.encoding);
-    if (!job.pred_dir.empty())
-      AttachPredictions(units, job.pred_dir, job.encoding, report, read_options);
-  }
-  if (!job.visits.empty()) {  // keep the asked visits only
-    std::vector<EvalUnit> kept;
-    for (auto& u : units) {
-      const std::string visit = u.name.substr(0, u.name.find('_'));
-      if (std::find(job.visits.begin(), job.visits.end(), visit) != job.visits.end())
-        kept.push_back(std::move(u));
-    }
-    units = std::move(kept);
-  }
+  SegmentationJobResult r;
+  r.read_report.strict = job.strict;
+  std::vector<EvalUnit> units = LoadSegmentationUnits(job, r.read_report);
+  KeepAskedVisits(units, job.visits);
   if (units.empty())
     ThrowBadInput(job.gt_dir.empty() ? job.scenes_root : job.gt_dir, "no unit to evaluate");
-  if (!job.graphs_dir.empty()) {
-    if (!fs::is_directory(job.graphs_dir))
-      ThrowMissingInput(job.graphs_dir,
-                        "expected a folder of scene graphs <DIR>/<visit>/graph.json");
-    for (auto& u : units) {  // one graph per visit; scans are large, so one visit at a time
-      // Graphs are our own outputs: a missing one is a build that did not run, not an empty
-      // prediction (unlike a submission's missing file, which the official scripts score as 0).
-      const fs::path graph_path = job.graphs_dir / u.name / io::kGraphJsonName;
-      if (!fs::is_regular_file(graph_path))
-        ThrowMissingInput(graph_path, "no scene graph for visit " + u.name +
-                                          ": build it with fungraph-build --out " +
-                                          job.graphs_dir.string() +
-                                          ", or score only the built visits with --visits");
-      auto g = GraphPredictions(job.graphs_dir, job.scenes_root, u.name, job.association);
-      if (g.vertex_count != u.gt_ids.size())
-        ThrowBadInput(job.scenes_root / u.name,
-                      "laser scan vertex count differs from the GT length",
-                      std::to_string(g.vertex_count) + " vs " + std::to_string(u.gt_ids.size()));
-      u.predictions = std::move(g.masks);
-    }
-  }
+  if (!job.graphs_dir.empty()) AttachGraphPredictions(job, units);
   if (job.encoding == GtEncoding::kTask2 && !job.pred_dir.empty())
-    for (const auto& u : units) {  // the official Task 2 script asserts on such a description
-      bool missing_or_empty = u.predictions_missing ||
-                              std::find(report.units_with_empty_prediction_file.begin(),
-                                        report.units_with_empty_prediction_file.end(),
-                                        u.name) != report.units_with_empty_prediction_file.end();
-      if (missing_or_empty) continue;  // already listed
-      const bool any_kept =
-          std::any_of(u.predictions.begin(), u.predictions.end(), [&](const auto& p) {
-            return std::any_of(p.vertex_indices.begin(), p.vertex_indices.end(), [&](uint32_t v) {
-              return v < u.gt_ids.size() && u.gt_ids[v] != 255;
-            });
-          });
-      if (!any_kept)
-        report.official_would_fail.push_back(
-            "description " + u.name +
-            ": no mask is left after exclusion (the official Task 2 script asserts on it)");
-    }
-  if (!job.pred_dir.empty()) WarnOfficialWouldFail(report);
-  const auto result = ScoreSegmentation(units, job.encoding, job.classes);
-  nlohmann::json j = SegmentationToJson(result);
-  j["format"] = "fungraph-eval";
-  j["version"] = 1;
-  j["inputs"] = {{"gt_dir", job.gt_dir.string()},
-                 {"scenes_root", job.scenes_root.string()},
-                 {"pred_dir", job.pred_dir.string()},
-                 {"graphs_dir", job.graphs_dir.string()},
-                 {"visits", job.visits}};
-  j["options"] = {{"classes", ClassSetName(job.classes)}, {"strict", job.strict}};
-  if (!job.graphs_dir.empty())
-    j["options"]["scan_association"] = job.association.Table().ToJson(job.association);
-  j["read_report"] = ReportJson(report);
-  std::vector<std::string> names;  // the units scored
-  for (const auto& u : units)
-    if (std::find(result.units_dropped_class_set.begin(), result.units_dropped_class_set.end(),
-                  u.name) == result.units_dropped_class_set.end())
-      names.push_back(u.name);
-  j["units"] = names;
-  io::WriteJsonAtomically(job.out_json, j);
-  io::WriteTextAtomically(WithExt(job.out_json, ".md"), SegmentationMarkdown(result));
-  io::WriteTextAtomically(WithExt(job.out_json, ".tex"), SegmentationLatex(result));
-  io::WriteTextAtomically(WithExt(job.out_json, ".csv"), SegmentationCsv(result));
-  if (result.num_units_without_predictions > 0)
-    LogWarn(result.num_units_without_predictions, " of ", result.num_units,
+    NoteTask2UnitsWithoutKeptMask(units, r.read_report);
+  if (!job.pred_dir.empty()) WarnOfficialWouldFail(r.read_report);
+  r.scores = ScoreSegmentation(units, job.encoding, job.classes);
+  r.units = ScoredUnitNames(units, r.scores);
+  WriteSegmentationFiles(job, r);
+  if (r.scores.num_units_without_predictions > 0)
+    LogWarn(r.scores.num_units_without_predictions, " of ", r.scores.num_units,
             " units had no prediction");
-  return j;
+  return r;
 }
 
-nlohmann::json RunQueriesJob(const QueriesJob& job) {
-  if (job.scenes_root.empty()) Usage("--scenes is required");
-  if (job.pred_dir.empty()) Usage("--pred is required (a Task 2 submission folder)");
+// ----- queries ----------------------------------------------------------------------------------
+
+namespace {
+
+// The leniencies of a Task 2 submission, and in strict mode its problems (thrown): a first pass
+// over the folder, before LoadQueries reads it the official way.
+std::vector<Leniency> CheckQueriesSubmission(const QueriesJob& job) {
+  const auto visits = job.visits.empty() ? ListSceneVisits(job.scenes_root) : job.visits;
+  std::vector<std::string> names;
+  std::vector<size_t> counts;
+  for (const auto& v : visits) {
+    const fs::path scan = ScanPath(job.scenes_root, v);
+    const fs::path desc = DescriptionsPath(job.scenes_root, v);
+    if (!fs::is_regular_file(scan) || !fs::is_regular_file(desc)) continue;  // LoadQueries says
+    const size_t n = io::ReadPlyVertexCount(scan);
+    for (const auto& t : ReadVisitDescriptions(job.scenes_root, v).descriptions) {
+      names.push_back(v + "_" + t.desc_id);
+      counts.push_back(n);
+    }
+  }
+  ReadReport check;
+  ReadPredictionFiles(job.pred_dir, names, counts, GtEncoding::kTask2, ReadOptions{job.strict},
+                      check);
+  return std::move(check.leniencies);
+}
+
+}  // namespace
+
+QueriesJobResult RunQueriesJob(const QueriesJob& job) {
+  if (job.scenes_root.empty()) Usage("a scenes root is required");
+  if (job.pred_dir.empty()) Usage("a Task 2 submission folder is required");
   CheckOutput(job.out_json, job.overwrite);
   RequireGroundTruth(job.scenes_root, job.visits, true);
-  // First pass over the submission: --strict problems and the official leniencies (LoadQueries
-  // then reads it the official way).
-  ReadReport check;
-  {
-    const auto visits = job.visits.empty() ? ListSceneVisits(job.scenes_root) : job.visits;
-    std::vector<std::string> names;
-    std::vector<size_t> counts;
-    for (const auto& v : visits) {
-      const fs::path scan = job.scenes_root / v / (v + "_laser_scan.ply");
-      const fs::path desc = job.scenes_root / v / (v + "_descriptions.json");
-      if (!fs::is_regular_file(scan) || !fs::is_regular_file(desc)) continue;  // LoadQueries says
-      const size_t n = io::ReadPlyVertexCount(scan);
-      for (const auto& t : ReadVisitDescriptions(job.scenes_root, v).descriptions) {
-        names.push_back(v + "_" + t.desc_id);
-        counts.push_back(n);
-      }
-    }
-    ReadPredictionFiles(job.pred_dir, names, counts, GtEncoding::kTask2, ReadOptions{job.strict},
-                        check);
-  }
-  ReadReport report;
-  const auto queries = LoadQueries(job.scenes_root, job.visits, job.pred_dir, report, job.classes);
-  report.strict = job.strict;
-  report.leniencies = std::move(check.leniencies);
-  WarnLeniencies(report);
-  const auto result = ScoreGroundingSuccess(queries, job.success_iou);
-  nlohmann::json j = GroundingSuccessToJson(result);
-  j["format"] = "fungraph-eval";
-  j["version"] = 1;
-  j["class_set"] = ClassSetName(job.classes);
-  j["queries_dropped_class_set"] = report.units_dropped_class_set.size();
-  j["dropped_queries"] = report.units_dropped_class_set;
-  j["options"] = {{"classes", ClassSetName(job.classes)},
-                  {"success_iou", job.success_iou},
-                  {"strict", job.strict}};
-  j["inputs"] = {{"scenes_root", job.scenes_root.string()},
-                 {"pred_dir", job.pred_dir.string()},
-                 {"visits", job.visits}};
-  j["read_report"] = ReportJson(report);
-  io::WriteJsonAtomically(job.out_json, j);
-  std::string md = GroundingSuccessMarkdown(result);
-  if (job.classes != ClassSet::kAll)
-    md += "Class set " + ClassSetName(job.classes) + ": " +
-          std::to_string(report.units_dropped_class_set.size()) +
-          " queries with plug_in / unplug annotations left out.\n";
-  io::WriteTextAtomically(WithExt(job.out_json, ".md"), md);
-  io::WriteTextAtomically(WithExt(job.out_json, ".tex"), GroundingSuccessLatex(result));
-  io::WriteTextAtomically(WithExt(job.out_json, ".csv"), GroundingSuccessCsv(result));
-  return j;
+  auto leniencies = CheckQueriesSubmission(job);
+  QueriesJobResult r;
+  const auto queries =
+      LoadQueries(job.scenes_root, job.visits, job.pred_dir, r.read_report, job.classes);
+  r.read_report.strict = job.strict;
+  r.read_report.leniencies = std::move(leniencies);
+  WarnLeniencies(r.read_report);
+  r.scores = ScoreGroundingSuccess(queries, job.success_iou);
+  WriteQueriesFiles(job, r);
+  return r;
 }
 
-nlohmann::json RunCocoJob(const CocoJob& job) {
-  if (job.gt_json.empty() || job.results_json.empty()) Usage("--gt and --results are required");
+// ----- coco -------------------------------------------------------------------------------------
+
+CocoEvalResult RunCocoJob(const CocoJob& job) {
+  if (job.gt_json.empty() || job.results_json.empty())
+    Usage("a COCO dataset file and a detection results file are required");
   CheckOutput(job.out_json, job.overwrite);
   const auto gt = io::ReadCoco(job.gt_json);
   const auto dt = io::ReadCocoResults(job.results_json);
   const auto result = EvaluateCocoBoxes(gt, dt, job.results_json.string());
-  nlohmann::json j = CocoToJson(result);
-  j["format"] = "fungraph-eval";
-  j["version"] = 1;
-  j["inputs"] = {{"gt", job.gt_json.string()}, {"results", job.results_json.string()}};
-  io::WriteJsonAtomically(job.out_json, j);
-  io::WriteTextAtomically(WithExt(job.out_json, ".md"), CocoMarkdown(result));
-  return j;
+  WriteCocoFiles(job, result);
+  return result;
 }
+
+// ----- grounding inputs of export --------------------------------------------------------------
 
 namespace {
 
@@ -357,9 +340,66 @@ struct GroundedUnit {
 
 using GroundingByVisit = std::map<std::string, std::map<std::string, GroundedUnit>>;
 
+// Answered nodes that are not elements form no mask in an element answer: say so.
+void WarnIgnoredNonElements(const query::GroundingAnswer& a, const std::string& scene_id,
+                            const fs::path& file, std::vector<std::string>& warnings) {
+  std::vector<std::string> ignored;
+  for (const auto& id : a.node_ids)
+    if (std::find(a.element_ids.begin(), a.element_ids.end(), id) == a.element_ids.end())
+      ignored.push_back(id);
+  if (ignored.empty()) return;
+  std::string ids;
+  for (const auto& id : ignored) ids += (ids.empty() ? "" : ", ") + id;
+  warnings.push_back(file.string() + ": answer " + scene_id + "/" + a.desc_id +
+                     " (answer_kind elements) names non-element nodes " + ids +
+                     " that form no mask; only its element_ids are exported (write answers "
+                     "with answer_kind objects to export object masks)");
+  LogWarn(warnings.back());
+}
+
+// A fungraph-query answers file (one scene).
+void AddAnswersFile(const nlohmann::json& j, const fs::path& f, GroundingByVisit& out,
+                    std::vector<std::string>& warnings) {
+  const auto result = query::GroundingFromJson(j, f.string());
+  auto& per_desc = out[result.scene_id];
+  for (const auto& a : result.answers) {
+    GroundedUnit u;
+    u.answer_kind = result.answer_kind;
+    u.has_confidence = true;
+    u.confidence = a.confidence;
+    u.source = f.string();
+    if (result.answer_kind == query::kAnswerObjects) {
+      u.node_ids = a.node_ids;
+    } else {
+      u.node_ids = a.element_ids;
+      WarnIgnoredNonElements(a, result.scene_id, f, warnings);
+    }
+    per_desc[a.desc_id] = std::move(u);
+  }
+}
+
+// A plain {"<visit>": {"<desc_id>": [node ids]}}.
+void AddPlainGrounding(const nlohmann::json& j, const fs::path& f, GroundingByVisit& out) {
+  for (const auto& [visit, per_desc] : j.items()) {
+    if (!per_desc.is_object())
+      ThrowBadInput(f, "expected {\"<desc_id>\": [node ids]} for visit " + visit,
+                    BriefJson(per_desc, 200));
+    for (const auto& [desc_id, node_ids] : per_desc.items()) {
+      if (!node_ids.is_array())
+        ThrowBadInput(f, "expected a list of node ids for " + visit + "/" + desc_id,
+                      BriefJson(node_ids));
+      GroundedUnit u;
+      u.source = f.string();
+      for (const auto& id : node_ids)
+        u.node_ids.push_back(id.is_string() ? id.get<std::string>() : id.dump());
+      out[visit][desc_id] = std::move(u);
+    }
+  }
+}
+
+// Either fungraph-query's answers files (a file, or a folder of *.json, one per scene) or a plain
+// {"<visit>": {"<desc_id>": [node ids]}}.
 GroundingByVisit ReadGroundingInputs(const fs::path& path, std::vector<std::string>& warnings) {
-  // Either fungraph-query's answers files (a file, or a folder of *.json, one per scene) or a
-  // plain {"<visit>": {"<desc_id>": [node ids]}}.
   std::vector<fs::path> files;
   if (fs::is_directory(path)) {
     for (const auto& e : fs::directory_iterator(path))
@@ -371,62 +411,19 @@ GroundingByVisit ReadGroundingInputs(const fs::path& path, std::vector<std::stri
   GroundingByVisit out;
   for (const auto& f : files) {
     const auto j = io::ReadJsonFile(f);
-    if (JsonFormatOf(j) == query::kGroundingFormat) {
-      const auto result = query::GroundingFromJson(j, f.string());
-      auto& per_desc = out[result.scene_id];
-      for (const auto& a : result.answers) {
-        GroundedUnit u;
-        u.answer_kind = result.answer_kind;
-        u.has_confidence = true;
-        u.confidence = a.confidence;
-        u.source = f.string();
-        if (result.answer_kind == query::kAnswerObjects) {
-          u.node_ids = a.node_ids;
-        } else {
-          u.node_ids = a.element_ids;
-          // Answered nodes that are not elements form no mask in an element answer: say so.
-          std::vector<std::string> ignored;
-          for (const auto& id : a.node_ids)
-            if (std::find(a.element_ids.begin(), a.element_ids.end(), id) == a.element_ids.end())
-              ignored.push_back(id);
-          if (!ignored.empty()) {
-            std::string ids;
-            for (const auto& id : ignored) ids += (ids.empty() ? "" : ", ") + id;
-            warnings.push_back(f.string() + ": answer " + result.scene_id + "/" + a.desc_id +
-                               " (answer_kind elements) names non-element nodes " + ids +
-                               " that form no mask; only its element_ids are exported (write "
-                               "answers with answer_kind objects to export object masks)");
-            LogWarn(warnings.back());
-          }
-        }
-        per_desc[a.desc_id] = std::move(u);
-      }
-    } else if (j.is_object()) {
-      for (const auto& [visit, per_desc] : j.items()) {
-        if (!per_desc.is_object())
-          ThrowBadInput(f, "expected {\"<desc_id>\": [node ids]} for visit " + visit,
-                        BriefJson(per_desc, 200));
-        for (const auto& [desc_id, node_ids] : per_desc.items()) {
-          if (!node_ids.is_array())
-            ThrowBadInput(f, "expected a list of node ids for " + visit + "/" + desc_id,
-                          BriefJson(node_ids));
-          GroundedUnit u;
-          u.source = f.string();
-          for (const auto& id : node_ids)
-            u.node_ids.push_back(id.is_string() ? id.get<std::string>() : id.dump());
-          out[visit][desc_id] = std::move(u);
-        }
-      }
-    } else {
+    if (JsonFormatOf(j) == query::kGroundingFormat)
+      AddAnswersFile(j, f, out, warnings);
+    else if (j.is_object())
+      AddPlainGrounding(j, f, out);
+    else
       ThrowBadInput(
           f, "expected a fungraph-grounding file or {\"<visit>\": {\"<desc_id>\": [node ids]}}");
-    }
   }
   return out;
 }
 
-// --overwrite replaces the whole folder: refused unless it holds only what an export writes
-// (<unit>.txt files and predicted_masks/), so a mistyped --out cannot wipe unrelated files.
+// Overwriting replaces the whole folder: refused unless it holds only what an export writes
+// (<unit>.txt files and predicted_masks/), so a mistyped output cannot wipe unrelated files.
 void CheckReplaceableSubmission(const fs::path& dir, bool overwrite) {
   std::error_code ec;
   if (!overwrite || !fs::is_directory(dir, ec)) return;
@@ -442,383 +439,407 @@ void CheckReplaceableSubmission(const fs::path& dir, bool overwrite) {
 
 }  // namespace
 
-nlohmann::json RunExportJob(const ExportJob& job) {
-  if (job.graphs_dir.empty() || job.scenes_root.empty() || job.out_dir.empty())
-    Usage("--graphs, --scenes and --out are required");
-  job.association.Table().Validate(job.association, "scan_association");
-  const auto visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
-  std::vector<std::string> warnings;
-  GroundingByVisit grounding;
-  if (!job.grounding_json.empty()) grounding = ReadGroundingInputs(job.grounding_json, warnings);
-  // Visit ids and desc_ids become file names: each is checked before anything is written.
+// ----- export -----------------------------------------------------------------------------------
+
+namespace {
+
+void Warn(ExportResult& r, const std::string& warning) {
+  r.warnings.push_back(warning);
+  LogWarn(warning);
+}
+
+// Visit ids and desc_ids become file names: each is checked before anything is written.
+void ValidateExportIds(const ExportJob& job, const std::vector<std::string>& visits,
+                       const GroundingByVisit& grounding) {
   for (const auto& visit : visits)
     io::ValidateFileNameId(visit, "visit id",
-                           job.visits.empty() ? job.graphs_dir.string() : "--visits");
+                           job.visits.empty() ? job.graphs_dir.string() : "the visits asked for");
   for (const auto& [visit, per_desc] : grounding)
     for (const auto& [desc_id, grounded] : per_desc) {
       io::ValidateFileNameId(visit, "visit id", grounded.source);
       io::ValidateFileNameId(desc_id, "desc_id", grounded.source);
     }
-  CheckReplaceableSubmission(job.out_dir, job.overwrite);
-  // Written under a staging name and moved into place at the end: a failed export leaves no
-  // partial submission, and the previous one survives a failed --overwrite.
-  io::StagedOutputDir staged(job.out_dir, job.overwrite);
-  const fs::path& out_dir = staged.path();
-  size_t units = 0, masks = 0, object_masks = 0, without_answer = 0;
-  std::vector<std::string> units_without_masks;
-  auto warn = [&](const std::string& w) {
-    warnings.push_back(w);
-    LogWarn(w);
-  };
-  for (const auto& visit : visits) {
-    auto g = GraphPredictions(job.graphs_dir, job.scenes_root, visit, job.association);
-    if (job.grounding_json.empty()) {
-      WriteSubmissionUnit(out_dir, visit, g.masks, g.vertex_count, GtEncoding::kTask1);
-      ++units;
-      masks += g.masks.size();
-      continue;
-    }
-    // Element answers: one line per grounded element node, with that node's mask and confidence.
-    std::map<std::string, size_t> mask_of_node;
-    size_t k = 0;
-    for (const auto& node : g.graph.nodes())
-      if (node.kind == NodeKind::kElement && node.affordance &&
-          *node.affordance != Affordance::kExclude)
-        mask_of_node[node.id] = k++;
-    static const std::map<std::string, GroundedUnit> kNoAnswers;
-    const auto it_visit = grounding.find(visit);
-    const auto& answered = it_visit == grounding.end() ? kNoAnswers : it_visit->second;
-    // Every description of the visit gets a file, also those without an answer (the test split's
-    // descriptions, without annot_id, included), so the folder is complete for the leaderboard.
-    const fs::path desc_path = job.scenes_root / visit / (visit + "_descriptions.json");
-    const auto descriptions = fs::is_regular_file(desc_path)
-                                  ? ReadVisitDescriptions(job.scenes_root, visit).descriptions
-                                  : std::vector<TaskDescription>{};
-    for (const auto& t : descriptions) {
-      if (answered.count(t.desc_id)) continue;
-      io::ValidateFileNameId(t.desc_id, "desc_id", desc_path.string());
-      const std::string unit = visit + "_" + t.desc_id;
-      warn("description " + unit + " has no answer in " + job.grounding_json.string() +
-           ": its file lists no mask");
-      WriteSubmissionUnit(out_dir, unit, {}, g.vertex_count, GtEncoding::kTask2);
-      ++units;
-      ++without_answer;
-      units_without_masks.push_back(unit);
-    }
-    for (const auto& [desc_id, grounded] : answered) {
-      const std::string unit = visit + "_" + desc_id;
-      for (const auto& node_id : grounded.node_ids)
-        if (!g.graph.has(node_id))
-          ThrowBadInput(grounded.source,
-                        "answer " + visit + "/" + desc_id + " names a node the graph of " + visit +
-                            " lacks (were the answers computed on this graph?)",
-                        node_id);
-      bool objects = grounded.answer_kind == query::kAnswerObjects;
-      if (grounded.answer_kind.empty())  // plain JSON: object nodes make it an object answer
-        objects = std::any_of(
-            grounded.node_ids.begin(), grounded.node_ids.end(),
-            [&](const std::string& id) { return g.graph.get(id).kind == NodeKind::kObject; });
-      std::vector<PredictionMask> chosen;
-      if (!objects) {
-        for (const auto& node_id : grounded.node_ids) {
-          const auto it = mask_of_node.find(node_id);
-          if (it == mask_of_node.end())
-            ThrowBadInput(grounded.source,
-                          "answer " + visit + "/" + desc_id +
-                              ": an element answer's node must be an element with an affordance "
-                              "in the graph of " +
-                              visit,
-                          node_id);
-          PredictionMask m = g.masks[it->second];
-          m.class_id = 1;
-          chosen.push_back(std::move(m));
-        }
-      } else if (!grounded.node_ids.empty()) {
-        // Object answer (ConceptGraphs-style): one mask, the union of the answered nodes' points
-        // (objects and elements alike), associated to the scan as element points are.
-        std::vector<Eigen::Vector3d> points;
-        double node_confidence = 0;
-        for (const auto& node_id : grounded.node_ids) {
-          const GraphNode& n = g.graph.get(node_id);
-          if (n.points_m.empty())
-            warn("answer " + unit + ": node " + node_id + " has no points and adds nothing to " +
-                 "the mask");
-          points.insert(points.end(), n.points_m.begin(), n.points_m.end());
-          node_confidence = std::max(node_confidence, n.confidence);
-        }
-        PredictionMask m;
-        m.class_id = 1;
-        m.confidence = grounded.has_confidence ? grounded.confidence : node_confidence;
-        m.source = grounded.source + " answer " + unit;
-        m.vertex_indices = AssociatePoints(*g.index, points, job.association);
-        if (m.vertex_indices.empty()) {
-          warn("answer " + unit + ": the points of its nodes reach no scan vertex within " +
-               std::to_string(job.association.max_distance_m) +
-               " m; no mask written (the query scores as failed)");
-        } else {
-          chosen.push_back(std::move(m));
-          ++object_masks;
-        }
-      }
-      WriteSubmissionUnit(out_dir, unit, chosen, g.vertex_count, GtEncoding::kTask2);
-      ++units;
-      masks += chosen.size();
-      if (chosen.empty()) units_without_masks.push_back(unit);
-    }
-  }
-  staged.CommitToTarget();
-  if (!units_without_masks.empty())  // listed in the summary; one log line
-    LogWarn(std::to_string(units_without_masks.size()) +
-            " description file(s) list no mask (first: " + units_without_masks.front() +
-            "): fungraph scores them as failed queries; the official Task 2 script stops on a "
-            "description without a mask");
-  return {{"units_written", units},
-          {"masks_written", masks},
-          {"object_masks_written", object_masks},
-          {"descriptions_without_answer", without_answer},
-          {"units_without_masks", units_without_masks},
-          {"warnings", warnings},
-          {"out_dir", job.out_dir.string()}};
 }
 
-nlohmann::json RunValidateJob(const ValidateJob& job) {
-  if (job.pred_dir.empty()) Usage("--pred is required");
-  if (job.gt_dir.empty() == job.scenes_root.empty()) Usage("give exactly one of --gt and --scenes");
-  if (job.task != 1 && job.task != 2) Usage("--task must be 1 or 2", std::to_string(job.task));
-  if (!job.out_json.empty()) CheckOutput(job.out_json, job.overwrite);
-  if (!fs::is_directory(job.pred_dir))
-    ThrowMissingInput(job.pred_dir, "expected a submission folder");
-  const GtEncoding enc = job.task == 1 ? GtEncoding::kTask1 : GtEncoding::kTask2;
-  std::vector<std::string> names;
-  std::vector<size_t> counts;
-  if (!job.gt_dir.empty()) {
-    for (const auto& u : ListGtUnits(job.gt_dir)) {
-      const std::string visit = u.substr(0, u.find('_'));
-      if (!job.visits.empty() &&
-          std::find(job.visits.begin(), job.visits.end(), visit) == job.visits.end())
-        continue;
-      names.push_back(u);
-      counts.push_back(ReadGtFile(job.gt_dir / (u + ".txt")).size());
-    }
-  } else {
-    std::vector<std::string> visits = job.visits;
-    if (visits.empty()) {
-      if (!fs::is_directory(job.scenes_root))
-        ThrowMissingInput(job.scenes_root, "expected a scenes root folder");
-      for (const auto& e : fs::directory_iterator(job.scenes_root)) {
-        const std::string v = e.path().filename().string();
-        if (io::IsDirectoryEntry(e) && fs::is_regular_file(e.path() / (v + "_laser_scan.ply")))
-          visits.push_back(v);
-      }
-      std::sort(visits.begin(), visits.end());
-    }
-    for (const auto& v : visits) {
-      const fs::path scan = job.scenes_root / v / (v + "_laser_scan.ply");
-      if (!fs::is_regular_file(scan))
-        ThrowMissingInput(scan, "the laser scan gives the vertex count");
-      const size_t n = io::ReadPlyVertexCount(scan);
-      if (enc == GtEncoding::kTask1) {
-        names.push_back(v);
-        counts.push_back(n);
-        continue;
-      }
-      for (const auto& t : ReadVisitDescriptions(job.scenes_root, v).descriptions) {
-        names.push_back(v + "_" + t.desc_id);
-        counts.push_back(n);
-      }
-    }
-  }
-  if (names.empty())
-    ThrowBadInput(job.gt_dir.empty() ? job.scenes_root : job.gt_dir, "no unit expected");
-  nlohmann::json j = {{"format", "fungraph-eval"},
-                      {"version", 1},
-                      {"kind", "validate"},
-                      {"task", job.task},
-                      {"units_expected", names.size()}};
-  std::vector<std::string> missing, empty, without_masks;
-  std::vector<std::string> official_errors, strict_problems;
-  ReadReport official;
-  try {
-    const auto reads =
-        ReadPredictionFiles(job.pred_dir, names, counts, enc, ReadOptions{}, official);
-    for (size_t i = 0; i < reads.size(); ++i) {
-      if (reads[i].missing)
-        missing.push_back(names[i]);
-      else if (reads[i].empty)
-        empty.push_back(names[i]);
-      else if (enc == GtEncoding::kTask2 &&
-               std::none_of(reads[i].predictions.begin(), reads[i].predictions.end(),
-                            [](const PredictionMask& p) { return !p.vertex_indices.empty(); }))
-        without_masks.push_back(names[i]);
-    }
-  } catch (const Error& e) {
-    official_errors.push_back(e.what());
-  }
-  ReadReport strict;
-  try {
-    ReadPredictionFiles(job.pred_dir, names, counts, enc, ReadOptions{true}, strict);
-  } catch (const Error& e) {
-    strict_problems.push_back(e.what());
-  }
-  // What the folder holds: expected listings at the root, masks under predicted_masks/.
-  std::set<std::string> expected;
-  for (const auto& n : names) expected.insert(n + ".txt");
-  std::vector<std::string> unexpected;
-  uintmax_t bytes = 0;
-  size_t files = 0;
-  for (const auto& e : fs::recursive_directory_iterator(job.pred_dir)) {
-    const fs::path rel = fs::relative(e.path(), job.pred_dir);
-    if (e.is_symlink()) unexpected.push_back(rel.string() + " (symlink)");
-    if (io::IsRegularFileEntry(e)) {
-      ++files;
-      bytes += e.file_size();
-    }
-    const auto first = *rel.begin();
-    const bool top = std::distance(rel.begin(), rel.end()) == 1;
-    if (top && io::IsRegularFileEntry(e) && expected.count(rel.string())) continue;
-    if (first == "predicted_masks" &&
-        (top || (io::IsRegularFileEntry(e) && rel.extension() == ".txt" &&
-                 std::distance(rel.begin(), rel.end()) == 2)))
-      continue;
-    if (!e.is_symlink()) unexpected.push_back(rel.string());
-  }
-  const bool official_would_score =
-      official_errors.empty() && missing.empty() && empty.empty() && without_masks.empty();
-  j["missing_prediction_files"] = missing;
-  j["empty_prediction_files"] = empty;
-  j["task2_units_without_masks"] = without_masks;
-  j["official_errors"] = official_errors;
-  j["read_report"] = ReportJson(official);
-  j["strict_problems"] = strict_problems;
-  j["strict_ok"] = strict_problems.empty();
-  j["unexpected_entries"] = unexpected;
-  j["files"] = files;
-  j["bytes"] = bytes;
-  j["official_would_score"] = official_would_score;
-  j["ok"] = official_would_score && unexpected.empty();
-  if (!job.out_json.empty()) io::WriteJsonAtomically(job.out_json, j);
-  return j;
+// Element node id -> its mask in GraphPredictions' masks (elements with an affordance, in order).
+std::map<std::string, size_t> MaskOfElementNode(const SceneGraph& graph) {
+  std::map<std::string, size_t> mask_of_node;
+  size_t k = 0;
+  for (const auto& node : graph.nodes())
+    if (node.kind == NodeKind::kElement && node.affordance &&
+        *node.affordance != Affordance::kExclude)
+      mask_of_node[node.id] = k++;
+  return mask_of_node;
 }
 
-namespace {
-
-nlohmann::json LinkResultJson(const ParentLinkResult& r) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (const auto& e : r.elements)
-    rows.push_back({{"annot_id", e.annot_id},
-                    {"name", e.name},
-                    {"gt_parent", e.gt_parent},
-                    {"gt_parent_detected", e.gt_parent_detected},
-                    {"element_node", e.element_node},
-                    {"element_iou", e.element_iou},
-                    {"parent_node", e.parent_node},
-                    {"parent_node_gt", e.parent_node_gt},
-                    {"status", LinkStatusName(e.status)}});
-  return {{"elements_total", r.elements_total},
-          {"elements_matched", r.elements_matched},
-          {"parent_detected", r.parent_detected},
-          {"linked_with_parent_detected", r.linked_with_parent_detected},
-          {"orphan_with_parent_detected", r.orphan_with_parent_detected},
-          {"wrong_with_parent_detected", r.wrong_with_parent_detected},
-          {"elements", rows}};
+// Every description of the visit without an answer gets a file listing no mask (the test split's
+// descriptions, without annot_id, included), so the folder is complete for the leaderboard.
+void WriteUnansweredDescriptions(const ExportJob& job, const std::string& visit,
+                                 const std::map<std::string, GroundedUnit>& answered,
+                                 size_t vertex_count, const fs::path& out_dir, ExportResult& r) {
+  const fs::path desc_path = DescriptionsPath(job.scenes_root, visit);
+  if (!fs::is_regular_file(desc_path)) return;
+  for (const auto& t : ReadVisitDescriptions(job.scenes_root, visit).descriptions) {
+    if (answered.count(t.desc_id)) continue;
+    io::ValidateFileNameId(t.desc_id, "desc_id", desc_path.string());
+    const std::string unit = visit + "_" + t.desc_id;
+    Warn(r, "description " + unit + " has no answer in " + job.grounding_json.string() +
+                ": its file lists no mask");
+    WriteSubmissionUnit(out_dir, unit, {}, vertex_count, GtEncoding::kTask2);
+    ++r.units_written;
+    ++r.descriptions_without_answer;
+    r.units_without_masks.push_back(unit);
+  }
 }
 
-std::string LinksMarkdown(const nlohmann::json& per_visit) {
-  std::string md =
-      "| visit | GT elements | matched | parent detected | linked | orphan | wrong parent |\n"
-      "|---|---|---|---|---|---|---|\n";
-  for (const auto& [visit, r] : per_visit.items())
-    md += "| " + visit + " | " + std::to_string(r["elements_total"].get<int>()) + " | " +
-          std::to_string(r["elements_matched"].get<int>()) + " | " +
-          std::to_string(r["parent_detected"].get<int>()) + " | " +
-          std::to_string(r["linked_with_parent_detected"].get<int>()) + " | " +
-          std::to_string(r["orphan_with_parent_detected"].get<int>()) + " | " +
-          std::to_string(r["wrong_with_parent_detected"].get<int>()) + " |\n";
-  md += "\n(linked / orphan / wrong parent: among matched elements whose parent was detected)\n";
-  for (const auto& [visit, r] : per_visit.items()) {
-    md += "\n## " + visit +
-          "\n\n| element | GT parent | node | IoU | parent node (GT) | status |\n"
-          "|---|---|---|---|---|---|\n";
-    for (const auto& e : r["elements"]) {
-      char iou[16];
-      std::snprintf(iou, sizeof iou, "%.2f", e["element_iou"].get<double>());
-      md += "| " + e["name"].get<std::string>() + " | " + e["gt_parent"].get<std::string>() +
-            (e["gt_parent_detected"].get<bool>() ? "" : " (not detected)") + " | " +
-            e["element_node"].get<std::string>() + " | " + iou + " | " +
-            e["parent_node"].get<std::string>() + " (" + e["parent_node_gt"].get<std::string>() +
-            ") | " + e["status"].get<std::string>() + " |\n";
-    }
+void RequireNodesInGraph(const GroundedUnit& grounded, const SceneGraph& graph,
+                         const std::string& visit, const std::string& desc_id) {
+  for (const auto& node_id : grounded.node_ids)
+    if (!graph.has(node_id))
+      ThrowBadInput(grounded.source,
+                    "answer " + visit + "/" + desc_id + " names a node the graph of " + visit +
+                        " lacks (were the answers computed on this graph?)",
+                    node_id);
+}
+
+// Answers files say their kind; in plain JSON any object node makes it an object answer.
+bool IsObjectAnswer(const GroundedUnit& grounded, const SceneGraph& graph) {
+  if (!grounded.answer_kind.empty()) return grounded.answer_kind == query::kAnswerObjects;
+  return std::any_of(grounded.node_ids.begin(), grounded.node_ids.end(),
+                     [&](const auto& id) { return graph.get(id).kind == NodeKind::kObject; });
+}
+
+// Element answer: one mask per grounded element node, with that node's mask and confidence.
+std::vector<PredictionMask> ElementAnswerMasks(const GroundedUnit& grounded,
+                                               const SceneGraphPredictions& g,
+                                               const std::map<std::string, size_t>& mask_of_node,
+                                               const std::string& visit,
+                                               const std::string& desc_id) {
+  std::vector<PredictionMask> chosen;
+  for (const auto& node_id : grounded.node_ids) {
+    const auto it = mask_of_node.find(node_id);
+    if (it == mask_of_node.end())
+      ThrowBadInput(grounded.source,
+                    "answer " + visit + "/" + desc_id +
+                        ": an element answer's node must be an element with an affordance in "
+                        "the graph of " +
+                        visit,
+                    node_id);
+    PredictionMask m = g.masks[it->second];
+    m.class_id = 1;
+    chosen.push_back(std::move(m));
   }
-  return md;
+  return chosen;
+}
+
+// Object answer (ConceptGraphs-style): one mask, the union of the answered nodes' points (objects
+// and elements alike), associated to the scan as element points are. None when the points reach
+// no scan vertex.
+std::optional<PredictionMask> ObjectAnswerMask(const GroundedUnit& grounded,
+                                               const SceneGraphPredictions& g,
+                                               const std::string& unit,
+                                               const ScanAssociationOptions& association,
+                                               ExportResult& r) {
+  std::vector<Eigen::Vector3d> points;
+  double node_confidence = 0;
+  for (const auto& node_id : grounded.node_ids) {
+    const GraphNode& n = g.graph.get(node_id);
+    if (n.points_m.empty())
+      Warn(r, "answer " + unit + ": node " + node_id + " has no points and adds nothing to " +
+                  "the mask");
+    points.insert(points.end(), n.points_m.begin(), n.points_m.end());
+    node_confidence = std::max(node_confidence, n.confidence);
+  }
+  PredictionMask m;
+  m.class_id = 1;
+  m.confidence = grounded.has_confidence ? grounded.confidence : node_confidence;
+  m.source = grounded.source + " answer " + unit;
+  m.vertex_indices = AssociatePoints(*g.index, points, association);
+  if (m.vertex_indices.empty()) {
+    Warn(r, "answer " + unit + ": the points of its nodes reach no scan vertex within " +
+                std::to_string(association.max_distance_m) +
+                " m; no mask written (the query scores as failed)");
+    return std::nullopt;
+  }
+  return m;
+}
+
+// One description file per description of the visit: its answer's masks, or none.
+void ExportTask2Visit(const ExportJob& job, const std::string& visit,
+                      const GroundingByVisit& grounding, const SceneGraphPredictions& g,
+                      const fs::path& out_dir, ExportResult& r) {
+  static const std::map<std::string, GroundedUnit> kNoAnswers;
+  const auto it_visit = grounding.find(visit);
+  const auto& answered = it_visit == grounding.end() ? kNoAnswers : it_visit->second;
+  WriteUnansweredDescriptions(job, visit, answered, g.vertex_count, out_dir, r);
+  const auto mask_of_node = MaskOfElementNode(g.graph);
+  for (const auto& [desc_id, grounded] : answered) {
+    const std::string unit = visit + "_" + desc_id;
+    RequireNodesInGraph(grounded, g.graph, visit, desc_id);
+    std::vector<PredictionMask> chosen;
+    if (!IsObjectAnswer(grounded, g.graph)) {
+      chosen = ElementAnswerMasks(grounded, g, mask_of_node, visit, desc_id);
+    } else if (!grounded.node_ids.empty()) {
+      if (auto m = ObjectAnswerMask(grounded, g, unit, job.association, r)) {
+        chosen.push_back(std::move(*m));
+        ++r.object_masks_written;
+      }
+    }
+    WriteSubmissionUnit(out_dir, unit, chosen, g.vertex_count, GtEncoding::kTask2);
+    ++r.units_written;
+    r.masks_written += chosen.size();
+    if (chosen.empty()) r.units_without_masks.push_back(unit);
+  }
 }
 
 }  // namespace
 
-nlohmann::json RunLinksJob(const LinksJob& job) {
-  if (job.scenes_root.empty() || job.graphs_dir.empty())
-    Usage("--scenes and --graphs are required");
-  CheckOutput(job.out_json, job.overwrite);
+ExportResult RunExportJob(const ExportJob& job) {
+  if (job.graphs_dir.empty() || job.scenes_root.empty() || job.out_dir.empty())
+    Usage("a graphs folder, a scenes root and an output folder are required");
   job.association.Table().Validate(job.association, "scan_association");
   const auto visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
-  nlohmann::json per_visit = nlohmann::json::object();
-  int total = 0, matched = 0, parent_detected = 0, linked = 0;
+  ExportResult r;
+  r.out_dir = job.out_dir;
+  GroundingByVisit grounding;
+  if (!job.grounding_json.empty()) grounding = ReadGroundingInputs(job.grounding_json, r.warnings);
+  ValidateExportIds(job, visits, grounding);
+  CheckReplaceableSubmission(job.out_dir, job.overwrite);
+  // Written under a staging name and moved into place at the end: a failed export leaves no
+  // partial submission, and the previous one survives a failed overwrite.
+  io::StagedOutputDir staged(job.out_dir, job.overwrite);
   for (const auto& visit : visits) {
-    const fs::path visit_dir = job.scenes_root / visit;
-    if (!io::HasSyntheticGroundTruth(visit_dir))
-      ThrowMissingInput(io::SyntheticGroundTruthPath(visit_dir),
-                        "parent links need synthetic ground truth (each element's parent object)");
-    const io::SceneFun3DScene scene(visit_dir);
-    const PointCloud scan = scene.ReadLaserScan();
-    const SceneAnnotations annotations = scene.ReadAnnotations(scan.size());
-    const io::SyntheticGroundTruth sgt = io::ReadSyntheticGroundTruth(visit_dir);
-    std::map<std::string, const Annotation*> by_id;
-    for (const auto& a : annotations.annotations) by_id[a.annot_id] = &a;
-    std::vector<LinkGtObject> objects;
-    for (const auto& o : sgt.objects) objects.push_back({o.object_id, o.scan_indices});
-    std::vector<LinkGtElement> elements;
-    for (const auto& e : sgt.elements) {
-      const auto it = by_id.find(e.annot_id);
-      if (it == by_id.end())
-        ThrowBadInput(io::SyntheticGroundTruthPath(visit_dir),
-                      "element has no annotation in " + scene.annotations_path().string(),
-                      e.annot_id);
-      elements.push_back({e.annot_id, e.name, e.parent_object_id, it->second->indices});
+    const auto g = GraphPredictions(job.graphs_dir, job.scenes_root, visit, job.association);
+    if (job.grounding_json.empty()) {
+      WriteSubmissionUnit(staged.path(), visit, g.masks, g.vertex_count, GtEncoding::kTask1);
+      ++r.units_written;
+      r.masks_written += g.masks.size();
+    } else {
+      ExportTask2Visit(job, visit, grounding, g, staged.path(), r);
     }
-    const SceneGraph graph = io::ReadSceneGraph(job.graphs_dir / visit / io::kGraphJsonName);
-    const ScanIndex index(scan.positions, job.association.max_distance_m);
-    std::vector<LinkNode> nodes(graph.nodes().size());
-    tbb::parallel_for(size_t{0}, nodes.size(), [&](size_t i) {
-      const GraphNode& n = graph.nodes()[i];
-      nodes[i] = {n.id, n.kind == NodeKind::kElement, n.parent_id,
-                  AssociatePoints(index, n.points_m, job.association)};
-    });
-    const auto r = ScoreParentLinks(objects, elements, nodes, scan.size(), job.links);
-    per_visit[visit] = LinkResultJson(r);
-    total += r.elements_total;
-    matched += r.elements_matched;
-    parent_detected += r.parent_detected;
-    linked += r.linked_with_parent_detected;
   }
-  nlohmann::json j = {{"format", "fungraph-eval"},
-                      {"version", 1},
-                      {"kind", "parent_links"},
-                      {"inputs",
-                       {{"scenes_root", job.scenes_root.string()},
-                        {"graphs_dir", job.graphs_dir.string()},
-                        {"visits", visits}}},
-                      {"options",
-                       {{"scan_association", job.association.Table().ToJson(job.association)},
-                        {"min_element_iou", job.links.min_element_iou},
-                        {"min_object_share", job.links.min_object_share}}},
-                      {"total",
-                       {{"elements_total", total},
-                        {"elements_matched", matched},
-                        {"parent_detected", parent_detected},
-                        {"linked_with_parent_detected", linked}}},
-                      {"visits", per_visit}};
-  io::WriteJsonAtomically(job.out_json, j);
-  io::WriteTextAtomically(WithExt(job.out_json, ".md"), LinksMarkdown(per_visit));
-  return j;
+  staged.CommitToTarget();
+  if (!r.units_without_masks.empty())  // listed in the summary; one log line
+    LogWarn(std::to_string(r.units_without_masks.size()) +
+            " description file(s) list no mask (first: " + r.units_without_masks.front() +
+            "): fungraph scores them as failed queries; the official Task 2 script stops on a "
+            "description without a mask");
+  return r;
+}
+
+// ----- validate ---------------------------------------------------------------------------------
+
+namespace {
+
+// The units a submission must hold and the vertex count each is read against.
+struct ExpectedUnits {
+  std::vector<std::string> names;
+  std::vector<size_t> vertex_counts;
+};
+
+ExpectedUnits ExpectedUnitsOfGtDir(const ValidateJob& job) {
+  ExpectedUnits out;
+  for (const auto& u : ListGtUnits(job.gt_dir)) {
+    if (!job.visits.empty() && !Contains(job.visits, VisitOfUnit(u))) continue;
+    out.names.push_back(u);
+    out.vertex_counts.push_back(ReadGtFile(job.gt_dir / (u + ".txt")).size());
+  }
+  return out;
+}
+
+// Sub-folders of a scenes root holding their laser scan, sorted.
+std::vector<std::string> ScanVisits(const fs::path& scenes_root) {
+  if (!fs::is_directory(scenes_root))
+    ThrowMissingInput(scenes_root, "expected a scenes root folder");
+  std::vector<std::string> visits;
+  for (const auto& e : fs::directory_iterator(scenes_root)) {
+    const std::string v = e.path().filename().string();
+    if (io::IsDirectoryEntry(e) && fs::is_regular_file(ScanPath(scenes_root, v)))
+      visits.push_back(v);
+  }
+  std::sort(visits.begin(), visits.end());
+  return visits;
+}
+
+// Task 1: one unit per visit; Task 2: one per description (annot_id not needed).
+ExpectedUnits ExpectedUnitsOfScenes(const ValidateJob& job, GtEncoding encoding) {
+  ExpectedUnits out;
+  for (const auto& v : job.visits.empty() ? ScanVisits(job.scenes_root) : job.visits) {
+    const fs::path scan = ScanPath(job.scenes_root, v);
+    if (!fs::is_regular_file(scan))
+      ThrowMissingInput(scan, "the laser scan gives the vertex count");
+    const size_t n = io::ReadPlyVertexCount(scan);
+    if (encoding == GtEncoding::kTask1) {
+      out.names.push_back(v);
+      out.vertex_counts.push_back(n);
+      continue;
+    }
+    for (const auto& t : ReadVisitDescriptions(job.scenes_root, v).descriptions) {
+      out.names.push_back(v + "_" + t.desc_id);
+      out.vertex_counts.push_back(n);
+    }
+  }
+  return out;
+}
+
+// The official reading: missing and empty files, Task 2 files without a mask, or its error.
+void ReadOfficialWay(const fs::path& pred_dir, const ExpectedUnits& expected, GtEncoding encoding,
+                     ValidateResult& r) {
+  try {
+    const auto reads = ReadPredictionFiles(pred_dir, expected.names, expected.vertex_counts,
+                                           encoding, ReadOptions{}, r.read_report);
+    for (size_t i = 0; i < reads.size(); ++i) {
+      const auto& name = expected.names[i];
+      if (reads[i].missing)
+        r.missing_prediction_files.push_back(name);
+      else if (reads[i].empty)
+        r.empty_prediction_files.push_back(name);
+      else if (encoding == GtEncoding::kTask2 &&
+               std::none_of(reads[i].predictions.begin(), reads[i].predictions.end(),
+                            [](const PredictionMask& p) { return !p.vertex_indices.empty(); }))
+        r.task2_units_without_masks.push_back(name);
+    }
+  } catch (const Error& e) {
+    r.official_errors.push_back(e.what());
+  }
+}
+
+std::vector<std::string> StrictProblems(const fs::path& pred_dir, const ExpectedUnits& expected,
+                                        GtEncoding encoding) {
+  ReadReport strict;
+  try {
+    ReadPredictionFiles(pred_dir, expected.names, expected.vertex_counts, encoding,
+                        ReadOptions{true}, strict);
+  } catch (const Error& e) {
+    return {e.what()};
+  }
+  return {};
+}
+
+// What the folder holds beyond the expected listings at its root and the masks under
+// predicted_masks/ (symlinks always listed), with its file count and size.
+void SurveyFolder(const fs::path& pred_dir, const ExpectedUnits& expected_units,
+                  ValidateResult& r) {
+  std::set<std::string> expected;
+  for (const auto& n : expected_units.names) expected.insert(n + ".txt");
+  for (const auto& e : fs::recursive_directory_iterator(pred_dir)) {
+    const fs::path rel = fs::relative(e.path(), pred_dir);
+    if (e.is_symlink()) r.unexpected_entries.push_back(rel.string() + " (symlink)");
+    if (io::IsRegularFileEntry(e)) {
+      ++r.files;
+      r.bytes += e.file_size();
+    }
+    const auto first = *rel.begin();
+    const auto depth = std::distance(rel.begin(), rel.end());
+    if (depth == 1 && io::IsRegularFileEntry(e) && expected.count(rel.string())) continue;
+    if (first == "predicted_masks" &&
+        (depth == 1 || (io::IsRegularFileEntry(e) && rel.extension() == ".txt" && depth == 2)))
+      continue;
+    if (!e.is_symlink()) r.unexpected_entries.push_back(rel.string());
+  }
+}
+
+}  // namespace
+
+ValidateResult RunValidateJob(const ValidateJob& job) {
+  if (job.pred_dir.empty()) Usage("a submission folder is required");
+  if (job.gt_dir.empty() == job.scenes_root.empty())
+    Usage("give exactly one of an official GT folder and a scenes root");
+  if (job.task != 1 && job.task != 2) Usage("the task must be 1 or 2", std::to_string(job.task));
+  if (!job.out_json.empty()) CheckOutput(job.out_json, job.overwrite);
+  if (!fs::is_directory(job.pred_dir))
+    ThrowMissingInput(job.pred_dir, "expected a submission folder");
+  const GtEncoding enc = job.task == 1 ? GtEncoding::kTask1 : GtEncoding::kTask2;
+  const ExpectedUnits expected =
+      job.gt_dir.empty() ? ExpectedUnitsOfScenes(job, enc) : ExpectedUnitsOfGtDir(job);
+  if (expected.names.empty())
+    ThrowBadInput(job.gt_dir.empty() ? job.scenes_root : job.gt_dir, "no unit expected");
+  ValidateResult r;
+  r.task = job.task;
+  r.units_expected = expected.names.size();
+  ReadOfficialWay(job.pred_dir, expected, enc, r);
+  r.strict_problems = StrictProblems(job.pred_dir, expected, enc);
+  SurveyFolder(job.pred_dir, expected, r);
+  r.official_would_score = r.official_errors.empty() && r.missing_prediction_files.empty() &&
+                           r.empty_prediction_files.empty() && r.task2_units_without_masks.empty();
+  if (!job.out_json.empty()) io::WriteJsonAtomically(job.out_json, ToJson(r));
+  return r;
+}
+
+// ----- links ------------------------------------------------------------------------------------
+
+namespace {
+
+struct LinkGroundTruth {
+  std::vector<LinkGtObject> objects;
+  std::vector<LinkGtElement> elements;
+};
+
+// Each GT element with its annotation's scan vertices, and each GT object's.
+LinkGroundTruth ReadLinkGroundTruth(const fs::path& visit_dir, const io::SceneFun3DScene& scene,
+                                    size_t vertex_count) {
+  const SceneAnnotations annotations = scene.ReadAnnotations(vertex_count);
+  const io::SyntheticGroundTruth sgt = io::ReadSyntheticGroundTruth(visit_dir);
+  std::map<std::string, const Annotation*> by_id;
+  for (const auto& a : annotations.annotations) by_id[a.annot_id] = &a;
+  LinkGroundTruth out;
+  for (const auto& o : sgt.objects) out.objects.push_back({o.object_id, o.scan_indices});
+  for (const auto& e : sgt.elements) {
+    const auto it = by_id.find(e.annot_id);
+    if (it == by_id.end())
+      ThrowBadInput(io::SyntheticGroundTruthPath(visit_dir),
+                    "element has no annotation in " + scene.annotations_path().string(),
+                    e.annot_id);
+    out.elements.push_back({e.annot_id, e.name, e.parent_object_id, it->second->indices});
+  }
+  return out;
+}
+
+// Every graph node with the scan vertices its points reach (parallel over nodes).
+std::vector<LinkNode> AssociateGraphNodes(const SceneGraph& graph, const ScanIndex& index,
+                                          const ScanAssociationOptions& association) {
+  std::vector<LinkNode> nodes(graph.nodes().size());
+  tbb::parallel_for(size_t{0}, nodes.size(), [&](size_t i) {
+    const GraphNode& n = graph.nodes()[i];
+    nodes[i] = {n.id, n.kind == NodeKind::kElement, n.parent_id,
+                AssociatePoints(index, n.points_m, association)};
+  });
+  return nodes;
+}
+
+ParentLinkResult ScoreVisitLinks(const LinksJob& job, const std::string& visit) {
+  const fs::path visit_dir = job.scenes_root / visit;
+  if (!io::HasSyntheticGroundTruth(visit_dir))
+    ThrowMissingInput(io::SyntheticGroundTruthPath(visit_dir),
+                      "parent links need synthetic ground truth (each element's parent object)");
+  const io::SceneFun3DScene scene(visit_dir);
+  const PointCloud scan = scene.ReadLaserScan();
+  const LinkGroundTruth gt = ReadLinkGroundTruth(visit_dir, scene, scan.size());
+  const SceneGraph graph = io::ReadSceneGraph(job.graphs_dir / visit / io::kGraphJsonName);
+  const ScanIndex index(scan.positions, job.association.max_distance_m);
+  const auto nodes = AssociateGraphNodes(graph, index, job.association);
+  return ScoreParentLinks(gt.objects, gt.elements, nodes, scan.size(), job.links);
+}
+
+}  // namespace
+
+LinksJobResult RunLinksJob(const LinksJob& job) {
+  if (job.scenes_root.empty() || job.graphs_dir.empty())
+    Usage("a scenes root and a graphs folder are required");
+  CheckOutput(job.out_json, job.overwrite);
+  job.association.Table().Validate(job.association, "scan_association");
+  LinksJobResult r;
+  r.visits = job.visits.empty() ? GraphVisits(job.graphs_dir) : job.visits;
+  for (const auto& visit : r.visits) {
+    const auto v = ScoreVisitLinks(job, visit);
+    r.elements_total += v.elements_total;
+    r.elements_matched += v.elements_matched;
+    r.parent_detected += v.parent_detected;
+    r.linked_with_parent_detected += v.linked_with_parent_detected;
+    r.per_visit[visit] = v;
+  }
+  WriteLinksFiles(job, r);
+  return r;
 }
 
 }  // namespace fungraph::eval

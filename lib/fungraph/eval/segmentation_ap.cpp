@@ -10,219 +10,15 @@
 
 #include "fungraph/core/affordance.h"
 #include "fungraph/core/error.h"
+#include "fungraph/eval/segmentation_stages.h"
 
 namespace fungraph::eval {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// A GT instance of one unit (distinct id after exclusion).
-struct GtInstance {
-  uint32_t id = 0;    // as the official script sees it (Task 2: 1000 + i + 1)
-  int class_idx = 0;  // 0-based index into SegmentationResult::classes
-  uint64_t vert_count = 0;
-  std::vector<std::pair<uint32_t, uint64_t>>
-      touching;  // (prediction idx, intersection), pred order
-};
-
-struct KeptPrediction {
-  int class_idx = 0;
-  double confidence = 0;
-  uint64_t vert_count = 0;                              // after removing excluded vertices
-  std::vector<std::pair<uint32_t, uint64_t>> touching;  // (instance idx, intersection), id order
-};
-
-struct PreparedUnit {
-  std::vector<GtInstance> instances;  // increasing id
-  std::vector<KeptPrediction> predictions;
-  size_t num_excluded = 0;
-  std::vector<size_t> dropped_per_class;
-  size_t gt_dropped_class_set = 0;    // GT instances of classes outside the class set
-  size_t pred_dropped_class_set = 0;  // predictions of classes outside the class set
-};
-
-// The id the official loader produces for a raw GT value, and its class index (-1: not an
-// instance: background, excluded, or a value outside the classes).
-std::pair<uint32_t, int> InstanceOf(uint32_t raw, GtEncoding encoding, int num_classes) {
-  uint32_t id = raw;
-  if (encoding == GtEncoding::kTask2 && raw > 0 && raw < kExcludeId) id = raw + 1000;
-  if (id < 1000) return {id, -1};
-  const uint32_t label = id / 1000;
-  if (label < 1 || label > static_cast<uint32_t>(num_classes)) return {id, -1};
-  return {id, static_cast<int>(label) - 1};
-}
-
-PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes, ClassSet classes) {
-  // Task 2 is one pooled class; the class set acts on its units (ScoreSegmentation).
-  const bool task1 = encoding == GtEncoding::kTask1;
-  PreparedUnit out;
-  out.dropped_per_class.assign(num_classes, 0);
-  const auto& gt = unit.gt_ids;
-  const size_t n = gt.size();
-
-  // Distinct instance ids and their vertex counts.
-  uint32_t max_raw = 0;
-  for (uint32_t v : gt) max_raw = std::max(max_raw, v);
-  std::map<uint32_t, uint64_t> counts_sparse;
-  std::vector<uint64_t> counts_dense;
-  const bool dense = max_raw < (1u << 22);
-  if (dense) counts_dense.assign(static_cast<size_t>(max_raw) + 1, 0);
-  for (uint32_t v : gt) {
-    if (v == kExcludeId) {
-      ++out.num_excluded;
-      continue;
-    }
-    if (dense)
-      ++counts_dense[v];
-    else
-      ++counts_sparse[v];
-  }
-  // raw value -> instance index (only raw values that are instances).
-  std::map<uint32_t, uint32_t> instance_of_raw_sparse;
-  std::vector<int32_t> instance_of_raw_dense;
-  if (dense) instance_of_raw_dense.assign(counts_dense.size(), -1);
-  std::vector<std::pair<uint32_t, uint32_t>> id_raw;  // (official id, raw)
-  auto consider = [&](uint32_t raw, uint64_t count) {
-    if (count == 0 || raw == kExcludeId) return;
-    const auto [id, class_idx] = InstanceOf(raw, encoding, num_classes);
-    if (class_idx < 0) return;
-    if (task1 && !ClassInSet(class_idx + 1, classes)) {  // its vertices become background
-      ++out.gt_dropped_class_set;
-      return;
-    }
-    id_raw.emplace_back(id, raw);
-  };
-  if (dense) {
-    for (uint32_t raw = 0; raw < counts_dense.size(); ++raw) consider(raw, counts_dense[raw]);
-  } else {
-    for (const auto& [raw, count] : counts_sparse) consider(raw, count);
-  }
-  std::sort(id_raw.begin(), id_raw.end());
-  for (const auto& [id, raw] : id_raw) {
-    GtInstance inst;
-    inst.id = id;
-    inst.class_idx = InstanceOf(raw, encoding, num_classes).second;
-    inst.vert_count = dense ? counts_dense[raw] : counts_sparse[raw];
-    const auto idx = static_cast<uint32_t>(out.instances.size());
-    if (dense)
-      instance_of_raw_dense[raw] = static_cast<int32_t>(idx);
-    else
-      instance_of_raw_sparse[raw] = idx;
-    out.instances.push_back(std::move(inst));
-  }
-  auto instance_index = [&](uint32_t raw) -> int64_t {
-    if (dense) return raw < instance_of_raw_dense.size() ? instance_of_raw_dense[raw] : -1;
-    const auto it = instance_of_raw_sparse.find(raw);
-    return it == instance_of_raw_sparse.end() ? -1 : static_cast<int64_t>(it->second);
-  };
-
-  std::vector<uint64_t> inter(out.instances.size(), 0);
-  std::vector<uint32_t> touched;
-  for (const auto& pred : unit.predictions) {
-    const int max_class = encoding == GtEncoding::kTask2 ? 1 : kNumAffordanceClasses;
-    if (pred.class_id < 1 || pred.class_id > max_class)
-      ThrowBadInput(pred.source,
-                    encoding == GtEncoding::kTask2
-                        ? "Task 2 predictions have no class (internal class must be 1)"
-                        : "predicted class id outside 1..9",
-                    std::to_string(pred.class_id));
-    if (!std::isfinite(pred.confidence))
-      ThrowBadInput(pred.source, "prediction confidence is not a finite number",
-                    std::to_string(pred.confidence));
-    const int class_idx = pred.class_id - 1;
-    uint64_t kept = 0;
-    int64_t previous = -1;
-    for (uint32_t v : pred.vertex_indices) {
-      if (v >= n)
-        ThrowBadInput(pred.source,
-                      "predicted vertex index beyond the scan's vertex count " + std::to_string(n),
-                      std::to_string(v));
-      if (static_cast<int64_t>(v) <= previous)
-        ThrowBadInput(pred.source, "predicted vertex indices must be increasing and unique",
-                      std::to_string(v));
-      previous = v;
-      const uint32_t raw = gt[v];
-      if (raw == kExcludeId) continue;
-      ++kept;
-      const int64_t inst = instance_index(raw);
-      if (inst < 0 || out.instances[inst].class_idx != class_idx) continue;
-      if (inter[inst]++ == 0) touched.push_back(static_cast<uint32_t>(inst));
-    }
-    if (task1 && !ClassInSet(pred.class_id, classes)) {
-      // Validated above; no GT of its class exists, so `touched` is empty.
-      ++out.pred_dropped_class_set;
-      continue;
-    }
-    if (kept == 0) {  // empty after exclusion: the official script drops it
-      ++out.dropped_per_class[class_idx];
-      continue;
-    }
-    KeptPrediction kp;
-    kp.class_idx = class_idx;
-    kp.confidence = pred.confidence;
-    kp.vert_count = kept;
-    std::sort(touched.begin(), touched.end());
-    const auto pred_idx = static_cast<uint32_t>(out.predictions.size());
-    for (uint32_t inst : touched) {
-      kp.touching.emplace_back(inst, inter[inst]);
-      out.instances[inst].touching.emplace_back(pred_idx, inter[inst]);
-      inter[inst] = 0;
-    }
-    touched.clear();
-    out.predictions.push_back(std::move(kp));
-  }
-  return out;
-}
-
 double Iou(uint64_t intersection, uint64_t a, uint64_t b) {
   return static_cast<double>(intersection) / static_cast<double>(a + b - intersection);
-}
-
-// Scored entries for one class and threshold from one unit, appended to scores/is_true.
-void MatchUnit(const PreparedUnit& unit, int class_idx, double threshold,
-               std::vector<double>& scores, std::vector<uint8_t>& is_true,
-               size_t& hard_false_negatives) {
-  std::vector<uint8_t> visited(unit.predictions.size(), 0);
-  for (const auto& gt : unit.instances) {
-    if (gt.class_idx != class_idx) continue;
-    bool matched = false;
-    double score = -std::numeric_limits<double>::infinity();
-    for (const auto& [pred_idx, intersection] : gt.touching) {
-      if (visited[pred_idx]) continue;
-      const auto& pred = unit.predictions[pred_idx];
-      if (!(Iou(intersection, gt.vert_count, pred.vert_count) > threshold)) continue;
-      if (matched) {
-        // A second match: the lower score becomes a false positive; the prediction stays free.
-        scores.push_back(std::min(score, pred.confidence));
-        is_true.push_back(0);
-        score = std::max(score, pred.confidence);
-      } else {
-        matched = true;
-        score = pred.confidence;
-        visited[pred_idx] = 1;
-      }
-    }
-    if (matched) {
-      scores.push_back(score);
-      is_true.push_back(1);
-    } else {
-      ++hard_false_negatives;
-    }
-  }
-  for (const auto& pred : unit.predictions) {
-    if (pred.class_idx != class_idx) continue;
-    bool found_gt = false;
-    for (const auto& [inst, intersection] : pred.touching) {
-      if (Iou(intersection, unit.instances[inst].vert_count, pred.vert_count) > threshold) {
-        found_gt = true;
-        break;
-      }
-    }
-    if (!found_gt) {
-      scores.push_back(pred.confidence);
-      is_true.push_back(0);
-    }
-  }
 }
 
 }  // namespace
@@ -297,8 +93,184 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtE
   SegmentationResult result;
   result.encoding = encoding;
   result.class_set = class_set;
+  const auto units = stages::SelectUnitsInClassSet(all_units, encoding, class_set, result);
+  std::vector<stages::PreparedUnit> prepared(units.size());
+  tbb::parallel_for(size_t{0}, units.size(), [&](size_t i) {
+    prepared[i] = stages::Prepare(*units[i], encoding, num_classes, class_set);
+  });
+  result.num_units = units.size();
+  // Scored on all classes internally; the class set picks what the result lists and averages.
+  auto classes = stages::EmptyClassScores(encoding, num_classes);
+  std::vector<uint8_t> has_pred(num_classes, 0);
+  stages::TallyUnits(units, prepared, classes, has_pred, result);
+  stages::ScoreClassCells(prepared, has_pred, classes);
+  stages::KeepClassesOfSet(classes, result);
+  stages::AverageOverClasses(result);
+  return result;
+}
 
-  // Task 2 under a reduced class set: drop the descriptions that need a class outside it.
+namespace stages {
+
+uint64_t GtValueCounts::CountOf(uint32_t raw) const {
+  if (dense) return raw < dense_counts.size() ? dense_counts[raw] : 0;
+  const auto it = sparse_counts.find(raw);
+  return it == sparse_counts.end() ? 0 : it->second;
+}
+
+GtValueCounts CountGtValues(const std::vector<uint32_t>& gt_ids) {
+  GtValueCounts out;
+  uint32_t max_raw = 0;
+  for (uint32_t v : gt_ids) max_raw = std::max(max_raw, v);
+  out.dense = max_raw < (1u << 22);
+  if (out.dense) out.dense_counts.assign(static_cast<size_t>(max_raw) + 1, 0);
+  for (uint32_t v : gt_ids) {
+    if (v == kExcludeId) {
+      ++out.num_excluded;
+      continue;
+    }
+    if (out.dense)
+      ++out.dense_counts[v];
+    else
+      ++out.sparse_counts[v];
+  }
+  return out;
+}
+
+std::pair<uint32_t, int> InstanceOf(uint32_t raw, GtEncoding encoding, int num_classes) {
+  uint32_t id = raw;
+  if (encoding == GtEncoding::kTask2 && raw > 0 && raw < kExcludeId) id = raw + 1000;
+  if (id < 1000) return {id, -1};
+  const uint32_t label = id / 1000;
+  if (label < 1 || label > static_cast<uint32_t>(num_classes)) return {id, -1};
+  return {id, static_cast<int>(label) - 1};
+}
+
+int64_t InstanceTable::Find(uint32_t raw) const {
+  if (dense) return raw < dense_index.size() ? dense_index[raw] : -1;
+  const auto it = sparse_index.find(raw);
+  return it == sparse_index.end() ? -1 : static_cast<int64_t>(it->second);
+}
+
+InstanceTable CollectInstances(const GtValueCounts& counts, GtEncoding encoding, int num_classes,
+                               ClassSet classes) {
+  // Task 2 is one pooled class; the class set acts on its units (SelectUnitsInClassSet).
+  const bool task1 = encoding == GtEncoding::kTask1;
+  InstanceTable out;
+  out.dense = counts.dense;
+  if (out.dense) out.dense_index.assign(counts.dense_counts.size(), -1);
+  std::vector<std::pair<uint32_t, uint32_t>> id_raw;  // (official id, raw)
+  auto consider = [&](uint32_t raw, uint64_t count) {
+    if (count == 0 || raw == kExcludeId) return;
+    const auto [id, class_idx] = InstanceOf(raw, encoding, num_classes);
+    if (class_idx < 0) return;
+    if (task1 && !ClassInSet(class_idx + 1, classes)) {  // its vertices become background
+      ++out.gt_dropped_class_set;
+      return;
+    }
+    id_raw.emplace_back(id, raw);
+  };
+  if (counts.dense) {
+    for (uint32_t raw = 0; raw < counts.dense_counts.size(); ++raw)
+      consider(raw, counts.dense_counts[raw]);
+  } else {
+    for (const auto& [raw, count] : counts.sparse_counts) consider(raw, count);
+  }
+  std::sort(id_raw.begin(), id_raw.end());
+  for (const auto& [id, raw] : id_raw) {
+    GtInstance inst;
+    inst.id = id;
+    inst.class_idx = InstanceOf(raw, encoding, num_classes).second;
+    inst.vert_count = counts.CountOf(raw);
+    const auto idx = static_cast<uint32_t>(out.instances.size());
+    if (out.dense)
+      out.dense_index[raw] = static_cast<int32_t>(idx);
+    else
+      out.sparse_index[raw] = idx;
+    out.instances.push_back(std::move(inst));
+  }
+  return out;
+}
+
+void ValidatePrediction(const PredictionMask& pred, GtEncoding encoding) {
+  const int max_class = encoding == GtEncoding::kTask2 ? 1 : kNumAffordanceClasses;
+  if (pred.class_id < 1 || pred.class_id > max_class)
+    ThrowBadInput(pred.source,
+                  encoding == GtEncoding::kTask2
+                      ? "Task 2 predictions have no class (internal class must be 1)"
+                      : "predicted class id outside 1..9",
+                  std::to_string(pred.class_id));
+  if (!std::isfinite(pred.confidence))
+    ThrowBadInput(pred.source, "prediction confidence is not a finite number",
+                  std::to_string(pred.confidence));
+}
+
+void KeepPrediction(const PredictionMask& pred, const std::vector<uint32_t>& gt_ids,
+                    const InstanceTable& table, GtEncoding encoding, ClassSet classes,
+                    std::vector<uint64_t>& inter, PreparedUnit& unit) {
+  const bool task1 = encoding == GtEncoding::kTask1;
+  const size_t n = gt_ids.size();
+  const int class_idx = pred.class_id - 1;
+  uint64_t kept = 0;
+  int64_t previous = -1;
+  std::vector<uint32_t> touched;
+  for (uint32_t v : pred.vertex_indices) {
+    if (v >= n)
+      ThrowBadInput(pred.source,
+                    "predicted vertex index beyond the scan's vertex count " + std::to_string(n),
+                    std::to_string(v));
+    if (static_cast<int64_t>(v) <= previous)
+      ThrowBadInput(pred.source, "predicted vertex indices must be increasing and unique",
+                    std::to_string(v));
+    previous = v;
+    const uint32_t raw = gt_ids[v];
+    if (raw == kExcludeId) continue;
+    ++kept;
+    const int64_t inst = table.Find(raw);
+    if (inst < 0 || unit.instances[inst].class_idx != class_idx) continue;
+    if (inter[inst]++ == 0) touched.push_back(static_cast<uint32_t>(inst));
+  }
+  if (task1 && !ClassInSet(pred.class_id, classes)) {
+    // No GT of its class exists (CollectInstances dropped it), so `touched` is empty.
+    ++unit.pred_dropped_class_set;
+    return;
+  }
+  if (kept == 0) {  // empty after exclusion: the official script drops it
+    ++unit.dropped_per_class[class_idx];
+    return;
+  }
+  KeptPrediction kp;
+  kp.class_idx = class_idx;
+  kp.confidence = pred.confidence;
+  kp.vert_count = kept;
+  std::sort(touched.begin(), touched.end());
+  const auto pred_idx = static_cast<uint32_t>(unit.predictions.size());
+  for (uint32_t inst : touched) {
+    kp.touching.emplace_back(inst, inter[inst]);
+    unit.instances[inst].touching.emplace_back(pred_idx, inter[inst]);
+    inter[inst] = 0;
+  }
+  unit.predictions.push_back(std::move(kp));
+}
+
+PreparedUnit Prepare(const EvalUnit& unit, GtEncoding encoding, int num_classes, ClassSet classes) {
+  const GtValueCounts counts = CountGtValues(unit.gt_ids);
+  InstanceTable table = CollectInstances(counts, encoding, num_classes, classes);
+  PreparedUnit out;
+  out.num_excluded = counts.num_excluded;
+  out.dropped_per_class.assign(num_classes, 0);
+  out.gt_dropped_class_set = table.gt_dropped_class_set;
+  out.instances = std::move(table.instances);
+  std::vector<uint64_t> inter(out.instances.size(), 0);
+  for (const auto& pred : unit.predictions) {
+    ValidatePrediction(pred, encoding);
+    KeepPrediction(pred, unit.gt_ids, table, encoding, classes, inter, out);
+  }
+  return out;
+}
+
+std::vector<const EvalUnit*> SelectUnitsInClassSet(const std::vector<EvalUnit>& all_units,
+                                                   GtEncoding encoding, ClassSet class_set,
+                                                   SegmentationResult& result) {
   std::vector<const EvalUnit*> units;
   for (const auto& u : all_units) {
     if (encoding == GtEncoding::kTask2 && class_set != ClassSet::kAll) {
@@ -307,7 +279,7 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtE
                     "class set '" + ClassSetName(class_set) +
                         "' for Task 2 needs the labels of each description's annotations, which "
                         "an official GT folder does not hold; build the GT from the scene folders "
-                        "(--scenes) or use --classes all",
+                        "or use class set all",
                     u.name);
       const bool drop = std::any_of(u.annotation_class_ids.begin(), u.annotation_class_ids.end(),
                                     [&](int c) { return !ClassInSet(c, class_set); });
@@ -320,23 +292,23 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtE
     }
     units.push_back(&u);
   }
+  return units;
+}
 
-  std::vector<PreparedUnit> prepared(units.size());
-  tbb::parallel_for(size_t{0}, units.size(), [&](size_t i) {
-    prepared[i] = Prepare(*units[i], encoding, num_classes, class_set);
-  });
-
-  result.num_units = units.size();
-  // Scored on all classes internally; the class set picks what the result lists and averages.
-  std::vector<ClassScores> all_classes(num_classes);
+std::vector<ClassScores> EmptyClassScores(GtEncoding encoding, int num_classes) {
+  std::vector<ClassScores> classes(num_classes);
   for (int c = 0; c < num_classes; ++c) {
-    auto& cls = all_classes[c];
-    cls.class_id = c + 1;
-    cls.name = encoding == GtEncoding::kTask2
-                   ? "functional_element"
-                   : std::string(AffordanceName(*AffordanceFromClassId(c + 1)));
+    classes[c].class_id = c + 1;
+    classes[c].name = encoding == GtEncoding::kTask2
+                          ? "functional_element"
+                          : std::string(AffordanceName(*AffordanceFromClassId(c + 1)));
   }
-  std::vector<uint8_t> has_pred(num_classes, 0);
+  return classes;
+}
+
+void TallyUnits(const std::vector<const EvalUnit*>& units,
+                const std::vector<PreparedUnit>& prepared, std::vector<ClassScores>& classes,
+                std::vector<uint8_t>& has_pred, SegmentationResult& result) {
   for (size_t u = 0; u < units.size(); ++u) {
     const auto& p = prepared[u];
     result.num_excluded_vertices += p.num_excluded;
@@ -345,23 +317,71 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtE
     result.num_predictions_dropped_class_set += p.pred_dropped_class_set;
     if (p.predictions.empty()) ++result.num_units_without_predictions;
     for (const auto& inst : p.instances) {
-      all_classes[inst.class_idx].has_gt = true;
-      ++all_classes[inst.class_idx].num_gt_instances;
+      classes[inst.class_idx].has_gt = true;
+      ++classes[inst.class_idx].num_gt_instances;
     }
     for (const auto& pred : p.predictions) {
       has_pred[pred.class_idx] = 1;
-      ++all_classes[pred.class_idx].num_predictions;
+      ++classes[pred.class_idx].num_predictions;
     }
-    for (int c = 0; c < num_classes; ++c)
-      all_classes[c].num_predictions_dropped += p.dropped_per_class[c];
+    for (size_t c = 0; c < classes.size(); ++c)
+      classes[c].num_predictions_dropped += p.dropped_per_class[c];
   }
+}
 
+void MatchUnit(const PreparedUnit& unit, int class_idx, double threshold,
+               std::vector<double>& scores, std::vector<uint8_t>& is_true,
+               size_t& hard_false_negatives) {
+  std::vector<uint8_t> visited(unit.predictions.size(), 0);
+  for (const auto& gt : unit.instances) {
+    if (gt.class_idx != class_idx) continue;
+    bool matched = false;
+    double score = -std::numeric_limits<double>::infinity();
+    for (const auto& [pred_idx, intersection] : gt.touching) {
+      if (visited[pred_idx]) continue;
+      const auto& pred = unit.predictions[pred_idx];
+      if (!(Iou(intersection, gt.vert_count, pred.vert_count) > threshold)) continue;
+      if (matched) {
+        // A second match: the lower score becomes a false positive; the prediction stays free.
+        scores.push_back(std::min(score, pred.confidence));
+        is_true.push_back(0);
+        score = std::max(score, pred.confidence);
+      } else {
+        matched = true;
+        score = pred.confidence;
+        visited[pred_idx] = 1;
+      }
+    }
+    if (matched) {
+      scores.push_back(score);
+      is_true.push_back(1);
+    } else {
+      ++hard_false_negatives;
+    }
+  }
+  for (const auto& pred : unit.predictions) {
+    if (pred.class_idx != class_idx) continue;
+    bool found_gt = false;
+    for (const auto& [inst, intersection] : pred.touching) {
+      if (Iou(intersection, unit.instances[inst].vert_count, pred.vert_count) > threshold) {
+        found_gt = true;
+        break;
+      }
+    }
+    if (!found_gt) {
+      scores.push_back(pred.confidence);
+      is_true.push_back(0);
+    }
+  }
+}
+
+void ScoreClassCells(const std::vector<PreparedUnit>& prepared,
+                     const std::vector<uint8_t>& has_pred, std::vector<ClassScores>& classes) {
   const auto thresholds = IouThresholds();
-  // Each (class, threshold) cell is independent; computed in parallel into its own slot.
-  tbb::parallel_for(size_t{0}, static_cast<size_t>(num_classes) * kNumThresholds, [&](size_t cell) {
-    const int c = static_cast<int>(cell / kNumThresholds);
+  tbb::parallel_for(size_t{0}, classes.size() * kNumThresholds, [&](size_t cell) {
+    const size_t c = cell / kNumThresholds;
     const size_t t = cell % kNumThresholds;
-    auto& cls = all_classes[c];
+    auto& cls = classes[c];
     if (!cls.has_gt) {
       cls.ap_at[t] = kNaN;
       return;
@@ -373,14 +393,19 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtE
     std::vector<double> scores;
     std::vector<uint8_t> is_true;
     size_t hard_fn = 0;
-    for (const auto& unit : prepared) MatchUnit(unit, c, thresholds[t], scores, is_true, hard_fn);
+    for (const auto& unit : prepared)
+      MatchUnit(unit, static_cast<int>(c), thresholds[t], scores, is_true, hard_fn);
     cls.ap_at[t] = AveragePrecision(scores, is_true, hard_fn);
   });
+}
 
-  for (auto& cls : all_classes)
-    if (encoding == GtEncoding::kTask2 || ClassInSet(cls.class_id, class_set))
+void KeepClassesOfSet(std::vector<ClassScores>& classes, SegmentationResult& result) {
+  for (auto& cls : classes)
+    if (result.encoding == GtEncoding::kTask2 || ClassInSet(cls.class_id, result.class_set))
       result.classes.push_back(std::move(cls));
+}
 
+void AverageOverClasses(SegmentationResult& result) {
   double sum_ap = 0, sum50 = 0, sum25 = 0, sum10 = 0;
   size_t with_gt = 0;
   for (auto& cls : result.classes) {
@@ -405,14 +430,15 @@ SegmentationResult ScoreSegmentation(const std::vector<EvalUnit>& all_units, GtE
   }
   if (with_gt == 0) {
     result.ap = result.ap50 = result.ap25 = result.ap10 = kNaN;
-  } else {
-    const double k = static_cast<double>(with_gt);
-    result.ap = sum_ap / k;
-    result.ap50 = sum50 / k;
-    result.ap25 = sum25 / k;
-    result.ap10 = sum10 / k;
+    return;
   }
-  return result;
+  const double k = static_cast<double>(with_gt);
+  result.ap = sum_ap / k;
+  result.ap50 = sum50 / k;
+  result.ap25 = sum25 / k;
+  result.ap10 = sum10 / k;
 }
+
+}  // namespace stages
 
 }  // namespace fungraph::eval

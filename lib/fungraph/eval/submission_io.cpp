@@ -17,10 +17,14 @@
 #include "fungraph/io/file_lists.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/output_dir.h"
+#include "fungraph/io/parse_util.h"
 #include "fungraph/io/rle.h"
 #include "fungraph/io/safe_paths.h"
 
 namespace fs = std::filesystem;
+using fungraph::io::detail::ParseDouble;
+using fungraph::io::detail::ParseInt;
+using fungraph::io::detail::SplitWhitespace;
 
 namespace fungraph::eval {
 namespace {
@@ -33,28 +37,6 @@ void RefuseUnfollowableLink(const fs::path& path) {
   if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
     ThrowBadInput(path, "cannot read this file of the submission", ec.message(),
                   "a symlink that loops or points nowhere readable");
-}
-
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
-
-std::vector<std::string_view> Tokens(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && IsSpace(line[i])) ++i;
-    const size_t start = i;
-    while (i < line.size() && !IsSpace(line[i])) ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
-template <class T>
-bool ParseNumber(std::string_view token, T& value) {
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  if (token.empty()) return false;
-  const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-  return ec == std::errc() && ptr == token.data() + token.size();
 }
 
 std::string At(const fs::path& file, size_t line_no) {
@@ -103,17 +85,14 @@ std::vector<uint32_t> ReadGtFile(const fs::path& path) {
     ++line_no;
     const char* line_end = static_cast<const char*>(memchr(p, '\n', end - p));
     if (!line_end) line_end = end;
-    const char* a = p;
-    const char* b = line_end;
-    while (a < b && IsSpace(*a)) ++a;
-    while (b > a && IsSpace(b[-1])) --b;
-    uint32_t v = 0;
-    const auto [ptr, ec] = std::from_chars(a, b, v);
-    if (a == b || ec != std::errc() || ptr != b)
+    const std::string_view token =
+        io::detail::Trim(std::string_view(p, static_cast<size_t>(line_end - p)));
+    const auto v = io::detail::ParseUint32(token);
+    if (!v)
       ThrowBadInput(path.string() + ":" + std::to_string(line_no),
                     "GT line is not a non-negative integer (one id per scan vertex expected)",
-                    std::string(a, std::min<size_t>(b - a, 40)));
-    ids.push_back(v);
+                    std::string(token.substr(0, 40)));
+    ids.push_back(*v);
     p = line_end + 1;
   }
   if (ids.empty()) ThrowBadInput(path, "GT file is empty (expected one id per scan vertex)");
@@ -229,18 +208,94 @@ std::optional<double> PythonFloat(std::string_view t) {
   return negative ? -value : value;
 }
 
+// The official reader (np.loadtxt) ignores text from '#' on; strict mode reads it as data.
+std::string_view StripComment(std::string_view line, const std::string& where,
+                              const ReadOptions& options, PredictionFileRead& r) {
+  if (options.strict) return line;
+  const size_t hash = line.find('#');
+  if (hash == std::string_view::npos) return line;
+  r.leniencies.push_back({"line_comment", where, std::string(line.substr(hash, 80))});
+  return line.substr(0, hash);
+}
+
+// Task 1's class id. nullopt: an integer outside 1..9, which the official script skips
+// (strict mode refuses it).
+std::optional<int> ParseClassField(std::string_view token, const std::string& where,
+                                   const ReadOptions& options) {
+  if (options.strict) {
+    const auto v = ParseInt(token);
+    if (!v || *v < 1 || *v > 9)
+      ThrowBadInput(where, "class id must be an integer in 1..9", std::string(token));
+    return static_cast<int>(*v);
+  }
+  const auto v = PythonInt(token);
+  if (!v)
+    ThrowBadInput(where, "class id must be an integer (the official script fails on it too)",
+                  std::string(token));
+  if (*v < 1 || *v > 9) return std::nullopt;
+  return static_cast<int>(*v);
+}
+
+// A finite confidence; forms only Python's float() reads are a leniency of the official mode.
+double ParseConfidenceField(std::string_view token, const std::string& where,
+                            const ReadOptions& options, PredictionFileRead& r) {
+  double conf = 0;
+  if (const auto exact = ParseDouble(token)) {
+    conf = *exact;
+  } else {
+    const auto v = options.strict ? std::nullopt : PythonFloat(token);
+    if (!v) ThrowBadInput(where, "confidence must be a finite number", std::string(token));
+    conf = *v;
+    if (std::isfinite(conf))
+      r.leniencies.push_back({"confidence_python_float", where, std::string(token)});
+  }
+  if (!std::isfinite(conf))
+    ThrowBadInput(where, "confidence must be a finite number", std::string(token));
+  return conf;
+}
+
+// The listed mask file, which must lie inside the submission folder once symlinks are resolved.
+fs::path ResolveMaskPath(std::string_view token, const std::string& where, const fs::path& root) {
+  const fs::path rel{std::string(token)};
+  if (rel.is_absolute())
+    ThrowBadInput(where, "mask path must be relative to the submission folder", rel.string());
+  RefuseUnfollowableLink(root / rel);
+  const fs::path mask_path = fs::weakly_canonical(root / rel);  // resolves symlinks
+  const auto [root_end, unused] =
+      std::mismatch(root.begin(), root.end(), mask_path.begin(), mask_path.end());
+  (void)unused;
+  if (root_end != root.end())
+    ThrowBadInput(where, "mask path points outside the submission folder", rel.string());
+  if (!fs::is_regular_file(mask_path)) ThrowMissingInput(mask_path, "listed at " + where);
+  return mask_path;
+}
+
+// The mask's vertex indices: the canonical RLE (strict), or decoded as numpy decodes it, each
+// departure from the canonical form recorded as a leniency.
+std::vector<uint32_t> ReadMaskFile(const fs::path& mask_path, std::string_view listed,
+                                   const std::string& where, size_t vertex_count,
+                                   const ReadOptions& options, PredictionFileRead& r) {
+  const std::string mask_source = mask_path.string() + " (listed at " + where + ")";
+  const std::string mask_text = io::ReadTextFile(mask_path);
+  if (options.strict) return io::DecodeRleIndices(mask_text, vertex_count, mask_source);
+  io::RleLeniencies notes;
+  auto indices = io::DecodeRleIndicesNumpy(mask_text, vertex_count, mask_source, &notes);
+  const std::string detail{listed};
+  if (notes.odd_token) r.leniencies.push_back({"rle_odd_token", where, detail});
+  if (notes.start_below_1) r.leniencies.push_back({"rle_start_below_1", where, detail});
+  if (notes.length_below_1) r.leniencies.push_back({"rle_length_below_1", where, detail});
+  if (notes.unsorted) r.leniencies.push_back({"rle_runs_unsorted", where, detail});
+  if (notes.overlap) r.leniencies.push_back({"rle_runs_overlap", where, detail});
+  if (notes.past_end) r.leniencies.push_back({"rle_run_past_end", where, detail});
+  return indices;
+}
+
 void ReadPredictionLine(std::string_view line, size_t line_no, const fs::path& list_path,
                         const fs::path& root, GtEncoding encoding, size_t vertex_count,
                         const ReadOptions& options, PredictionFileRead& r) {
   const std::string where = At(list_path, line_no);
-  if (!options.strict) {
-    const size_t hash = line.find('#');
-    if (hash != std::string_view::npos) {
-      r.leniencies.push_back({"line_comment", where, std::string(line.substr(hash, 80))});
-      line = line.substr(0, hash);
-    }
-  }
-  const auto tok = Tokens(line);
+  line = StripComment(line, where, options, r);
+  const auto tok = SplitWhitespace(line);
   if (tok.empty()) return;  // blank lines carry nothing
   const size_t fields = encoding == GtEncoding::kTask1 ? 3 : 2;
   if (tok.size() != fields)
@@ -253,59 +308,14 @@ void ReadPredictionLine(std::string_view line, size_t line_no, const fs::path& l
   pred.source = where;
   bool skip = false;
   if (encoding == GtEncoding::kTask1) {
-    int class_id = 0;
-    if (options.strict) {
-      if (!ParseNumber(tok[1], class_id) || class_id < 1 || class_id > 9)
-        ThrowBadInput(where, "class id must be an integer in 1..9", std::string(tok[1]));
-    } else {
-      const auto v = PythonInt(tok[1]);
-      if (!v)
-        ThrowBadInput(where, "class id must be an integer (the official script fails on it too)",
-                      std::string(tok[1]));
-      if (*v < 1 || *v > 9)
-        skip = true;
-      else
-        class_id = static_cast<int>(*v);
-    }
-    pred.class_id = class_id;
+    const auto class_id = ParseClassField(tok[1], where, options);
+    skip = !class_id;
+    pred.class_id = class_id.value_or(0);
   }
-  double conf = 0;
-  if (!ParseNumber(tok.back(), conf)) {
-    const auto v = options.strict ? std::nullopt : PythonFloat(tok.back());
-    if (!v) ThrowBadInput(where, "confidence must be a finite number", std::string(tok.back()));
-    conf = *v;
-    if (std::isfinite(conf))
-      r.leniencies.push_back({"confidence_python_float", where, std::string(tok.back())});
-  }
-  if (!std::isfinite(conf))
-    ThrowBadInput(where, "confidence must be a finite number", std::string(tok.back()));
-  pred.confidence = conf;
-  const fs::path rel{std::string(tok[0])};
-  if (rel.is_absolute())
-    ThrowBadInput(where, "mask path must be relative to the submission folder", rel.string());
-  RefuseUnfollowableLink(root / rel);
-  const fs::path mask_path = fs::weakly_canonical(root / rel);  // resolves symlinks
-  const auto [root_end, unused] =
-      std::mismatch(root.begin(), root.end(), mask_path.begin(), mask_path.end());
-  (void)unused;
-  if (root_end != root.end())
-    ThrowBadInput(where, "mask path points outside the submission folder", rel.string());
-  if (!fs::is_regular_file(mask_path)) ThrowMissingInput(mask_path, "listed at " + where);
-  const std::string mask_source = mask_path.string() + " (listed at " + where + ")";
-  const std::string mask_text = io::ReadTextFile(mask_path);
-  if (options.strict) {
-    pred.vertex_indices = io::DecodeRleIndices(mask_text, vertex_count, mask_source);
-  } else {
-    io::RleLeniencies notes;
-    pred.vertex_indices = io::DecodeRleIndicesNumpy(mask_text, vertex_count, mask_source, &notes);
-    const std::string detail = rel.string();
-    if (notes.odd_token) r.leniencies.push_back({"rle_odd_token", where, detail});
-    if (notes.start_below_1) r.leniencies.push_back({"rle_start_below_1", where, detail});
-    if (notes.length_below_1) r.leniencies.push_back({"rle_length_below_1", where, detail});
-    if (notes.unsorted) r.leniencies.push_back({"rle_runs_unsorted", where, detail});
-    if (notes.overlap) r.leniencies.push_back({"rle_runs_overlap", where, detail});
-    if (notes.past_end) r.leniencies.push_back({"rle_run_past_end", where, detail});
-  }
+  pred.confidence = ParseConfidenceField(tok.back(), where, options, r);
+  const fs::path mask_path = ResolveMaskPath(tok[0], where, root);
+  // Read even for a skipped line, so its mask problems are still reported.
+  pred.vertex_indices = ReadMaskFile(mask_path, tok[0], where, vertex_count, options, r);
   if (skip) {
     r.leniencies.push_back({"class_id_out_of_range", where, std::string(tok[1])});
     ++r.skipped;
@@ -326,7 +336,7 @@ void ReadPredictionLine(std::string_view line, size_t line_no, const fs::path& l
   }
   throw Error(bad ? ErrorKind::kBadInput : ErrorKind::kMissingInput, pred_dir.string(),
               std::to_string(problems.size()) + " problems in the submission folder" +
-                  (strict ? " (--strict: the canonical format only)" : "") + ":" + list);
+                  (strict ? " (strict reading: the canonical format only)" : "") + ":" + list);
 }
 
 }  // namespace
@@ -347,7 +357,7 @@ PredictionFileRead ReadPredictionFile(const fs::path& pred_dir, const std::strin
   ForEachLine(text, [&](std::string_view line, size_t line_no) {
     std::string_view data = line;
     if (!options.strict) data = data.substr(0, data.find('#'));
-    if (!Tokens(data).empty()) any_line = true;
+    if (!SplitWhitespace(data).empty()) any_line = true;
     try {
       ReadPredictionLine(line, line_no, list_path, root, encoding, vertex_count, options, r);
     } catch (const Error& e) {
@@ -402,7 +412,7 @@ void WarnLeniencies(ReadReport& report) {
     if (!n) continue;
     report.warnings.push_back(std::to_string(n) + " x " + kind + ": " + LeniencyMeaning(kind) +
                               " (first at " + first->where + ": " + first->detail +
-                              "); --strict refuses these");
+                              "); the strict reading refuses these");
     LogWarn(report.warnings.back());
   }
 }

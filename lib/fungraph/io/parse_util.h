@@ -1,5 +1,6 @@
 #pragma once
-// Small text-parsing helpers shared by the io readers (internal to lib/fungraph/io).
+// Small text-parsing helpers: the one tokeniser and number parser of the readers in io and of the
+// submission reader in eval (not part of the public API).
 
 #include <charconv>
 #include <cmath>
@@ -47,6 +48,14 @@ inline std::optional<double> ParseDouble(std::string_view token) {
 inline std::optional<int64_t> ParseInt(std::string_view token) {
   if (!token.empty() && token.front() == '+') token.remove_prefix(1);
   int64_t value = 0;
+  const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
+  if (ec != std::errc() || ptr != token.data() + token.size() || token.empty()) return std::nullopt;
+  return value;
+}
+
+// A GT-style id: the whole token decimal digits (no sign), within uint32_t.
+inline std::optional<uint32_t> ParseUint32(std::string_view token) {
+  uint32_t value = 0;
   const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
   if (ec != std::errc() || ptr != token.data() + token.size() || token.empty()) return std::nullopt;
   return value;
