@@ -29,32 +29,50 @@ const char* LinkStatusName(LinkStatus s) {
   return "?";
 }
 
-ParentLinkResult ScoreParentLinks(const std::vector<LinkGtObject>& objects,
-                                  const std::vector<LinkGtElement>& elements,
-                                  const std::vector<LinkNode>& nodes, size_t vertex_count,
-                                  const ParentLinkOptions& options) {
-  // Owner object of each scan vertex; element vertices belong to the element's parent.
-  std::vector<uint32_t> owner(vertex_count, kNoOwner);
-  std::map<std::string, uint32_t> object_idx;
+namespace {
+
+// Owner object of each scan vertex; element vertices belong to the element's parent.
+struct VertexOwners {
+  std::vector<uint32_t> owner;                 // object index or kNoOwner, per vertex
+  std::map<std::string, uint32_t> object_idx;  // object id -> index
+};
+
+VertexOwners OwnVertices(const std::vector<LinkGtObject>& objects,
+                         const std::vector<LinkGtElement>& elements, size_t vertex_count) {
+  VertexOwners out;
+  out.owner.assign(vertex_count, kNoOwner);
   for (size_t o = 0; o < objects.size(); ++o) {
-    object_idx[objects[o].object_id] = static_cast<uint32_t>(o);
+    out.object_idx[objects[o].object_id] = static_cast<uint32_t>(o);
     for (uint32_t v : objects[o].indices)
-      if (v < vertex_count) owner[v] = static_cast<uint32_t>(o);
+      if (v < vertex_count) out.owner[v] = static_cast<uint32_t>(o);
   }
   for (const auto& e : elements) {
-    const auto it = object_idx.find(e.parent_object_id);
-    if (it == object_idx.end()) continue;
+    const auto it = out.object_idx.find(e.parent_object_id);
+    if (it == out.object_idx.end()) continue;
     for (uint32_t v : e.indices)
-      if (v < vertex_count) owner[v] = it->second;
+      if (v < vertex_count) out.owner[v] = it->second;
   }
-  // GT object of every object node.
-  std::map<std::string, std::string> node_object;
-  std::vector<bool> object_detected(objects.size(), false);
+  return out;
+}
+
+// GT object of every object node: the owner of most of its vertices, if it owns at least
+// min_object_share of them; the objects some node maps to are detected.
+struct ObjectNodeMatches {
+  std::map<std::string, std::string> node_object;  // node id -> GT object id
+  std::vector<bool> object_detected;               // per GT object
+};
+
+ObjectNodeMatches MatchObjectNodes(const std::vector<LinkGtObject>& objects,
+                                   const std::vector<LinkNode>& nodes, const VertexOwners& owners,
+                                   const ParentLinkOptions& options) {
+  const size_t vertex_count = owners.owner.size();
+  ObjectNodeMatches out;
+  out.object_detected.assign(objects.size(), false);
   for (const auto& n : nodes) {
     if (n.is_element || n.indices.empty()) continue;
     std::map<uint32_t, size_t> votes;
     for (uint32_t v : n.indices)
-      if (v < vertex_count && owner[v] != kNoOwner) ++votes[owner[v]];
+      if (v < vertex_count && owners.owner[v] != kNoOwner) ++votes[owners.owner[v]];
     uint32_t best = kNoOwner;
     size_t best_votes = 0;
     for (const auto& [o, count] : votes)
@@ -62,27 +80,61 @@ ParentLinkResult ScoreParentLinks(const std::vector<LinkGtObject>& objects,
     if (best == kNoOwner ||
         static_cast<double>(best_votes) < options.min_object_share * n.indices.size())
       continue;
-    node_object[n.id] = objects[best].object_id;
-    object_detected[best] = true;
+    out.node_object[n.id] = objects[best].object_id;
+    out.object_detected[best] = true;
   }
+  return out;
+}
 
+// The element node of highest IoU with the GT element (the first on ties), or null.
+const LinkNode* BestElementNode(const LinkGtElement& gt, const std::vector<LinkNode>& nodes,
+                                double& best_iou) {
+  const std::vector<uint32_t> gt_indices = SortedUnique(gt.indices);
+  const LinkNode* best = nullptr;
+  for (const auto& n : nodes) {
+    if (!n.is_element || n.indices.empty() || gt_indices.empty()) continue;
+    const size_t inter = IntersectionSize(gt_indices, n.indices);
+    const double iou = static_cast<double>(inter) /
+                       static_cast<double>(gt_indices.size() + n.indices.size() - inter);
+    if (iou > best_iou) best_iou = iou, best = &n;
+  }
+  return best;
+}
+
+LinkStatus StatusOf(const LinkGtElement& gt, const LinkNode& element_node,
+                    const std::string& parent_node_gt) {
+  if (gt.parent_object_id.empty()) return LinkStatus::kNoGtParent;
+  if (element_node.parent_id.empty()) return LinkStatus::kOrphan;
+  if (parent_node_gt == gt.parent_object_id) return LinkStatus::kLinked;
+  return LinkStatus::kWrongParent;
+}
+
+void CountLink(const ElementLink& link, ParentLinkResult& r) {
+  if (!link.gt_parent_detected) return;
+  ++r.parent_detected;
+  if (link.status == LinkStatus::kLinked) ++r.linked_with_parent_detected;
+  if (link.status == LinkStatus::kOrphan) ++r.orphan_with_parent_detected;
+  if (link.status == LinkStatus::kWrongParent) ++r.wrong_with_parent_detected;
+}
+
+}  // namespace
+
+ParentLinkResult ScoreParentLinks(const std::vector<LinkGtObject>& objects,
+                                  const std::vector<LinkGtElement>& elements,
+                                  const std::vector<LinkNode>& nodes, size_t vertex_count,
+                                  const ParentLinkOptions& options) {
+  const VertexOwners owners = OwnVertices(objects, elements, vertex_count);
+  const ObjectNodeMatches matches = MatchObjectNodes(objects, nodes, owners, options);
   ParentLinkResult r;
   for (const auto& gt : elements) {
     ElementLink link;
     link.annot_id = gt.annot_id;
     link.name = gt.name;
     link.gt_parent = gt.parent_object_id;
-    const auto parent_it = object_idx.find(gt.parent_object_id);
-    link.gt_parent_detected = parent_it != object_idx.end() && object_detected[parent_it->second];
-    const std::vector<uint32_t> gt_indices = SortedUnique(gt.indices);
-    const LinkNode* best = nullptr;
-    for (const auto& n : nodes) {
-      if (!n.is_element || n.indices.empty() || gt_indices.empty()) continue;
-      const size_t inter = IntersectionSize(gt_indices, n.indices);
-      const double iou = static_cast<double>(inter) /
-                         static_cast<double>(gt_indices.size() + n.indices.size() - inter);
-      if (iou > link.element_iou) link.element_iou = iou, best = &n;
-    }
+    const auto parent_it = owners.object_idx.find(gt.parent_object_id);
+    link.gt_parent_detected =
+        parent_it != owners.object_idx.end() && matches.object_detected[parent_it->second];
+    const LinkNode* best = BestElementNode(gt, nodes, link.element_iou);
     ++r.elements_total;
     if (best == nullptr || link.element_iou < options.min_element_iou) {
       r.elements.push_back(std::move(link));
@@ -91,22 +143,10 @@ ParentLinkResult ScoreParentLinks(const std::vector<LinkGtObject>& objects,
     ++r.elements_matched;
     link.element_node = best->id;
     link.parent_node = best->parent_id;
-    const auto mapped = node_object.find(best->parent_id);
-    if (mapped != node_object.end()) link.parent_node_gt = mapped->second;
-    if (gt.parent_object_id.empty())
-      link.status = LinkStatus::kNoGtParent;
-    else if (best->parent_id.empty())
-      link.status = LinkStatus::kOrphan;
-    else if (link.parent_node_gt == gt.parent_object_id)
-      link.status = LinkStatus::kLinked;
-    else
-      link.status = LinkStatus::kWrongParent;
-    if (link.gt_parent_detected) {
-      ++r.parent_detected;
-      if (link.status == LinkStatus::kLinked) ++r.linked_with_parent_detected;
-      if (link.status == LinkStatus::kOrphan) ++r.orphan_with_parent_detected;
-      if (link.status == LinkStatus::kWrongParent) ++r.wrong_with_parent_detected;
-    }
+    const auto mapped = matches.node_object.find(best->parent_id);
+    if (mapped != matches.node_object.end()) link.parent_node_gt = mapped->second;
+    link.status = StatusOf(gt, *best, link.parent_node_gt);
+    CountLink(link, r);
     r.elements.push_back(std::move(link));
   }
   return r;

@@ -7,9 +7,9 @@
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/eval/gt_build.h"
+#include "fungraph/io/file_lists.h"
 #include "fungraph/io/ply.h"
 #include "fungraph/io/scenefun3d_json.h"
-#include "fungraph/io/file_lists.h"
 
 namespace fs = std::filesystem;
 
@@ -122,6 +122,101 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
   return units;
 }
 
+namespace {
+
+struct PerQuery {
+  QueryInput q;
+  bool missing = false, empty = false, dropped = false;
+};
+
+// Under a reduced class set, a description needing a class outside it is dropped.
+bool DroppedByClassSet(const SceneAnnotations& ann, const TaskDescription& desc, ClassSet classes,
+                       const fs::path& annotations_path) {
+  if (classes == ClassSet::kAll) return false;
+  std::vector<int> class_ids;
+  if (!DescriptionClasses(ann, desc, class_ids))
+    ThrowBadInput(annotations_path,
+                  "class set '" + ClassSetName(classes) +
+                      "' needs the label of every annotation of description " + desc.desc_id +
+                      " (pre-release annotations have none)",
+                  desc.desc_id);
+  return std::any_of(class_ids.begin(), class_ids.end(),
+                     [&](int c) { return !ClassInSet(c, classes); });
+}
+
+// The scan vertices of the description's annotations, in annot_ids order.
+std::vector<uint32_t> GtIndicesOfDescription(const SceneAnnotations& ann,
+                                             const TaskDescription& desc,
+                                             const fs::path& desc_path) {
+  std::vector<uint32_t> indices;
+  for (const auto& id : desc.annot_ids) {
+    const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
+                                 [&](const Annotation& a) { return a.annot_id == id; });
+    if (it == ann.annotations.end())
+      ThrowBadInput(desc_path,
+                    "description " + desc.desc_id + " names an annotation that does not exist", id);
+    indices.insert(indices.end(), it->indices.begin(), it->indices.end());
+  }
+  return indices;
+}
+
+// Every description of one visit with its GT and the union of its predicted masks.
+std::vector<PerQuery> LoadVisitQueries(const fs::path& scenes_root, const std::string& visit,
+                                       const fs::path& pred_dir, ClassSet classes) {
+  const fs::path dir = scenes_root / visit;
+  const fs::path scan = dir / (visit + "_laser_scan.ply");
+  const fs::path annotations_path = dir / (visit + "_annotations.json");
+  const fs::path desc_path = dir / (visit + "_descriptions.json");
+  if (!fs::is_regular_file(scan)) ThrowMissingInput(scan, "the laser scan gives the vertex count");
+  const size_t n = io::ReadPlyVertexCount(scan);
+  const SceneAnnotations ann = ReadVisitAnnotations(scenes_root, visit);
+  const auto excluded = ExcludedIndices(ann, n, annotations_path.string());
+  std::vector<PerQuery> out;
+  for (const auto& desc : ReadVisitDescriptions(scenes_root, visit).descriptions) {
+    PerQuery pq;
+    pq.q.visit_id = visit;
+    pq.q.desc_id = desc.desc_id;
+    pq.q.text = desc.text;
+    if (DroppedByClassSet(ann, desc, classes, annotations_path)) {
+      pq.dropped = true;
+      out.push_back(std::move(pq));
+      continue;
+    }
+    pq.q.excluded = excluded;
+    pq.q.gt_indices = GtIndicesOfDescription(ann, desc, desc_path);
+    const auto preds = ReadPredictionFile(pred_dir, visit + "_" + desc.desc_id, GtEncoding::kTask2,
+                                          n, &pq.missing, &pq.empty);
+    for (const auto& p : preds)
+      pq.q.predicted.insert(pq.q.predicted.end(), p.vertex_indices.begin(), p.vertex_indices.end());
+    pq.q.prediction_missing = pq.missing || pq.empty;
+    out.push_back(std::move(pq));
+  }
+  return out;
+}
+
+// Dropped, missing and empty queries go to the report; the others (and missing / empty ones,
+// which score as failed) to the queries.
+void RecordQuery(PerQuery& pq, const fs::path& pred_dir, ReadReport& report,
+                 std::vector<QueryInput>& out) {
+  const std::string unit = pq.q.visit_id + "_" + pq.q.desc_id;
+  const std::string file = (pred_dir / (unit + ".txt")).string();
+  if (pq.dropped) {
+    report.units_dropped_class_set.push_back(unit);
+    return;
+  }
+  if (pq.missing) {
+    report.units_without_prediction_file.push_back(unit);
+    report.warnings.push_back("no prediction file " + file + ": query counted as failed");
+  } else if (pq.empty) {
+    report.units_with_empty_prediction_file.push_back(unit);
+    report.warnings.push_back("prediction file " + file +
+                              " lists no mask: query counted as failed");
+  }
+  out.push_back(std::move(pq.q));
+}
+
+}  // namespace
+
 std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
                                     const std::vector<std::string>& visits_in,
                                     const fs::path& pred_dir, ReadReport& report,
@@ -129,79 +224,13 @@ std::vector<QueryInput> LoadQueries(const fs::path& scenes_root,
   const auto visits = visits_in.empty() ? ListSceneVisits(scenes_root) : visits_in;
   if (!fs::is_directory(pred_dir))
     ThrowMissingInput(pred_dir, "expected a Task 2 submission folder");
-  struct PerQuery {
-    QueryInput q;
-    bool missing = false, empty = false, dropped = false;
-  };
   std::vector<std::vector<PerQuery>> per_visit(visits.size());
   tbb::parallel_for(size_t{0}, visits.size(), [&](size_t i) {
-    const fs::path dir = scenes_root / visits[i];
-    const fs::path scan = dir / (visits[i] + "_laser_scan.ply");
-    const fs::path annotations_path = dir / (visits[i] + "_annotations.json");
-    const fs::path desc_path = dir / (visits[i] + "_descriptions.json");
-    if (!fs::is_regular_file(scan))
-      ThrowMissingInput(scan, "the laser scan gives the vertex count");
-    const size_t n = io::ReadPlyVertexCount(scan);
-    const SceneAnnotations ann = ReadVisitAnnotations(scenes_root, visits[i]);
-    const auto excluded = ExcludedIndices(ann, n, annotations_path.string());
-    for (const auto& desc : ReadVisitDescriptions(scenes_root, visits[i]).descriptions) {
-      PerQuery pq;
-      pq.q.visit_id = visits[i];
-      pq.q.desc_id = desc.desc_id;
-      pq.q.text = desc.text;
-      if (classes != ClassSet::kAll) {
-        std::vector<int> class_ids;
-        if (!DescriptionClasses(ann, desc, class_ids))
-          ThrowBadInput(annotations_path,
-                        "class set '" + ClassSetName(classes) +
-                            "' needs the label of every "
-                            "annotation of description " +
-                            desc.desc_id + " (pre-release annotations have none)",
-                        desc.desc_id);
-        if (std::any_of(class_ids.begin(), class_ids.end(),
-                        [&](int c) { return !ClassInSet(c, classes); })) {
-          pq.dropped = true;
-          per_visit[i].push_back(std::move(pq));
-          continue;
-        }
-      }
-      pq.q.excluded = excluded;
-      for (const auto& id : desc.annot_ids) {
-        const auto it = std::find_if(ann.annotations.begin(), ann.annotations.end(),
-                                     [&](const Annotation& a) { return a.annot_id == id; });
-        if (it == ann.annotations.end())
-          ThrowBadInput(desc_path,
-                        "description " + desc.desc_id + " names an annotation that does not exist",
-                        id);
-        pq.q.gt_indices.insert(pq.q.gt_indices.end(), it->indices.begin(), it->indices.end());
-      }
-      const auto preds = ReadPredictionFile(pred_dir, visits[i] + "_" + desc.desc_id,
-                                            GtEncoding::kTask2, n, &pq.missing, &pq.empty);
-      for (const auto& p : preds)
-        pq.q.predicted.insert(pq.q.predicted.end(), p.vertex_indices.begin(),
-                              p.vertex_indices.end());
-      pq.q.prediction_missing = pq.missing || pq.empty;
-      per_visit[i].push_back(std::move(pq));
-    }
+    per_visit[i] = LoadVisitQueries(scenes_root, visits[i], pred_dir, classes);
   });
   std::vector<QueryInput> out;
   for (auto& v : per_visit)
-    for (auto& pq : v) {
-      const std::string file = (pred_dir / (pq.q.visit_id + "_" + pq.q.desc_id + ".txt")).string();
-      if (pq.dropped) {
-        report.units_dropped_class_set.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
-        continue;
-      }
-      if (pq.missing) {
-        report.units_without_prediction_file.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
-        report.warnings.push_back("no prediction file " + file + ": query counted as failed");
-      } else if (pq.empty) {
-        report.units_with_empty_prediction_file.push_back(pq.q.visit_id + "_" + pq.q.desc_id);
-        report.warnings.push_back("prediction file " + file +
-                                  " lists no mask: query counted as failed");
-      }
-      out.push_back(std::move(pq.q));
-    }
+    for (auto& pq : v) RecordQuery(pq, pred_dir, report, out);
   for (const auto& w : report.warnings) LogWarn(w);
   return out;
 }
