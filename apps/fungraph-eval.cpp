@@ -67,9 +67,11 @@ Subcommand AddSegmentation(CLI::App& app, fe::GtEncoding encoding) {
   sub->add_flag("--strict", job->strict,
                 "lint: the canonical submission format only; list every problem, then exit 3 "
                 "(default: read it as the official scripts do)");
-  if (task1)
+  if (task1)  // the job checks the combinations too; these name the flags
     sub->add_option("--graphs", job->graphs_dir,
-                    "scene graphs <DIR>/<visit>/graph.json instead of --pred (needs --scenes)");
+                    "scene graphs <DIR>/<visit>/graph.json instead of --pred (needs --scenes)")
+        ->excludes(sub->get_option("--pred"))
+        ->needs(sub->get_option("--scenes"));
   return {sub, [job] { return job->out_json; },
           [job, classes](const RunContext& ctx) {
             job->association = ctx.association;
@@ -178,7 +180,8 @@ Subcommand AddValidate(CLI::App& app) {
   sub->add_option("--pred", job->pred_dir, "submission folder")->required();
   sub->add_option("--gt", job->gt_dir, "official GT folder (expected units and lengths)");
   sub->add_option("--scenes", job->scenes_root,
-                  "SceneFun3D root: scans (+ descriptions for Task 2; annot_id not needed)");
+                  "SceneFun3D root: scans (+ descriptions for Task 2; annot_id not needed)")
+      ->excludes(sub->get_option("--gt"));
   sub->add_option("--task", job->task, "1 or 2")
       ->check(fungraph::app::CountIn(1, 2))
       ->capture_default_str();

@@ -95,6 +95,13 @@ TEST(EvalCli, SegFromGtFolderAndFromScenesAgree) {
   EXPECT_DOUBLE_EQ(a["classes"][1]["ap"].get<double>(), 0.0);
   EXPECT_TRUE(a["classes"][2]["ap"].is_null());
   EXPECT_DOUBLE_EQ(a["average"]["ap"].get<double>(), 0.5);
+  // The printed summary: the typed result's fields, numbers as the JSON writes them.
+  const auto& avg = a["average"];
+  EXPECT_NE(
+      r.output.find("ap " + avg["ap"].dump() + "  ap50 " + avg["ap50"].dump() + "  ap25 " +
+                    avg["ap25"].dump() + "  ap10 " + avg["ap10"].dump() + "  (classes all)\n"),
+      std::string::npos)
+      << r.output;
   EXPECT_TRUE(fs::exists(tmp / "a.md"));
   EXPECT_TRUE(fs::exists(tmp / "a.tex"));
   EXPECT_TRUE(fs::exists(tmp / "a.csv"));
@@ -111,6 +118,18 @@ TEST(EvalCli, SegFromGtFolderAndFromScenesAgree) {
                   " --out " + (tmp / "b.json").string(),
               tmp / "log");
   EXPECT_EQ(r.code, 5) << r.output;
+  // Flag combinations the job refuses are refused by the app first, naming the flags.
+  r = RunEval("seg --scenes " + (tmp / "scenes").string() + " --pred " + (tmp / "pred").string() +
+                  " --graphs " + (tmp / "graphs").string() + " --out " + (tmp / "c.json").string(),
+              tmp / "log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--graphs"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--pred"), std::string::npos) << r.output;
+  r = RunEval("validate --pred " + (tmp / "pred").string() + " --gt " + (tmp / "gt").string() +
+                  " --scenes " + (tmp / "scenes").string(),
+              tmp / "log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--scenes"), std::string::npos) << r.output;
 }
 
 TEST(EvalCli, GroundAndQueries) {
@@ -133,6 +152,7 @@ TEST(EvalCli, GroundAndQueries) {
   EXPECT_NEAR(q["queries"][0]["iou"].get<double>(), 5.0 / 9.0, 1e-15);
   EXPECT_EQ(q["total"]["queries"], 1);
   EXPECT_DOUBLE_EQ(q["total"]["ap25"].get<double>(), 1.0);
+  EXPECT_NE(r.output.find("queries 1  ap25 1.0  ap>0 1.0\n"), std::string::npos) << r.output;
 }
 
 TEST(EvalCli, ExportFromSceneGraphScoresLikeTheGraph) {

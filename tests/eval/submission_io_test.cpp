@@ -42,6 +42,21 @@ TEST(SubmissionIo, ReadsGtFileAndRejectsMalformedLines) {
   EXPECT_EQ(fungraph::testing::ReadText(dir / "w.txt"), "0\n1002\n255\n");
 }
 
+// GT lines go through io/parse_util (Trim + ParseUint32): decimal digits only, within uint32,
+// surrounding blanks (a CRLF's \r included) ignored; a sign, a fraction or an overflow is refused.
+TEST(SubmissionIo, GtLinesAcceptDigitsOnly) {
+  TempDir dir;
+  WriteText(dir / "crlf.txt", "7\r\n\t4294967295 \r\n");
+  EXPECT_EQ(ReadGtFile(dir / "crlf.txt"), (std::vector<uint32_t>{7, 4294967295u}));
+  for (const std::string bad : {"+5", "-1", "4294967296", "1.0", "1 2", "0x10"}) {
+    WriteText(dir / "bad.txt", "0\n" + bad + "\n");
+    ErrorKind kind{};
+    const auto msg = ErrorOf([&] { ReadGtFile(dir / "bad.txt"); }, &kind);
+    EXPECT_EQ(kind, ErrorKind::kBadInput) << bad;
+    EXPECT_NE(msg.find("bad.txt:2"), std::string::npos) << bad << ": " << msg;
+  }
+}
+
 TEST(SubmissionIo, ReadsTask1SubmissionWithWarningsForMissingAndEmptyFiles) {
   TempDir gt, pred;
   WriteGtFile(gt / "100001.txt", std::vector<uint32_t>(12, 0));
