@@ -5,6 +5,7 @@
 #include "fungraph/core/error.h"
 #include "fungraph/query/grounding.h"
 #include "fungraph/query/run_queries.h"
+#include "llm_flags.h"
 
 int main(int argc, char** argv) {
   using namespace fungraph;
@@ -12,7 +13,8 @@ int main(int argc, char** argv) {
   app::CommonFlags flags;
   app::AddCommonFlags(app, flags);
   query::QueryJob job;
-  std::string graph_path, descriptions_path, out_path, grounder, llm_url, llm_model, answer_kind;
+  std::string graph_path, descriptions_path, out_path, grounder, answer_kind;
+  app::LlmFlags llm_flags;
   app.add_option("--graph", graph_path, "graph.json (or its folder) written by fungraph-build")
       ->required();
   auto* task =
@@ -27,15 +29,14 @@ int main(int argc, char** argv) {
   app.add_option("--answer-kind", answer_kind,
                  "elements (default, FunGraph) or objects (ConceptGraphs-style baseline: object "
                  "nodes; overrides query.answer_kind)");
-  app.add_option("--llm-url", llm_url, "OpenAI-compatible server, http only (query.llm_url)");
-  app.add_option("--llm-model", llm_model, "model name (query.llm_model)");
+  app::AddLlmFlags(app, llm_flags);
   return app::Run(app, argc, argv, [&] {
     Config config = app::LoadConfig(flags);
     if (!grounder.empty()) config.AddOverrides({"query.grounder=" + grounder});
     if (!answer_kind.empty()) config.AddOverrides({"query.answer_kind=" + answer_kind});
-    if (!llm_url.empty()) config.AddOverrides({"query.llm_url=" + llm_url});
-    if (!llm_model.empty()) config.AddOverrides({"query.llm_model=" + llm_model});
+    app::ApplyLlmFlags(config, llm_flags);
     const auto options = config.Get(query::QueryOptions::Table());
+    const auto llm_options = config.Get(llm::LlmOptions::Table());
     config.CheckOverridesConsumed();
     job.graph_json = graph_path;
     job.descriptions = descriptions_path;
@@ -47,10 +48,15 @@ int main(int argc, char** argv) {
     if (std::filesystem::is_directory(job.out))
       throw Error(ErrorKind::kOutput, job.out.string(), "output path is a folder", {},
                   "--out names the answers .json file");
+    // Only the llm grounder talks to a server: the rules need no client (nor its checks).
+    std::unique_ptr<llm::ChatClient> chat;
+    if (options.grounder == "llm") chat = llm::MakeChatClient(llm_options);
+    job.chat = chat.get();
     const auto lock = app::LockOutput(job.out, argc, argv);
     query::RunQueryJob(job, options);
     const auto out_dir =
         job.out.has_parent_path() ? job.out.parent_path() : std::filesystem::path(".");
+    if (chat) app::ReportLlmUsage(*chat, out_dir / "llm_usage.json");
     app::WriteConfigUsed(out_dir / "config_used.json", config, argc, argv,
                          {{"graph", graph_path},
                           {"descriptions", descriptions_path},

@@ -3,14 +3,15 @@
 set(FUNGRAPH_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder with data/ and models/")
 include(GoogleTest)
 
-add_library(fungraph_test_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+add_library(fungraph_test_support STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/support/fake_http_server.cpp)
 target_include_directories(fungraph_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fungraph_test_support PUBLIC fungraph::core GTest::gtest GTest::gmock)
 target_compile_definitions(fungraph_test_support PRIVATE
   FUNGRAPH_SHARED_DIR="${FUNGRAPH_SHARED_DIR}" FUNGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FUNGRAPH_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-set(test_modules core io synth dataset detect graph query eval bench apps)
+set(test_modules core io llm synth dataset detect graph query eval bench apps)
 if(FUNGRAPH_VIEWER)
   list(APPEND test_modules view)
 endif()
@@ -27,7 +28,7 @@ foreach(module ${test_modules})
     target_link_libraries(${target} PRIVATE fungraph::${module})
   endif()
   # Tests above io build their fixtures with the synthetic-scene generator.
-  if(NOT module MATCHES "^(core|io|synth)$")
+  if(NOT module MATCHES "^(core|io|llm|synth)$")
     target_link_libraries(${target} PRIVATE fungraph::synth)
   endif()
   target_link_libraries(${target} PRIVATE fungraph_test_support GTest::gtest_main fungraph_warnings)

@@ -1,11 +1,14 @@
-# Lower rooms never include higher ones: core <- io <- (synth, dataset <- detect) <- graph <- query <- eval <- bench.
+# Lower rooms never include higher ones:
+# core <- io <- (synth, dataset <- detect, llm) <- graph <- query <- eval <- bench.
+# llm: the chat-completions client of grounding, naming and relations (libcurl, https).
 # Open3D is private to the rooms that use its point-cloud algorithms: its headers are slow to compile.
 fungraph_module(core DEPS Eigen3::Eigen TBB::tbb opencv_core nlohmann_json::nlohmann_json Threads::Threads)
 fungraph_module(io DEPS fungraph::core opencv_imgcodecs opencv_imgproc)
 fungraph_module(synth DEPS fungraph::io)
 fungraph_module(dataset DEPS fungraph::io)
 fungraph_module(detect DEPS fungraph::dataset opencv_dnn)
-fungraph_module(graph DEPS fungraph::detect PRIVATE_DEPS Open3D::Open3D)
+fungraph_module(llm DEPS fungraph::io PRIVATE_DEPS CURL::libcurl OpenSSL::Crypto)
+fungraph_module(graph DEPS fungraph::detect fungraph::llm PRIVATE_DEPS Open3D::Open3D)
 fungraph_module(query DEPS fungraph::graph)
 fungraph_module(eval DEPS fungraph::query PRIVATE_DEPS Open3D::Open3D)
 fungraph_module(bench DEPS fungraph::eval fungraph::synth)

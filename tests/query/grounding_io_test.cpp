@@ -204,7 +204,9 @@ TEST(FungraphQueryCli, AnswersDescriptionsAndMapsErrorsToExitCodes) {
   EXPECT_EQ(
       code(exe.string() + " --graph " + (tmp / "none.json").string() + " --task x --out " + out),
       4);
-  EXPECT_EQ(code(base + " --task x --out " + out + " --grounder llm --llm-url https://x"), 6);
+  // https is reachable now; a URL of another scheme and offline without a cache are config errors.
+  EXPECT_EQ(code(base + " --task x --out " + out + " --grounder llm --llm-url ftp://x"), 6);
+  EXPECT_EQ(code(base + " --task x --out " + out + " --grounder llm --llm-offline"), 6);
   EXPECT_EQ(code(base + " --task x --out " + out + " --set query.group_margin=-1"), 6);
 }
 

@@ -1,4 +1,5 @@
-// The HTTP client and the LLM grounder against a fake OpenAI-compatible server on 127.0.0.1.
+// The LLM grounder through the chat client (llm/chat_client.h) against a fake OpenAI-compatible
+// server on 127.0.0.1 (the transport itself: tests/llm).
 
 #include "fungraph/query/llm_grounder.h"
 
@@ -11,15 +12,14 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
-#include "fake_http_server.h"
 #include "fungraph/core/error.h"
-#include "fungraph/query/http_client.h"
+#include "support/fake_http_server.h"
 #include "support/test_support.h"
 
 namespace fungraph::query {
 namespace {
 
-using testing::FakeHttpServer;
+using fungraph::testing::FakeHttpServer;
 using Ids = std::vector<std::string>;
 
 SceneGraph SmallGraph() {
@@ -45,15 +45,31 @@ SceneGraph SmallGraph() {
   return g;
 }
 
-QueryOptions OptionsFor(const FakeHttpServer& server) {
+QueryOptions OptionsFor(const FakeHttpServer&) {
   QueryOptions o;
   o.grounder = "llm";
-  o.llm_url = server.url();
-  o.llm_model = "test-model";
-  o.llm_api_key_env = "FUNGRAPH_TEST_LLM_KEY";
-  o.llm_timeout_s = 5;
   return o;
 }
+
+llm::LlmOptions ClientOptionsFor(const FakeHttpServer& server) {
+  llm::LlmOptions o;
+  o.url = server.url();
+  o.model = "test-model";
+  o.api_key_env = "FUNGRAPH_TEST_LLM_KEY";
+  o.timeout_s = 5;
+  o.max_retries = 0;
+  return o;
+}
+
+// A grounder with its own client on `server`.
+struct Fixture {
+  Fixture(const FakeHttpServer& server, QueryOptions options)
+      : client(ClientOptionsFor(server)), grounder(std::move(options), client) {}
+  explicit Fixture(llm::LlmOptions client_options)
+      : client(std::move(client_options)), grounder(QueryOptions{}, client) {}
+  llm::OpenAiChatClient client;
+  LlmGrounder grounder;
+};
 
 template <class F>
 Error CatchError(F&& f) {
@@ -66,44 +82,13 @@ Error CatchError(F&& f) {
   return Error(ErrorKind::kBadInput, "", "none");
 }
 
-TEST(HttpUrl, ParsesHostPortAndPath) {
-  const auto u = ParseHttpUrl("http://127.0.0.1:8000/v1/chat/completions");
-  EXPECT_EQ(u.host, "127.0.0.1");
-  EXPECT_EQ(u.port, 8000);
-  EXPECT_EQ(u.path, "/v1/chat/completions");
-  const auto d = ParseHttpUrl("http://localhost");
-  EXPECT_EQ(d.port, 80);
-  EXPECT_EQ(d.path, "/");
-  const auto https = CatchError([] { ParseHttpUrl("https://api.openai.com/v1"); });
-  EXPECT_NE(std::string(https.what()).find("https://api.openai.com/v1"), std::string::npos);
-  EXPECT_EQ(https.exit_code(), ExitCode::kBadConfig);
-  EXPECT_EQ(CatchError([] { ParseHttpUrl("http://host:99999/"); }).exit_code(),
-            ExitCode::kBadConfig);
-  EXPECT_EQ(CatchError([] { ParseHttpUrl("http://:80/"); }).exit_code(), ExitCode::kBadConfig);
-}
-
-TEST(HttpResponse, ParsesContentLengthChunkedAndRejectsGarbage) {
-  const auto r = ParseHttpResponse(FakeHttpServer::JsonReply(201, "{\"a\":1}"), "src");
-  EXPECT_EQ(r.status, 201);
-  EXPECT_EQ(r.headers.at("content-type"), "application/json");
-  EXPECT_EQ(r.body, "{\"a\":1}");
-  const auto c = ParseHttpResponse(FakeHttpServer::ChunkedReply(200, "hello chunked world"), "src");
-  EXPECT_EQ(c.body, "hello chunked world");
-  const auto bad = CatchError([] { ParseHttpResponse("SMTP ready\r\n\r\n", "http://x:1/"); });
-  EXPECT_NE(std::string(bad.what()).find("http://x:1/"), std::string::npos);
-  EXPECT_EQ(bad.exit_code(), ExitCode::kBadInput);
-  EXPECT_EQ(CatchError([] {
-              ParseHttpResponse("HTTP/1.1 200 OK\r\nContent-Length: 10\r\n\r\nshort", "s");
-            }).exit_code(),
-            ExitCode::kBadInput);
-}
-
 TEST(LlmGrounder, SendsAWellFormedChatRequestAndParsesTheAnswer) {
   FakeHttpServer server({{FakeHttpServer::JsonReply(
       200, FakeHttpServer::ChatBody("```json\n{\"node_ids\": [\"F1\"], \"explanation\": "
                                     "\"the freezer handle\", \"confidence\": 0.9}\n```"))}});
   ::setenv("FUNGRAPH_TEST_LLM_KEY", "sk-test-123", 1);
-  LlmGrounder grounder(OptionsFor(server));
+  Fixture f(server, OptionsFor(server));
+  LlmGrounder& grounder = f.grounder;
   const auto graph = SmallGraph();
   const auto answer = grounder.Ground(graph, {"desc-1", "Open the freezer"});
   ::unsetenv("FUNGRAPH_TEST_LLM_KEY");
@@ -139,7 +124,8 @@ TEST(LlmGrounder, UnknownIdsAreDroppedAndNamed) {
            200,
            FakeHttpServer::ChatBody("{\"node_ids\": [\"F1\", \"F99\"], \"explanation\": \"x\"}"))},
        {FakeHttpServer::JsonReply(200, FakeHttpServer::ChatBody("I think F42 would do it."))}});
-  LlmGrounder grounder(OptionsFor(server));
+  Fixture f(server, OptionsFor(server));
+  LlmGrounder& grounder = f.grounder;
   const auto graph = SmallGraph();
   const auto a = grounder.Ground(graph, {"d1", "Open the freezer"});
   EXPECT_EQ(a.node_ids, Ids{"F1"});
@@ -158,7 +144,8 @@ TEST(LlmGrounder, ObjectAnswerKindAsksForObjectsAndLiftsElements) {
       200, FakeHttpServer::ChatBody("{\"node_ids\": [\"F1\", \"O1\"], \"confidence\": 0.8}"))}});
   QueryOptions o = OptionsFor(server);
   o.answer_kind = kAnswerObjects;
-  LlmGrounder grounder(o);
+  Fixture f(server, o);
+  LlmGrounder& grounder = f.grounder;
   EXPECT_EQ(grounder.answer_kind(), kAnswerObjects);
   const auto graph = SmallGraph();
   const auto a = grounder.Ground(graph, {"d1", "Open the fridge"});
@@ -178,7 +165,8 @@ TEST(LlmGrounder, BadStatusMalformedJsonAndTimeoutAreErrors) {
   const auto graph = SmallGraph();
   {
     FakeHttpServer server({{FakeHttpServer::JsonReply(401, "{\"error\": \"invalid api key\"}")}});
-    LlmGrounder grounder(OptionsFor(server));
+    Fixture f(server, OptionsFor(server));
+    LlmGrounder& grounder = f.grounder;
     const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
     const std::string m = e.what();
     EXPECT_NE(m.find("HTTP 401"), std::string::npos) << m;
@@ -188,22 +176,25 @@ TEST(LlmGrounder, BadStatusMalformedJsonAndTimeoutAreErrors) {
   }
   {
     FakeHttpServer server({{FakeHttpServer::JsonReply(200, "{not json")}});
-    LlmGrounder grounder(OptionsFor(server));
+    Fixture f(server, OptionsFor(server));
+    LlmGrounder& grounder = f.grounder;
     const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
     EXPECT_NE(std::string(e.what()).find("not JSON"), std::string::npos) << e.what();
     EXPECT_EQ(e.exit_code(), ExitCode::kBadInput);
   }
   {
     FakeHttpServer server({{FakeHttpServer::JsonReply(200, "{\"choices\": []}")}});
-    LlmGrounder grounder(OptionsFor(server));
+    Fixture f(server, OptionsFor(server));
+    LlmGrounder& grounder = f.grounder;
     const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
     EXPECT_NE(std::string(e.what()).find("choices[0].message.content"), std::string::npos);
   }
   {
     FakeHttpServer server({{FakeHttpServer::JsonReply(200, FakeHttpServer::ChatBody("{}")), 3.0}});
-    auto o = OptionsFor(server);
-    o.llm_timeout_s = 0.3;
-    LlmGrounder grounder(o);
+    auto o = ClientOptionsFor(server);
+    o.timeout_s = 0.3;
+    Fixture f(o);
+    LlmGrounder& grounder = f.grounder;
     const auto e = CatchError([&] { grounder.Ground(graph, {"d", "Open the freezer"}); });
     const std::string m = e.what();
     EXPECT_NE(m.find("no complete response within"), std::string::npos) << m;
@@ -222,10 +213,11 @@ TEST(LlmGrounder, UnreachableServerNamesTheUrl) {
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   const int port = ntohs(addr.sin_port);
   ::close(fd);
-  QueryOptions o;
-  o.llm_url = "http://127.0.0.1:" + std::to_string(port);
-  o.llm_timeout_s = 2;
-  LlmGrounder grounder(o);
+  llm::LlmOptions o;
+  o.url = "http://127.0.0.1:" + std::to_string(port);
+  o.timeout_s = 2;
+  Fixture f(o);
+  LlmGrounder& grounder = f.grounder;
   const auto e = CatchError([&] { grounder.Ground(SmallGraph(), {"d", "Open the freezer"}); });
   const std::string m = e.what();
   EXPECT_NE(m.find("127.0.0.1:" + std::to_string(port)), std::string::npos) << m;
@@ -233,33 +225,31 @@ TEST(LlmGrounder, UnreachableServerNamesTheUrl) {
   EXPECT_EQ(e.exit_code(), ExitCode::kMissingInput);
 }
 
-TEST(LlmEndpoint, EnvironmentFallbacksAndUrlForms) {
+TEST(LlmGrounder, NeedsAClientAndUsesTheEnvironmentFallbacks) {
   QueryOptions o;
-  o.llm_url = "http://h:1/v1/";
-  EXPECT_EQ(ResolveLlmEndpoint(o).url, "http://h:1/v1/chat/completions");
-  o.llm_url = "http://h:1/v1/chat/completions";
-  EXPECT_EQ(ResolveLlmEndpoint(o).url, "http://h:1/v1/chat/completions");
-  o.llm_url = "";
-  ::setenv("FUNGRAPH_LLM_URL", "http://envhost:9/", 1);
+  o.grounder = "llm";
+  EXPECT_EQ(CatchError([&] { MakeGrounder(o); }).exit_code(), ExitCode::kBadConfig);
+  FakeHttpServer server({{FakeHttpServer::JsonReply(200, FakeHttpServer::ChatBody("F1"))}});
+  ::setenv("FUNGRAPH_LLM_URL", server.url().c_str(), 1);
   ::setenv("FUNGRAPH_LLM_MODEL", "env-model", 1);
-  const auto e = ResolveLlmEndpoint(o);
+  llm::OpenAiChatClient client{llm::LlmOptions{}};
   ::unsetenv("FUNGRAPH_LLM_URL");
   ::unsetenv("FUNGRAPH_LLM_MODEL");
-  EXPECT_EQ(e.url, "http://envhost:9/v1/chat/completions");
-  EXPECT_EQ(e.model, "env-model");
-  EXPECT_EQ(ResolveLlmEndpoint(o).url, "http://127.0.0.1:8000/v1/chat/completions");
-  EXPECT_EQ(ResolveLlmEndpoint(o).model, "gpt-4o");
-  o.llm_url = "https://api.openai.com";
-  EXPECT_EQ(CatchError([&] { LlmGrounder g(o); }).exit_code(), ExitCode::kBadConfig);
+  EXPECT_EQ(client.url(), server.url() + "/v1/chat/completions");
+  EXPECT_EQ(client.model(), "env-model");
+  const auto grounder = MakeGrounder(o, &client);
+  EXPECT_EQ(grounder->Ground(SmallGraph(), {"d", "Open the freezer"}).node_ids, Ids{"F1"});
+  EXPECT_EQ(llm::OpenAiChatClient{llm::LlmOptions{}}.url(),
+            "http://127.0.0.1:8000/v1/chat/completions");
+  EXPECT_EQ(llm::OpenAiChatClient{llm::LlmOptions{}}.model(), "gpt-4o");
 }
 
-TEST(ParseChatResponse, AcceptsIntegerIdsAndProse) {
-  const auto r = ParseChatResponse(
-      FakeHttpServer::ChatBody("Answer: {\"node_ids\": [3, \"F4\", \"F4\"], \"confidence\": 7}"),
-      "s");
+TEST(ParseGroundingReply, AcceptsIntegerIdsAndProse) {
+  const auto r =
+      ParseGroundingReply("Answer: {\"node_ids\": [3, \"F4\", \"F4\"], \"confidence\": 7}");
   EXPECT_EQ(r.node_ids, (Ids{"F3", "F4"}));
   EXPECT_DOUBLE_EQ(r.confidence, 1.0);  // clamped
-  const auto p = ParseChatResponse(FakeHttpServer::ChatBody("Use F2 and then O1."), "s");
+  const auto p = ParseGroundingReply("Use F2 and then O1.");
   EXPECT_EQ(p.node_ids, (Ids{"F2", "O1"}));
   EXPECT_LT(p.confidence, 0);
 }

@@ -66,21 +66,18 @@ const OptionTable<QueryOptions>& QueryOptions::Table() {
            "elements of the answer's parent and row within this horizontal distance are "
            "selected with it",
            AtLeast(0.0)),
-       Opt("llm_url", &O::llm_url, "",
-           "OpenAI-compatible server (http only); empty = $FUNGRAPH_LLM_URL or "
-           "http://127.0.0.1:8000"),
-       Opt("llm_model", &O::llm_model, "", "model name; empty = $FUNGRAPH_LLM_MODEL or gpt-4o"),
-       Opt("llm_api_key_env", &O::llm_api_key_env, "",
-           "environment variable holding the API key (sent as a Bearer token)"),
-       Opt("llm_timeout_s", &O::llm_timeout_s, "s", "time limit of one LLM request",
-           AllOf({GreaterThan(0.0), InRange(0.0, 3600.0)})),
        Opt("llm_temperature", &O::llm_temperature, "", "sampling temperature", InRange(0.0, 2.0)),
        Opt("llm_max_tokens", &O::llm_max_tokens, "", "reply length limit", InRange(1, 1000000))});
   return t;
 }
 
-std::unique_ptr<Grounder> MakeGrounder(const QueryOptions& options) {
-  if (options.grounder == "llm") return std::make_unique<LlmGrounder>(options);
+std::unique_ptr<Grounder> MakeGrounder(const QueryOptions& options, llm::ChatClient* chat) {
+  if (options.grounder == "llm") {
+    if (!chat)
+      ThrowConfig("query.grounder", "the llm grounder needs a chat client", options.grounder,
+                  "configure the llm option group (docs/llm.md)");
+    return std::make_unique<LlmGrounder>(options, *chat);
+  }
   if (options.grounder == "rules") return std::make_unique<RuleGrounder>(options);
   ThrowConfig("query.grounder", "unknown grounder", options.grounder, "allowed: rules, llm");
 }

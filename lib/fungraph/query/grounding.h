@@ -11,6 +11,7 @@
 
 #include "fungraph/core/options.h"
 #include "fungraph/core/scene_graph.h"
+#include "fungraph/llm/chat_client.h"
 
 namespace fungraph::query {
 
@@ -71,11 +72,8 @@ struct QueryOptions {
   double ordinal_overflow_penalty = 0.5;     // ... for an ordinal beyond the number of rows
   double affordance_mismatch_penalty = 0.5;  // score x this for an element of another affordance
   double same_part_radius_m = 1.0;  // siblings on the answer's part lie within this horizontally
-  // LLM grounder (OpenAI-compatible chat completions over plain http).
-  std::string llm_url;    // "" = $FUNGRAPH_LLM_URL, else http://127.0.0.1:8000
-  std::string llm_model;  // "" = $FUNGRAPH_LLM_MODEL, else gpt-4o
-  std::string llm_api_key_env = "OPENAI_API_KEY";  // name of the env var holding the key
-  double llm_timeout_s = 120;
+  // LLM grounder prompt settings; the server, model, key and cache are the "llm" group
+  // (llm/chat_client.h).
   double llm_temperature = 0.0;
   int llm_max_tokens = 512;
 
@@ -91,8 +89,10 @@ class Grounder {
   virtual GroundingAnswer Ground(const SceneGraph& graph, const TaskQuery& query) = 0;
 };
 
-// "rules" or "llm" per options.grounder.
-std::unique_ptr<Grounder> MakeGrounder(const QueryOptions& options);
+// "rules" or "llm" per options.grounder; "llm" asks `chat` (kConfig when null). `chat` must
+// outlive the grounder.
+std::unique_ptr<Grounder> MakeGrounder(const QueryOptions& options,
+                                       llm::ChatClient* chat = nullptr);
 
 // Grounds every query in order (the LLM grounder is called sequentially: one request at a time).
 // The result records the grounder's name and answer kind.

@@ -1,7 +1,6 @@
 #include "fungraph/query/llm_grounder.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <regex>
 #include <set>
 
@@ -28,11 +27,6 @@ constexpr const char* kSystemPromptObjects =
     "with the id of the object an agent must interact with to accomplish it; several when the "
     "task needs several. Reply with only a JSON object: {\"node_ids\": [\"O1\"], "
     "\"explanation\": \"one sentence\", \"confidence\": 0.8}";
-
-std::string EnvOr(const char* name, const std::string& fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::string(v) : fallback;
-}
 
 // The first balanced {...} in `text` that parses as a JSON object, or null.
 nlohmann::json FirstJsonObject(const std::string& text) {
@@ -67,53 +61,19 @@ nlohmann::json FirstJsonObject(const std::string& text) {
 
 }  // namespace
 
-LlmEndpoint ResolveLlmEndpoint(const QueryOptions& options) {
-  LlmEndpoint e;
-  std::string base = options.llm_url.empty() ? EnvOr("FUNGRAPH_LLM_URL", "http://127.0.0.1:8000")
-                                             : options.llm_url;
-  while (!base.empty() && base.back() == '/') base.pop_back();
-  // Accept the server root, ".../v1" or the full endpoint.
-  const std::string endpoint = "/chat/completions";
-  if (base.size() >= endpoint.size() &&
-      base.compare(base.size() - endpoint.size(), endpoint.size(), endpoint) == 0)
-    e.url = base;
-  else if (base.size() >= 3 && base.compare(base.size() - 3, 3, "/v1") == 0)
-    e.url = base + endpoint;
-  else
-    e.url = base + "/v1" + endpoint;
-  ParseHttpUrl(e.url);  // reject https and malformed URLs at construction
-  e.model = options.llm_model.empty() ? EnvOr("FUNGRAPH_LLM_MODEL", "gpt-4o") : options.llm_model;
-  if (!options.llm_api_key_env.empty()) e.api_key = EnvOr(options.llm_api_key_env.c_str(), "");
-  return e;
-}
-
-nlohmann::json BuildChatRequest(const SceneGraph& graph, const std::string& task,
-                                const std::string& model, const QueryOptions& options) {
-  nlohmann::json request;
-  request["model"] = model;
-  request["temperature"] = options.llm_temperature;
-  request["max_tokens"] = options.llm_max_tokens;
-  request["messages"] = nlohmann::json::array(
-      {{{"role", "system"},
-        {"content", options.answer_kind == kAnswerObjects ? kSystemPromptObjects : kSystemPrompt}},
-       {{"role", "user"},
-        {"content",
-         "Scene graph:\n" + DumpJson(io::CompactGraphJson(graph)) + "\n\nTask: " + task}}});
+llm::ChatRequest BuildChatRequest(const SceneGraph& graph, const std::string& task,
+                                  const QueryOptions& options) {
+  llm::ChatRequest request;
+  request.temperature = options.llm_temperature;
+  request.max_tokens = options.llm_max_tokens;
+  request.want_json = true;
+  request.messages = {
+      {"system", options.answer_kind == kAnswerObjects ? kSystemPromptObjects : kSystemPrompt, {}},
+      {"user", "Scene graph:\n" + DumpJson(io::CompactGraphJson(graph)) + "\n\nTask: " + task, {}}};
   return request;
 }
 
-LlmReply ParseChatResponse(const std::string& body, const std::string& source) {
-  const nlohmann::json j = TryParseJson(body).value_or(nullptr);
-  if (!j.is_object())
-    ThrowBadInput(source, "LLM response is not JSON", body.substr(0, 200),
-                  "expected an OpenAI chat-completions response");
-  if (!j.contains("choices") || !j["choices"].is_array() || j["choices"].empty() ||
-      !j["choices"][0].is_object() || !j["choices"][0].contains("message") ||
-      !j["choices"][0]["message"].contains("content") ||
-      !j["choices"][0]["message"]["content"].is_string())
-    ThrowBadInput(source, "LLM response has no choices[0].message.content string",
-                  body.substr(0, 200), "expected an OpenAI chat-completions response");
-  const std::string content = j["choices"][0]["message"]["content"].get<std::string>();
+LlmReply ParseGroundingReply(const std::string& content) {
   LlmReply reply;
   std::set<std::string> seen;
   auto add = [&](const std::string& id) {
@@ -142,8 +102,8 @@ LlmReply ParseChatResponse(const std::string& body, const std::string& source) {
   return reply;
 }
 
-LlmGrounder::LlmGrounder(QueryOptions options)
-    : options_(std::move(options)), endpoint_(ResolveLlmEndpoint(options_)) {
+LlmGrounder::LlmGrounder(QueryOptions options, llm::ChatClient& client)
+    : options_(std::move(options)), client_(client) {
   QueryOptions::Table().Validate(options_, "LLM grounder options");
 }
 
@@ -151,18 +111,9 @@ GroundingAnswer LlmGrounder::Ground(const SceneGraph& graph, const TaskQuery& qu
   GroundingAnswer answer;
   answer.desc_id = query.desc_id;
   answer.description = query.description;
-  HttpRequest request;
-  request.headers["Content-Type"] = "application/json";
-  request.headers["Accept"] = "application/json";
-  if (!endpoint_.api_key.empty()) request.headers["Authorization"] = "Bearer " + endpoint_.api_key;
-  request.body = DumpJson(BuildChatRequest(graph, query.description, endpoint_.model, options_));
-  const HttpResponse response =
-      HttpSend(ParseHttpUrl(endpoint_.url), request, options_.llm_timeout_s);
-  if (response.status < 200 || response.status > 299)
-    ThrowBadInput(endpoint_.url, "LLM server answered HTTP " + std::to_string(response.status),
-                  response.body.substr(0, 300),
-                  "check query.llm_model and the API key variable " + options_.llm_api_key_env);
-  const LlmReply reply = ParseChatResponse(response.body, endpoint_.url);
+  const llm::ChatReply chat =
+      client_.Complete(BuildChatRequest(graph, query.description, options_));
+  const LlmReply reply = ParseGroundingReply(chat.content);
   std::vector<std::string> unknown;
   std::vector<std::string> lifted;  // objects mode: elements replaced by their parent objects
   for (const auto& id : reply.node_ids) {
@@ -183,7 +134,7 @@ GroundingAnswer LlmGrounder::Ground(const SceneGraph& graph, const TaskQuery& qu
     if (std::find(answer.node_ids.begin(), answer.node_ids.end(), keep) == answer.node_ids.end())
       answer.node_ids.push_back(keep);
   }
-  std::string why = "llm " + endpoint_.model + ": " + reply.explanation;
+  std::string why = "llm: " + reply.explanation;
   if (!unknown.empty()) {
     why += " [dropped ids not in the graph:";
     for (const auto& id : unknown) why += " " + id;

@@ -20,7 +20,7 @@ GroundingResult RunQueryJob(const QueryJob& job, const QueryOptions& options) {
     queries.push_back({"task-0", job.task});
   else
     queries = ReadTaskQueries(job.descriptions, graph.scene_id);
-  auto grounder = MakeGrounder(options);
+  auto grounder = MakeGrounder(options, job.chat);
   LogInfo("grounding ", queries.size(), " task(s) on scene '", graph.scene_id, "' (",
           graph.nodes().size(), " nodes) with the ", grounder->name(), " grounder, answering ",
           grounder->answer_kind());

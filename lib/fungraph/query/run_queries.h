@@ -13,6 +13,7 @@ struct QueryJob {
   std::string task;                    // one task text, or
   std::filesystem::path descriptions;  // a SceneFun3D descriptions.json
   std::filesystem::path out;           // answers JSON
+  llm::ChatClient* chat = nullptr;     // for query.grounder "llm"
 };
 
 // Exactly one of task / descriptions must be set (kUsage otherwise). Throws the readers' and

@@ -1,7 +1,7 @@
 #pragma once
-// A tiny HTTP server on 127.0.0.1 for testing the LLM client without a network. It answers the
-// given canned replies in order, one connection each, records the raw requests, and stops by
-// itself after its lifetime (or when destroyed), so a broken test cannot hang.
+// A tiny HTTP server on 127.0.0.1 for testing the LLM client without a network (any test module).
+// It answers the given canned replies in order, one connection each, records the raw requests, and
+// stops by itself after its lifetime (or when destroyed), so a broken test cannot hang.
 
 #include <atomic>
 #include <mutex>
@@ -9,7 +9,7 @@
 #include <thread>
 #include <vector>
 
-namespace fungraph::query::testing {
+namespace fungraph::testing {
 
 class FakeHttpServer {
  public:
@@ -30,8 +30,13 @@ class FakeHttpServer {
   static std::string JsonReply(int status, const std::string& body);
   // The same body in two chunks.
   static std::string ChunkedReply(int status, const std::string& body);
-  // A chat-completions body whose message content is `content`.
-  static std::string ChatBody(const std::string& content);
+  // A chat-completions body whose message content is `content`, with a usage block when the
+  // token counts are given.
+  static std::string ChatBody(const std::string& content, int prompt_tokens = -1,
+                              int completion_tokens = -1);
+  // JsonReply with extra header lines ("Retry-After: 1").
+  static std::string JsonReplyWithHeaders(int status, const std::string& headers,
+                                          const std::string& body);
 
  private:
   void Serve(double lifetime_s);
@@ -45,4 +50,4 @@ class FakeHttpServer {
   std::thread thread_;
 };
 
-}  // namespace fungraph::query::testing
+}  // namespace fungraph::testing

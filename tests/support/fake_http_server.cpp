@@ -1,4 +1,4 @@
-#include "fake_http_server.h"
+#include "support/fake_http_server.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-namespace fungraph::query::testing {
+namespace fungraph::testing {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -108,14 +108,25 @@ std::string FakeHttpServer::ChunkedReply(int status, const std::string& body) {
          body.substr(half) + "\r\n0\r\n\r\n";
 }
 
-std::string FakeHttpServer::ChatBody(const std::string& content) {
+std::string FakeHttpServer::JsonReplyWithHeaders(int status, const std::string& headers,
+                                                 const std::string& body) {
+  return "HTTP/1.1 " + std::to_string(status) + " X\r\nContent-Type: application/json\r\n" +
+         headers + "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+}
+
+std::string FakeHttpServer::ChatBody(const std::string& content, int prompt_tokens,
+                                     int completion_tokens) {
   nlohmann::json j = {{"id", "chatcmpl-1"},
                       {"object", "chat.completion"},
                       {"choices",
                        {{{"index", 0},
                          {"message", {{"role", "assistant"}, {"content", content}}},
                          {"finish_reason", "stop"}}}}};
+  if (prompt_tokens >= 0)
+    j["usage"] = {{"prompt_tokens", prompt_tokens},
+                  {"completion_tokens", completion_tokens},
+                  {"total_tokens", prompt_tokens + completion_tokens}};
   return j.dump();
 }
 
-}  // namespace fungraph::query::testing
+}  // namespace fungraph::testing
