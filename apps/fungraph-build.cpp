@@ -13,8 +13,10 @@
 #include "fungraph/detect/recording_source.h"
 #include "fungraph/graph/build_io.h"
 #include "fungraph/graph/builder.h"
+#include "fungraph/graph/labels.h"
 #include "fungraph/io/output_dir.h"
 #include "fungraph/io/safe_paths.h"
+#include "llm_flags.h"
 
 using namespace fungraph;
 
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
   bool overwrite = false;
   std::string save_detections;
   size_t render = 0;
+  std::string namer = "rules";
+  app::LlmFlags llm_flags;
   app.add_option("--scene", input.scene_dir, "SceneFun3D-layout visit folder ROOT/VISIT");
   app.add_option("--video", input.video_id, "video id inside the visit (default: the first)");
   app.add_option("--stream", input.stream, "hires or lowres frames")->capture_default_str();
@@ -85,13 +89,28 @@ int main(int argc, char** argv) {
                  "also write every selected frame's detections, as the detector returned them "
                  "(before filtering), to FILE (fungraph-detections JSON Lines; replay with "
                  "--detector file --detections FILE); builds even when already built");
+  app.add_option("--namer", namer,
+                 "element names: rules (offline), vlm (a VLM sees the element and parent boxes on "
+                 "the best view) or vlm-nocontext (only the element box); docs/llm.md")
+      ->check(CLI::IsMember({"rules", "vlm", "vlm-nocontext"}))
+      ->capture_default_str();
+  app::AddLlmFlags(app, llm_flags);
   app.add_flag("--overwrite", overwrite,
                "rebuild even when OUT/<scene_id> holds a finished build with the same config; "
                "replace an existing --save-detections FILE");
   return app::Run(app, argc, argv, [&] {
     Config config = app::LoadConfig(common);
     const auto threads = app::LimitThreads(common.threads);
+    app::ApplyLlmFlags(config, llm_flags);
     const graph::BuilderOptions options = graph::BuilderOptions::FromConfig(config);
+    // No silent no-op: the VLM relation vote has no proposer yet (docs/llm.md).
+    if (options.relations.use_vlm)
+      ThrowConfig("relations.use_vlm", "the VLM relation vote is not available in fungraph-build",
+                  "true", "set relations.use_vlm=false: relations come from geometry");
+    // The model's settings are read only when a step uses it, so default builds stay as they were
+    // (an --llm-* flag without --namer vlm is an unused override: exit 2).
+    std::unique_ptr<llm::ChatClient> chat;
+    if (namer != "rules") chat = llm::MakeChatClient(config.Get(llm::LlmOptions::Table()));
     const auto segmenter_options = config.Get(detect::BoxSegmenterOptions::Table());
     graph::BuildInput in = graph::OpenBuildInput(input);
     const auto source = detect::MakeDetectionSource(detector, in.context, config);
@@ -100,6 +119,7 @@ int main(int argc, char** argv) {
     inputs["detector"] = source->name();
     inputs["frame_stride"] = settings.frame_stride;
     inputs["max_frames"] = settings.max_frames;
+    if (chat) inputs["namer"] = namer;
     if (const auto* oracle = dynamic_cast<const detect::OracleDetector*>(source.get());
         oracle && in.sequence->size() > 0) {
       // theta_area the oracle applies (frame size of the sequence's first frame).
@@ -133,6 +153,11 @@ int main(int argc, char** argv) {
     graph::ForgetPreviousBuild(scene_out);
     settings.scene_id = in.scene_id;
     settings.segmenter = graph::DepthBoxSegmenter(segmenter_options);
+    std::optional<graph::VlmElementNamer> vlm_namer;
+    if (chat) {
+      vlm_namer.emplace(*chat, *in.sequence, namer == "vlm", options.relations.up_axis);
+      settings.namer = &*vlm_namer;
+    }
     LogInfo("building ", in.scene_id, " from ", in.sequence->name(), " (", in.sequence->size(),
             " frames) with ", source->name());
     std::optional<detect::RecordingSource> recorder;
@@ -156,6 +181,7 @@ int main(int argc, char** argv) {
     graph::WriteBuildOutputs(scene_out, result, [&] {
       app::WriteConfigUsed(scene_out / graph::kConfigUsedName, config, argc, argv, inputs);
     });
+    if (chat) app::ReportLlmUsage(*chat, scene_out / "llm_usage.json");
     for (const auto& path : graph::WriteRenders(scene_out, result.graph, *in.sequence, render))
       LogInfo("rendered ", path.string());
     const auto& c = result.report.counts;

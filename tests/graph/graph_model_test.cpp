@@ -264,14 +264,16 @@ TEST(Labels, RulesGiveContextualNames) {
   EXPECT_EQ(names.at("F3"), "light switch");
 }
 
-class ScriptedChat : public graph::ChatClient {
+class ScriptedChat : public llm::ChatClient {
  public:
   explicit ScriptedChat(std::string reply) : reply_(std::move(reply)) {}
-  std::string Complete(const std::vector<graph::ChatMessage>& messages) const override {
-    last_prompt = messages.back().content;
-    return reply_;
+  llm::ChatReply Complete(const llm::ChatRequest& request) override {
+    last_prompt = request.messages.back().text;
+    last_request = request;
+    return {reply_};
   }
-  mutable std::string last_prompt;
+  std::string last_prompt;
+  llm::ChatRequest last_request;
 
  private:
   std::string reply_;
@@ -287,24 +289,13 @@ TEST(Labels, ChatNamerUsesTheAnswerAndFallsBackToRules) {
   EXPECT_NE(chat.last_prompt.find("refrigerator"), std::string::npos);
   ScriptedChat garbage("I think these are handles.");
   EXPECT_EQ(graph::ChatElementNamer(garbage).Name(g), graph::RuleElementNamer().Name(g));
+  EXPECT_TRUE(chat.last_request.want_json);
   // The offline client answers the same prompt with the rules, per element.
   graph::RuleChatClient offline;
-  const auto reply = nlohmann::json::parse(offline.Complete(graph::ElementNamingPrompt(g, "O1")));
+  llm::ChatRequest prompt;
+  prompt.messages = graph::ElementNamingPrompt(g, "O1");
+  const auto reply = nlohmann::json::parse(offline.Complete(prompt).content);
   EXPECT_EQ(reply["F1"], "refrigerator handle");
-  // OpenAI-compatible request and response shapes.
-  const auto req = graph::ChatCompletionsRequest("gpt-4o", graph::ElementNamingPrompt(g, "O1"));
-  EXPECT_EQ(req["model"], "gpt-4o");
-  EXPECT_EQ(req["messages"][0]["role"], "system");
-  EXPECT_EQ(
-      graph::ParseChatCompletionsResponse({{"choices", {{{"message", {{"content", "hi"}}}}}}}, "r"),
-      "hi");
-  try {
-    graph::ParseChatCompletionsResponse({{"error", "quota"}}, "response.json");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("response.json"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("quota"), std::string::npos);
-  }
 }
 
 TEST(Hierarchy, CheckerAcceptsAValidGraphAndNamesEachViolation) {

@@ -537,8 +537,11 @@ void SceneGraphBuilder::NameElements(SceneGraph& graph, const ElementNamer* name
 void SceneGraphBuilder::AddEdges(SceneGraph& graph, const RelationProposer* relations) const {
   for (auto& e : HasPartEdges(graph)) graph.AddEdge(std::move(e));
   for (auto& e : GeometricRelations(graph, options_.relations)) graph.AddEdge(std::move(e));
-  if (relations && options_.relations.use_vlm)
-    for (auto& e : relations->Propose(graph)) graph.AddEdge(std::move(e));
+  if (!options_.relations.use_vlm) return;
+  if (!relations)  // an option that cannot act is an error, not a silent no-op
+    ThrowConfig("relations.use_vlm", "no VLM relation proposer is configured", "true",
+                "set relations.use_vlm=false: relations come from geometry");
+  for (auto& e : relations->Propose(graph)) graph.AddEdge(std::move(e));
 }
 
 void SceneGraphBuilder::CountGraph(const SceneGraph& graph) {

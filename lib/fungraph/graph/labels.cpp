@@ -1,10 +1,15 @@
 #include "fungraph/graph/labels.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "fungraph/core/camera.h"
 #include "fungraph/core/error.h"
 #include "fungraph/core/json_parse.h"
+#include "fungraph/core/logging.h"
 
 namespace fungraph::graph {
 namespace {
@@ -112,26 +117,8 @@ std::map<std::string, std::string> RuleElementNamer::Name(const SceneGraph& grap
   return names;
 }
 
-nlohmann::json ChatCompletionsRequest(const std::string& model,
-                                      const std::vector<ChatMessage>& messages) {
-  nlohmann::json msgs = nlohmann::json::array();
-  for (const auto& m : messages) msgs.push_back({{"role", m.role}, {"content", m.content}});
-  return {{"model", model}, {"messages", msgs}, {"temperature", 0}};
-}
-
-std::string ParseChatCompletionsResponse(const nlohmann::json& response,
-                                         const std::string& source) {
-  if (!response.is_object() || !response.contains("choices") || !response["choices"].is_array() ||
-      response["choices"].empty() || !response["choices"][0].contains("message") ||
-      !response["choices"][0]["message"].contains("content") ||
-      !response["choices"][0]["message"]["content"].is_string())
-    ThrowBadInput(source, "not a chat-completions response: expected choices[0].message.content",
-                  BriefJson(response, 200));
-  return response["choices"][0]["message"]["content"].get<std::string>();
-}
-
-std::vector<ChatMessage> ElementNamingPrompt(const SceneGraph& graph,
-                                             const std::string& object_id) {
+std::vector<llm::ChatMessage> ElementNamingPrompt(const SceneGraph& graph,
+                                                  const std::string& object_id) {
   const GraphNode& o = graph.get(object_id);
   nlohmann::json elements = nlohmann::json::array();
   for (const std::string& id : graph.ChildrenOf(object_id)) {
@@ -145,15 +132,19 @@ std::vector<ChatMessage> ElementNamingPrompt(const SceneGraph& graph,
   return {{"system",
            "You name the functional elements of an object in a 3D scene graph. Answer only with a "
            "JSON object mapping each element id to a short, concrete name that uses the object's "
-           "context (e.g. \"freezer handle\", \"oven knob\", \"light switch\")."},
-          {"user", DumpJson(user)}};
+           "context (e.g. \"freezer handle\", \"oven knob\", \"light switch\").",
+           {}},
+          {"user", DumpJson(user), {}}};
 }
 
 std::map<std::string, std::string> ChatElementNamer::Name(const SceneGraph& graph) const {
   std::map<std::string, std::string> names = rules_.Name(graph);
   for (const GraphNode& o : graph.nodes()) {
     if (o.kind != NodeKind::kObject || graph.ChildrenOf(o.id).empty()) continue;
-    const std::string reply = client_.Complete(ElementNamingPrompt(graph, o.id));
+    llm::ChatRequest request;
+    request.messages = ElementNamingPrompt(graph, o.id);
+    request.want_json = true;
+    const std::string reply = client_.Complete(request).content;
     const auto parsed = TryParseJson(reply);
     if (!parsed || !parsed->is_object()) continue;  // unusable reply: keep the rule names
     const nlohmann::json& answer = *parsed;
@@ -164,10 +155,10 @@ std::map<std::string, std::string> ChatElementNamer::Name(const SceneGraph& grap
   return names;
 }
 
-std::string RuleChatClient::Complete(const std::vector<ChatMessage>& messages) const {
-  for (const ChatMessage& m : messages) {
+llm::ChatReply RuleChatClient::Complete(const llm::ChatRequest& request) {
+  for (const llm::ChatMessage& m : request.messages) {
     if (m.role != "user") continue;
-    const nlohmann::json q = TryParseJson(m.content).value_or(nullptr);
+    const nlohmann::json q = TryParseJson(m.text).value_or(nullptr);
     if (!q.is_object() || !q.contains("object") || !q.contains("elements")) continue;
     const std::string label = q["object"].value("label", "");
     nlohmann::json answer = nlohmann::json::object();
@@ -175,9 +166,158 @@ std::string RuleChatClient::Complete(const std::vector<ChatMessage>& messages) c
       const auto a = FindAffordance(e.value("affordance", ""));
       answer[e.value("id", "")] = a ? RuleElementName(label, *a) : "element";
     }
-    return DumpJson(answer);
+    return {DumpJson(answer)};
   }
-  return "{}";
+  return {"{}"};
+}
+
+namespace {
+
+// The box's eight corners projected into `info`'s image, or nullopt when one lies behind the
+// camera; the pixel rectangle is not clipped.
+std::optional<cv::Rect2d> ProjectBox(const Eigen::AlignedBox3d& box, const FrameInfo& info) {
+  if (box.isEmpty()) return std::nullopt;
+  const Eigen::Isometry3d cam_from_world = info.world_from_cam.inverse();
+  double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d corner((i & 1) ? box.max().x() : box.min().x(),
+                                 (i & 2) ? box.max().y() : box.min().y(),
+                                 (i & 4) ? box.max().z() : box.min().z());
+    const Eigen::Vector3d p = cam_from_world * corner;
+    if (p.z() < 0.05) return std::nullopt;
+    const Eigen::Vector2d uv = ProjectToPixel(info.intrinsics, p);
+    u0 = std::min(u0, uv.x());
+    v0 = std::min(v0, uv.y());
+    u1 = std::max(u1, uv.x());
+    v1 = std::max(v1, uv.y());
+  }
+  return cv::Rect2d(u0, v0, u1 - u0, v1 - v0);
+}
+
+cv::Rect ClipToImage(const cv::Rect2d& r, const PinholeIntrinsics& k) {
+  const cv::Rect2d clipped = r & cv::Rect2d(0, 0, k.width, k.height);
+  return cv::Rect(static_cast<int>(std::floor(clipped.x)), static_cast<int>(std::floor(clipped.y)),
+                  static_cast<int>(std::ceil(clipped.width)),
+                  static_cast<int>(std::ceil(clipped.height)));
+}
+
+std::string ElementNameFromReply(const std::string& content) {
+  const auto j = TryParseJson(content);
+  std::optional<nlohmann::json> answer = j;
+  if (!answer || !answer->is_object()) {  // fenced or wrapped in prose: the first {...}
+    const size_t open = content.find('{'), close = content.rfind('}');
+    if (open == std::string::npos || close == std::string::npos || close < open) return "";
+    answer = TryParseJson(content.substr(open, close - open + 1));
+  }
+  if (!answer || !answer->is_object() || !answer->contains("name") ||
+      !(*answer)["name"].is_string())
+    return "";
+  std::string name = (*answer)["name"].get<std::string>();
+  name.erase(0, name.find_first_not_of(" \t\n"));
+  name.erase(name.find_last_not_of(" \t\n.") + 1);
+  return name.size() <= 60 ? Lower(name) : "";
+}
+
+}  // namespace
+
+std::optional<NamingView> BestNamingView(const io::Sequence& sequence, const GraphNode& element,
+                                         const GraphNode* parent, double min_inside) {
+  std::optional<NamingView> best;
+  for (size_t f = 0; f < sequence.size(); ++f) {
+    const FrameInfo& info = sequence.info(f);
+    const auto box = ProjectBox(element.bbox_m, info);
+    if (!box || box->area() <= 0) continue;
+    const cv::Rect inside = ClipToImage(*box, info.intrinsics);
+    const double inside_area = static_cast<double>(inside.area());
+    if (inside_area < min_inside * box->area() || inside_area < 4) continue;
+    if (best && inside_area <= best->element_area_px2) continue;  // first of equals wins
+    NamingView view;
+    view.frame_idx = f;
+    view.element_px = inside;
+    view.element_area_px2 = inside_area;
+    if (parent)
+      if (const auto p = ProjectBox(parent->bbox_m, info))
+        view.parent_px = ClipToImage(*p, info.intrinsics);
+    best = view;
+  }
+  return best;
+}
+
+cv::Mat DrawNamingView(const cv::Mat& rgb, const NamingView& view, bool with_parent,
+                       int max_side_px) {
+  cv::Mat out = rgb.clone();
+  const int thickness = std::max(2, out.cols / 400);
+  if (with_parent && view.parent_px)
+    cv::rectangle(out, *view.parent_px, cv::Scalar(255, 80, 0), thickness);  // blue (BGR)
+  cv::rectangle(out, view.element_px, cv::Scalar(0, 220, 0), thickness);     // green
+  const int side = std::max(out.cols, out.rows);
+  if (side > max_side_px) {
+    const double scale = static_cast<double>(max_side_px) / side;
+    cv::resize(out, out, cv::Size(), scale, scale, cv::INTER_AREA);
+  }
+  return out;
+}
+
+llm::ChatRequest VlmNamingRequest(const GraphNode& element, const GraphNode* parent,
+                                  const std::string& jpeg, bool with_parent) {
+  const std::string affordance =
+      element.affordance ? std::string(AffordanceName(*element.affordance)) : "unknown";
+  std::string text = "The green box marks a functional element (interaction: " + affordance + ").";
+  if (with_parent)
+    text += parent ? " It belongs to the object in the blue box, a " + parent->label + "."
+                   : " It belongs to no detected object (it may be on a wall).";
+  text += with_parent ? " Give the element a short, concrete name that uses the object's context "
+                        "(e.g. \"freezer handle\", \"oven knob\", \"light switch\")."
+                      : " Give the element a short, concrete name (e.g. \"handle\", \"knob\").";
+  text += " Reply with only a JSON object: {\"name\": \"...\"}";
+  llm::ChatRequest request;
+  request.want_json = true;
+  request.max_tokens = 50;
+  request.messages = {
+      {"system", "You name the functional elements of objects in photos of rooms.", {}},
+      {"user", text, {{"image/jpeg", jpeg}}}};
+  return request;
+}
+
+std::map<std::string, std::string> VlmElementNamer::Name(const SceneGraph& graph) const {
+  std::map<std::string, std::string> names = rules_.Name(graph);
+  size_t no_view = 0, unusable = 0, named = 0;
+  for (const GraphNode& e : graph.nodes()) {
+    if (e.kind != NodeKind::kElement) continue;
+    const GraphNode* parent = e.parent_id.empty() ? nullptr : graph.find(e.parent_id);
+    const auto view = BestNamingView(sequence_, e, parent);
+    if (!view) {
+      ++no_view;
+      continue;
+    }
+    const Frame frame = sequence_.Load(view->frame_idx);
+    if (frame.rgb.empty()) {
+      ++no_view;
+      continue;
+    }
+    std::vector<uchar> jpeg;
+    cv::imencode(".jpg", DrawNamingView(frame.rgb, *view, with_parent_), jpeg,
+                 {cv::IMWRITE_JPEG_QUALITY, 90});
+    const std::string reply =
+        client_
+            .Complete(
+                VlmNamingRequest(e, parent, std::string(jpeg.begin(), jpeg.end()), with_parent_))
+            .content;
+    const std::string name = ElementNameFromReply(reply);
+    if (name.empty()) {
+      ++unusable;
+      LogDebug("namer ", this->name(), ": no name in the reply for ", e.id, ": ",
+               reply.substr(0, 120));
+      continue;
+    }
+    names[e.id] = name;
+    ++named;
+  }
+  LogInfo("namer ", this->name(), ": ", named, " element(s) named by the model");
+  if (no_view + unusable > 0)
+    LogWarn("namer ", this->name(), ": ", no_view, " element(s) without a view inside a frame and ",
+            unusable, " without a usable reply keep their rule names");
+  return names;
 }
 
 }  // namespace fungraph::graph

@@ -2,20 +2,26 @@
 // Context-based label refinement (paper Sec. III-C): each functional element gets a concrete name
 // from its parent object and affordance ("freezer handle", "oven knob", "light switch").
 //   RuleElementNamer  - deterministic rule set, the default (no model needed).
-//   ChatElementNamer  - asks a chat model (the paper uses GPT-4o, a VLM) through ChatClient with
-//                       the parent label and its elements; answers that do not parse, or that
-//                       name unknown ids, fall back to the rules for those elements.
-// ChatClient is an interface only: an OpenAI-compatible chat-completions transport is NOT built in
-// (no network here). ChatCompletionsRequest()/ParseChatCompletionsResponse() give the exact
-// request body and response parsing such a transport needs; RuleChatClient is a deterministic
-// offline client that answers the namer's prompt with the rule set (for tests and demos).
+//   ChatElementNamer  - asks a chat model, text only, with the parent label and its elements;
+//                       answers that do not parse, or that name unknown ids, keep the rules.
+//   VlmElementNamer   - the paper's "GPT-Context" (and, without the parent box, "GPT"): per
+//                       element, the best view of the sequence with the element's box (and its
+//                       parent's) drawn, sent as an image to a VLM that names the element.
+// All model calls go through llm::ChatClient (llm/chat_client.h: https, retries, cache).
+// RuleChatClient is a deterministic offline client that answers the namer's prompt with the rule
+// set (tests and demos).
 
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/mat.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "fungraph/core/scene_graph.h"
+#include "fungraph/core/scene_types.h"
+#include "fungraph/io/sequence.h"
+#include "fungraph/llm/chat_client.h"
 
 namespace fungraph::graph {
 
@@ -42,45 +48,73 @@ class RuleElementNamer : public ElementNamer {
   std::string up_axis_;
 };
 
-struct ChatMessage {
-  std::string role;  // "system" | "user" | "assistant"
-  std::string content;
-};
-
-class ChatClient {
- public:
-  virtual ~ChatClient() = default;
-  // The assistant's reply text. Throws fungraph::Error on transport failure.
-  virtual std::string Complete(const std::vector<ChatMessage>& messages) const = 0;
-};
-
-// Body of POST {base_url}/chat/completions (OpenAI-compatible), temperature 0 for repeatability.
-nlohmann::json ChatCompletionsRequest(const std::string& model,
-                                      const std::vector<ChatMessage>& messages);
-// choices[0].message.content of a chat-completions response; throws kBadInput naming `source`.
-std::string ParseChatCompletionsResponse(const nlohmann::json& response, const std::string& source);
-
 // Prompt for one object and its elements; the expected answer is a JSON object
 // {"<element id>": "<name>", ...}.
-std::vector<ChatMessage> ElementNamingPrompt(const SceneGraph& graph, const std::string& object_id);
+std::vector<llm::ChatMessage> ElementNamingPrompt(const SceneGraph& graph,
+                                                  const std::string& object_id);
 
 class ChatElementNamer : public ElementNamer {
  public:
-  ChatElementNamer(const ChatClient& client, std::string up_axis = "z")
+  // `client` must outlive the namer.
+  ChatElementNamer(llm::ChatClient& client, std::string up_axis = "z")
       : client_(client), rules_(std::move(up_axis)) {}
   std::string name() const override { return "chat"; }
   std::map<std::string, std::string> Name(const SceneGraph& graph) const override;
 
  private:
-  const ChatClient& client_;
+  llm::ChatClient& client_;
+  RuleElementNamer rules_;
+};
+
+// Where an element is best seen: the frame in which its 3D box projects largest with every
+// corner in front of the camera and at least `min_inside` of the projected box inside the image.
+// The graph does not record the frames a node was detected in, so the views are found by
+// projection (no occlusion test). Boxes are in pixels, clipped to the image.
+struct NamingView {
+  size_t frame_idx = 0;
+  cv::Rect element_px;
+  std::optional<cv::Rect> parent_px;  // when the parent's box is in front of the camera
+  double element_area_px2 = 0;
+};
+std::optional<NamingView> BestNamingView(const io::Sequence& sequence, const GraphNode& element,
+                                         const GraphNode* parent, double min_inside = 0.8);
+
+// The frame with the element's box in green and, with `with_parent`, the parent's in blue,
+// scaled so its longer side is at most `max_side_px`.
+cv::Mat DrawNamingView(const cv::Mat& rgb, const NamingView& view, bool with_parent,
+                       int max_side_px = 1024);
+
+// The request for one element: `with_parent` names the parent ("GPT-Context"), else only the
+// element box is drawn and the parent is not named ("GPT"). `jpeg` is the drawn view.
+llm::ChatRequest VlmNamingRequest(const GraphNode& element, const GraphNode* parent,
+                                  const std::string& jpeg, bool with_parent);
+
+class VlmElementNamer : public ElementNamer {
+ public:
+  // `client` and `sequence` must outlive the namer.
+  VlmElementNamer(llm::ChatClient& client, const io::Sequence& sequence, bool with_parent,
+                  std::string up_axis = "z")
+      : client_(client),
+        sequence_(sequence),
+        with_parent_(with_parent),
+        rules_(std::move(up_axis)) {}
+  std::string name() const override { return with_parent_ ? "vlm" : "vlm-nocontext"; }
+  // Elements without a usable view, or whose reply has no {"name": "..."}, keep the rule name
+  // (counted in a warning).
+  std::map<std::string, std::string> Name(const SceneGraph& graph) const override;
+
+ private:
+  llm::ChatClient& client_;
+  const io::Sequence& sequence_;
+  bool with_parent_;
   RuleElementNamer rules_;
 };
 
 // Offline, deterministic: reads the element ids and affordances back from ElementNamingPrompt's
 // user message and answers with RuleElementName.
-class RuleChatClient : public ChatClient {
+class RuleChatClient : public llm::ChatClient {
  public:
-  std::string Complete(const std::vector<ChatMessage>& messages) const override;
+  llm::ChatReply Complete(const llm::ChatRequest& request) override;
 };
 
 }  // namespace fungraph::graph

@@ -125,7 +125,8 @@ const OptionTable<RelationOptions>& RelationOptions::Table() {
            "on_top_of/above/below: fraction of a's footprint over b's", InRange(0, 1)),
        Opt("inside_fraction", &O::inside_fraction, "", "inside: fraction of a's box within b's",
            InRange(0, 1)),
-       Opt("use_vlm", &O::use_vlm, "", "ask a VLM/LLM for relations (needs a chat client; off)")});
+       Opt("use_vlm", &O::use_vlm, "",
+           "ask a VLM for relations; no proposer is wired yet, so true is a configuration error")});
   return t;
 }
 

@@ -103,7 +103,7 @@ struct RelationOptions {
   double next_to_distance_m = 0.3;     // next_to: horizontal gap between boxes at most this
   double min_footprint_overlap = 0.3;  // on_top_of/above/below: overlap of a's footprint
   double inside_fraction = 0.9;        // inside: fraction of a's box volume within b's
-  bool use_vlm = false;                // ask a VLM/LLM for relations (needs a chat client)
+  bool use_vlm = false;                // VLM relation vote; true without a proposer: kConfig
   static const OptionTable<RelationOptions>& Table();
 };
 
