@@ -25,16 +25,7 @@ namespace fs = std::filesystem;
 using fungraph::testing::TempDir;
 using fungraph::testing::WriteText;
 
-template <typename F>
-Error CatchError(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a fungraph::Error";
-  return Error(ErrorKind::kBadInput, "", "none");
-}
+using fungraph::testing::CatchError;
 
 TEST(ClassSet, ParsesAndNames) {
   EXPECT_EQ(ParseClassSet("all"), ClassSet::kAll);

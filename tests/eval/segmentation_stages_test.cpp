@@ -7,20 +7,12 @@
 #include <cmath>
 
 #include "fungraph/core/error.h"
+#include "support/test_support.h"
 
 namespace fungraph::eval::stages {
 namespace {
 
-template <typename F>
-Error CatchError(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a fungraph::Error";
-  return Error(ErrorKind::kBadInput, "", "none");
-}
+using fungraph::testing::CatchError;
 
 PredictionMask Pred(int cls, double conf, std::vector<uint32_t> idx) {
   PredictionMask p;

@@ -39,16 +39,7 @@ const bool kNoProxy = [] { return ::setenv("NO_PROXY", "127.0.0.1,localhost", 1)
 constexpr const char* kKeyEnv = "FUNGRAPH_TEST_LLM_KEY";
 constexpr const char* kKey = "sk-secret-test-key-4242";
 
-template <class F>
-Error CatchError(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a fungraph::Error";
-  return Error(ErrorKind::kBadInput, "", "none");
-}
+using fungraph::testing::CatchError;
 
 LlmOptions OptionsFor(const std::string& url) {
   LlmOptions o;

@@ -20,16 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 using Ids = std::vector<std::string>;
 
-template <class F>
-Error CatchError(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a fungraph::Error";
-  return Error(ErrorKind::kBadInput, "", "none");
-}
+using fungraph::testing::CatchError;
 
 SceneGraph FridgeGraph() {
   SceneGraph g;

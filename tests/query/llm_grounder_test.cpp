@@ -71,16 +71,7 @@ struct Fixture {
   LlmGrounder grounder;
 };
 
-template <class F>
-Error CatchError(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a fungraph::Error";
-  return Error(ErrorKind::kBadInput, "", "none");
-}
+using fungraph::testing::CatchError;
 
 TEST(LlmGrounder, SendsAWellFormedChatRequestAndParsesTheAnswer) {
   FakeHttpServer server({{FakeHttpServer::JsonReply(

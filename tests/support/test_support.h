@@ -6,6 +6,9 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
+
+#include "fungraph/core/error.h"
 
 namespace fungraph::testing {
 
@@ -30,14 +33,26 @@ std::filesystem::path SourceDir();  // repository root
 std::filesystem::path BinaryDir();  // build folder (bin/ holds the apps)
 
 void WriteText(const std::filesystem::path& path, const std::string& text);
+
+// The fungraph::Error that `f` throws; a test failure (and a placeholder error) when none comes.
+template <class F>
+Error CatchError(F&& f) {
+  try {
+    std::forward<F>(f)();
+  } catch (const Error& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected a fungraph::Error";
+  return Error(ErrorKind::kBadInput, "", "none");
+}
 std::string ReadText(const std::filesystem::path& path);
 
 }  // namespace fungraph::testing
 
 // Skips the current test when a ../shared folder is missing, saying which and why.
-#define FUNGRAPH_REQUIRE_SHARED(path_expr, what)                                           \
-  do {                                                                                     \
-    if ((path_expr).empty())                                                               \
-      GTEST_SKIP() << "skipped: " << what                                                  \
-                   << " not found (needs ../shared/ beside the repository, as in CI)";     \
+#define FUNGRAPH_REQUIRE_SHARED(path_expr, what)                                       \
+  do {                                                                                 \
+    if ((path_expr).empty())                                                           \
+      GTEST_SKIP() << "skipped: " << what                                              \
+                   << " not found (needs ../shared/ beside the repository, as in CI)"; \
   } while (0)
