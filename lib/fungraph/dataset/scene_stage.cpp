@@ -227,20 +227,20 @@ bool SceneFinished(const fs::path& done, const std::string& visit, const std::st
 }
 
 // This shard's visits that are not finished; the finished ones go to `summary`.
-std::vector<std::string> ScenesToDo(const std::vector<std::string>& visits,
-                                    const SceneStageOptions& stage, const fs::path& scenes_dir,
-                                    const std::string& fingerprint, SceneStageSummary* summary) {
-  std::vector<std::string> todo;
+std::vector<std::string> PendingScenes(const std::vector<std::string>& visits,
+                                       const SceneStageOptions& stage, const fs::path& scenes_dir,
+                                       const std::string& fingerprint, SceneStageSummary* summary) {
+  std::vector<std::string> pending;
   for (size_t i = 0; i < visits.size(); ++i) {
     if (static_cast<int>(i % static_cast<size_t>(stage.shard_count)) != stage.shard_index) continue;
     if (SceneFinished(scenes_dir / (visits[i] + ".json"), visits[i], fingerprint))
       summary->skipped_finished.push_back(visits[i]);
     else
-      todo.push_back(visits[i]);
+      pending.push_back(visits[i]);
   }
   if (!summary->skipped_finished.empty())
     LogInfo("resuming: ", summary->skipped_finished.size(), " scene(s) already finished");
-  return todo;
+  return pending;
 }
 
 // One visit's result, a failed one when the visit cannot be opened.
@@ -260,23 +260,23 @@ SceneResult RunOneScene(const fs::path& scenes_root, const std::string& visit,
   }
 }
 
-// Processes `todo` with at most max_parallel_scenes scenes in flight (each holds its points and
+// Processes `pending` with at most max_parallel_scenes scenes in flight (each holds its points and
 // frame list), committing scenes/<visit>.json as each finishes.
-void ProcessScenes(const std::vector<std::string>& todo, const SceneStageOptions& stage,
+void ProcessScenes(const std::vector<std::string>& pending, const SceneStageOptions& stage,
                    const fs::path& scenes_dir, const ProjectionOptions& projection,
                    const DatasetOptions& options, const std::string& fingerprint,
                    SceneStageSummary* summary) {
   size_t total_frames = 0;
-  for (const auto& v : todo) total_frames += CountFrames(stage.scenes_root / v, options);
+  for (const auto& v : pending) total_frames += CountFrames(stage.scenes_root / v, options);
   Progress progress("frames", total_frames);
   std::mutex mutex;
   size_t next = 0;
   const auto next_visit = [&](tbb::flow_control& fc) -> std::string {
-    if (next >= todo.size()) {
+    if (next >= pending.size()) {
       fc.stop();
       return {};
     }
-    return todo[next++];
+    return pending[next++];
   };
   const auto run_visit = [&](const std::string& visit) {
     const SceneResult r =
@@ -306,8 +306,8 @@ SceneStageSummary RunSceneStage(const SceneStageOptions& stage, const Projection
   io::CreateOutputFolder(scenes_dir);
   const std::string fingerprint = SceneFingerprint(projection, options);
   SceneStageSummary summary;
-  const auto todo = ScenesToDo(visits, stage, scenes_dir, fingerprint, &summary);
-  ProcessScenes(todo, stage, scenes_dir, projection, options, fingerprint, &summary);
+  const auto pending = PendingScenes(visits, stage, scenes_dir, fingerprint, &summary);
+  ProcessScenes(pending, stage, scenes_dir, projection, options, fingerprint, &summary);
   std::sort(summary.processed.begin(), summary.processed.end());
   std::sort(summary.failed.begin(), summary.failed.end());
   return summary;
