@@ -218,15 +218,7 @@ TEST(Transport, SlowReplyPastTheTimeoutIsAnError) {
 }
 
 TEST(Transport, UnreachableServerNamesTheUrl) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
-  socklen_t len = sizeof(addr);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  const int port = ntohs(addr.sin_port);
-  ::close(fd);
+  const int port = fungraph::testing::UnusedLoopbackPort();
   OpenAiChatClient client(OptionsFor("http://127.0.0.1:" + std::to_string(port)));
   const Error e = CatchError([&] { client.Complete(TextRequest("hi")); });
   EXPECT_NE(std::string(e.what()).find("127.0.0.1:" + std::to_string(port)), std::string::npos);

@@ -50,4 +50,7 @@ class FakeHttpServer {
   std::thread thread_;
 };
 
+// A loopback port nobody listens on (bound, noted and closed): for "unreachable server" tests.
+int UnusedLoopbackPort();
+
 }  // namespace fungraph::testing

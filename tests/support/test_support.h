@@ -34,7 +34,7 @@ std::filesystem::path BinaryDir();  // build folder (bin/ holds the apps)
 
 void WriteText(const std::filesystem::path& path, const std::string& text);
 
-// The fungraph::Error that `f` throws; a test failure (and a placeholder error) when none comes.
+// The fungraph::Error that `f` throws; when it throws none, a test failure and a stand-in Error.
 template <class F>
 Error CatchError(F&& f) {
   try {
