@@ -73,6 +73,12 @@ int main(int argc, char** argv) {
   app.add_option("--model", detector.model_path, "X.cfg or X.onnx (--detector dnn)");
   app.add_option("--weights", detector.weights_path, "X.weights for a Darknet model");
   app.add_option("--classes", detector.classes_path, "class names, one per line (--detector dnn)");
+  app.add_option("--object-detector", detector.object_detector,
+                 "take the objects from this detector instead (oracle, or file: a second "
+                 "model's detections); --detector then gives only the elements")
+      ->check(CLI::IsMember({"oracle", "file"}));
+  app.add_option("--object-detections", detector.object_detections_path,
+                 "detections file of the object detector (--object-detector file)");
   app.add_option("--out", out_dir, "output folder; the graph goes to OUT/<scene_id>/")->required();
   app.add_option("--frame-stride", settings.frame_stride, "use every n-th frame")
       ->check(app::CountIn(1, 100000))

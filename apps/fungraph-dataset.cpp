@@ -4,12 +4,14 @@
 //   fungraph-dataset project --scenes ROOT --out DIR [--shard K/N] [--visits ID,...]
 //   fungraph-dataset merge --out DIR
 //   fungraph-dataset slice --coco FILE --images DIR --out DIR [--size 640] [--overlap 0.2]
+//   fungraph-dataset detect --coco FILE --images DIR --model X.onnx --classes X.names --out R.json
 //
 // Each subcommand is a row of the table in main(): its flags and its job. The library returns
 // typed summaries; this file turns flags into option overrides and prints the summaries' fields.
 
 #include <filesystem>
 #include <functional>
+#include <iomanip>
 #include <iostream>
 
 #include "app_common.h"
@@ -18,6 +20,7 @@
 #include "fungraph/dataset/builder.h"
 #include "fungraph/dataset/dataset_io.h"
 #include "fungraph/dataset/slicing.h"
+#include "fungraph/detect/coco_inference.h"
 #include "fungraph/io/output_dir.h"
 #include "fungraph/io/safe_paths.h"
 
@@ -267,6 +270,57 @@ void RunSlice(SliceArgs& a, Config& config, const Invocation& inv) {
   PrintSlice(s, a.out);
 }
 
+// detect: a DNN detector over a COCO set's images, as COCO results for fungraph-eval coco (Table
+// I).
+struct DetectArgs {
+  fs::path coco, images, model, weights, classes, out;
+  bool sahi = false, overwrite = false;
+};
+
+CLI::App* AddDetect(CLI::App& app, DetectArgs& a) {
+  auto* sub = app.add_subcommand(
+      "detect", "Run a DNN detector over a COCO set's images; write COCO results (Table I)");
+  sub->add_option("--coco", a.coco, "COCO detection JSON (its images and categories)")->required();
+  sub->add_option("--images", a.images, "folder the COCO file_names are relative to")->required();
+  sub->add_option("--model", a.model, "X.onnx, or X.cfg (Darknet, with --weights)")->required();
+  sub->add_option("--weights", a.weights, "X.weights of a Darknet model");
+  sub->add_option("--classes", a.classes, "class names, one per line; matched to the categories")
+      ->required();
+  sub->add_option("--out", a.out, "COCO results JSON (flat list) to write")->required();
+  sub->add_flag("--sahi", a.sahi, "SAHI-sliced inference on the slicing grid (dnn.sahi=true)");
+  sub->add_flag("--overwrite", a.overwrite, "replace an existing --out");
+  return sub;
+}
+
+void RunDetect(DetectArgs& a, Config& config, const Invocation& inv) {
+  if (a.sahi) config.AddOverrides({"dnn.sahi=true"});
+  const auto dnn = config.Get(detect::DnnOptions::Table());
+  const auto slicing = config.Get(dataset::SlicingOptions::Table());
+  config.CheckOverridesConsumed();
+  if (!fs::is_regular_file(a.coco)) ThrowMissingInput(a.coco, "--coco: a COCO JSON file");
+  if (!fs::is_directory(a.images))
+    ThrowMissingInput(a.images, "--images: the folder the COCO file_names are relative to");
+  if (fs::exists(a.out) && !a.overwrite)
+    throw Error(ErrorKind::kOutput, a.out.string(), "the results file exists", "",
+                "--overwrite to replace it");
+  const auto lock = app::LockOutput(a.out, inv.argc, inv.argv);
+  const io::CocoDataset gt = io::ReadCoco(a.coco);
+  const detect::DnnDetector detector(a.model, a.weights, a.classes, dnn, slicing);
+  const auto r = detect::DetectCocoImages(detector, gt, a.coco.string(), a.images);
+  io::WriteCocoResults(a.out, r.results);
+  fs::path used = a.out;
+  used.replace_extension(".config_used.json");
+  app::WriteConfigUsed(used, config, inv.argc, inv.argv,
+                       {{"coco", a.coco.string()},
+                        {"images", a.images.string()},
+                        {"model", a.model.string()},
+                        {"classes", a.classes.string()},
+                        {"detector", detector.name()}});
+  std::cout << "detect: " << r.images << " images, " << r.results.size() << " detections, "
+            << std::fixed << std::setprecision(1) << r.detector_ms_per_image
+            << " ms per image in the detector -> " << a.out.string() << "\n";
+}
+
 struct Subcommand {
   CLI::App* app;
   std::function<void(Config&)> run;
@@ -286,10 +340,12 @@ int main(int argc, char** argv) {
   ProjectArgs project;
   MergeArgs merge;
   SliceArgs slice;
+  DetectArgs detect_args;
   const std::vector<Subcommand> subcommands = {
       {AddProject(app, project), [&](Config& c) { RunProject(project, c, inv); }},
       {AddMerge(app, merge), [&](Config& c) { RunMerge(merge, c, inv); }},
       {AddSlice(app, slice), [&](Config& c) { RunSlice(slice, c, inv); }},
+      {AddDetect(app, detect_args), [&](Config& c) { RunDetect(detect_args, c, inv); }},
   };
 
   return app::Run(app, argc, argv, [&] {

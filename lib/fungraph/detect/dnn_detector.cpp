@@ -33,7 +33,8 @@ const OptionTable<DnnOptions>& DnnOptions::Table() {
        Opt("nms_iou", &O::nms_iou, "", "NMS IoU threshold", InRange(0.0, 1.0)),
        Opt("class_agnostic_nms", &O::class_agnostic_nms, "", "one NMS over all classes"),
        Opt("element_classes", &O::element_classes, "",
-           "model class names reported as functional elements (others are objects)"),
+           "model class names reported as functional elements (others are objects); empty: the "
+           "classes named like an affordance"),
        Opt("keep_classes", &O::keep_classes, "", "only these class names (empty: all)"),
        Opt("sahi", &O::sahi, "",
            "SAHI-sliced inference on the slicing group's grid, merged with NMS"),
@@ -254,6 +255,14 @@ DnnDetector::DnnDetector(fs::path model, fs::path weights, fs::path classes, Dnn
     if (std::find(class_names_.begin(), class_names_.end(), n) == class_names_.end())
       ThrowConfig("dnn.keep_classes", "names a class the model does not have", n,
                   "classes are in " + classes_.string());
+  // Empty element_classes: a model trained on fungraph's datasets names its classes after the
+  // affordances, and those are its elements.
+  for (const auto& n : class_names_)
+    is_element_.push_back(options_.element_classes.empty()
+                              ? FindAffordance(n).has_value()
+                              : std::find(options_.element_classes.begin(),
+                                          options_.element_classes.end(),
+                                          n) != options_.element_classes.end());
 }
 
 DnnDetector::~DnnDetector() = default;
@@ -349,8 +358,7 @@ FrameDetections DnnDetector::Detect(const Frame& frame, size_t /*frame_idx*/) co
   for (const RawDetection& r : DetectRaw(frame.rgb)) {
     Detection d;
     d.label = class_names_[r.class_idx];
-    const bool element = std::find(options_.element_classes.begin(), options_.element_classes.end(),
-                                   d.label) != options_.element_classes.end();
+    const bool element = is_element_[r.class_idx];
     d.kind = element ? DetectionKind::kElement : DetectionKind::kObject;
     if (element) d.affordance = FindAffordance(d.label);
     d.score = r.score;

@@ -38,8 +38,9 @@ struct DnnOptions {
   double min_score = 0.25;             // candidates below are dropped before NMS
   double nms_iou = 0.45;               // per-class NMS IoU threshold
   bool class_agnostic_nms = false;
-  std::vector<std::string> element_classes;  // model class names reported as functional elements
-  std::vector<std::string> keep_classes;     // if non-empty, only these class names are kept
+  // Model class names reported as functional elements; empty: those named like an affordance.
+  std::vector<std::string> element_classes;
+  std::vector<std::string> keep_classes;  // if non-empty, only these class names are kept
   // SAHI-sliced inference on the grid of the "slicing" group (dataset::SliceGrid, the one the
   // training set is sliced with); the full frame is also run when sahi_full_frame.
   bool sahi = false;
@@ -106,6 +107,7 @@ class DnnDetector : public DetectionSource {
   DnnOptions options_;
   dataset::SlicingOptions slicing_;
   std::vector<std::string> class_names_;
+  std::vector<bool> is_element_;  // per class: reported as a functional element
   std::unique_ptr<Impl> impl_;
 };
 

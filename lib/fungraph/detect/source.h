@@ -51,6 +51,10 @@ struct SourceSpec {
   std::filesystem::path model_path;       // dnn: X.cfg (Darknet) or X.onnx (--model)
   std::filesystem::path weights_path;     // dnn: X.weights for Darknet (--weights)
   std::filesystem::path classes_path;     // dnn: class names, one per line (--classes)
+  // The object detector paired with `detector`, whose objects then replace its objects (and
+  // only `detector`'s elements are kept; detect/paired_source.h). Empty: `detector` gives both.
+  std::string object_detector;                   // "" | "oracle" | "file" (--object-detector)
+  std::filesystem::path object_detections_path;  // file: its detections (--object-detections)
 };
 
 // The scene the detections are for (the oracle reads its ground truth from here).
@@ -60,7 +64,8 @@ struct SourceContext {
   std::string video_id;             // video whose 3dod boxes give the oracle's objects
 };
 
-// Builds the source named by `spec`. Loads the option groups it needs from `config`
+// Builds the source named by `spec` (a PairedSource when spec.object_detector is set). Loads the
+// option groups it needs from `config`
 // ("oracle" for the oracle, "dnn" for the DNN detector), so they appear in config_used.json.
 // Throws kUsage for an unknown detector name, kMissingInput for absent files, kBadInput for bad
 // content, kConfig for invalid options.
