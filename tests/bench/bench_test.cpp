@@ -50,7 +50,45 @@ TEST(Suite, ParsesAGoodSuite) {
   EXPECT_EQ(s.scenes[0].synthetic->at("visit_id"), "900001");
   EXPECT_EQ(s.scenes[0].detector.kind, "oracle");
   ASSERT_EQ(s.variants.size(), 2u);
-  EXPECT_EQ(s.tables.table4_method, "a");
+  EXPECT_EQ(s.tables.table4_methods, std::vector<std::string>{"a"});
+}
+
+TEST(Suite, VariantDetectorsPairedObjectsAndTableLists) {
+  json j = GoodSuite();
+  j["variants"][0]["detector"] = {{"kind", "dnn"},
+                                  {"model", "m.onnx"},
+                                  {"classes", "m.names"},
+                                  {"objects", "oracle"},
+                                  {"set", {{"dnn.sahi", true}}}};
+  j["tables"] = {{"II", {{"variants", {"a", "b"}}}},
+                 {"IV", {{"baseline", "b"}, {"methods", {"a", "b"}}}}};
+  SuiteLoadOptions no_files;
+  no_files.check_inputs_exist = false;
+  const Suite s = ParseSuite(j, "dir/suite.json", no_files);
+  const DetectorSpec& a = DetectorOf(s.scenes[0], s.variants[0]);
+  EXPECT_EQ(a.kind, "dnn");
+  EXPECT_EQ(a.model, fs::path("dir/m.onnx"));
+  EXPECT_EQ(a.objects, "oracle");
+  EXPECT_EQ(DetectorOf(s.scenes[0], s.variants[1]).kind, "oracle");  // the scene's
+  EXPECT_EQ(s.tables.table2_variants, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(s.tables.table4_methods, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(SourceLabel(s, &s.variants[0]), "fungraph, t, elements dnn:m.onnx, objects oracle");
+
+  j["variants"][0]["detector"]["objects"] = "dnn";
+  j["variants"][1]["detector"] = {{"kind", "oracle"}, {"objects", "oracle"}};
+  j["tables"]["II"]["variant"] = "a";  // both forms
+  j["tables"]["IV"]["methods"] = {"a", "nope"};
+  std::string e;
+  try {
+    ParseSuite(j, "suite.json", no_files);
+  } catch (const Error& err) {
+    e = err.what();
+  }
+  EXPECT_THAT(e, HasSubstr("/variants/0/detector/objects: must be oracle or file (got \"dnn\")"));
+  EXPECT_THAT(e,
+              HasSubstr("/variants/1/detector/objects: the oracle cannot be paired with itself"));
+  EXPECT_THAT(e, HasSubstr("/tables/II: give exactly one of \"variant\" and \"variants\""));
+  EXPECT_THAT(e, HasSubstr("/tables/IV/methods/1: no variant named \"nope\""));
 }
 
 TEST(Suite, ListsEveryProblemWithItsJsonPath) {

@@ -153,15 +153,16 @@ class SceneRunner {
     r.scene = scene.id;
     r.variant = variant.name;
     r.scenes_root = input.root;
-    const Config detect_config = VariantConfig(variant, options_.sets, scene.detector.set);
+    const DetectorSpec& detector = DetectorOf(scene, variant);
+    const Config detect_config = VariantConfig(variant, options_.sets, detector.set);
     const Config config = VariantConfig(variant, options_.sets);
 
     const json frames = {{"video", scene.video_id},
                          {"stream", scene.stream},
                          {"frame_stride", suite_.frame_stride},
                          {"max_frames", suite_.max_frames}};
-    const json detect_inputs = DetectInputs(scene, input, detect_config, frames);
-    const std::string detect_key = scene.detector.kind == "file"
+    const json detect_inputs = DetectInputs(detector, input, detect_config, frames);
+    const std::string detect_key = detector.kind == "file" && detector.objects.empty()
                                        ? detect_inputs.at("file_hash").get<std::string>()
                                        : HashJson(detect_inputs);
     r.keys["detect"] = detect_key;
@@ -174,9 +175,9 @@ class SceneRunner {
     const std::string build_key = HashJson(build_inputs);
     r.keys["build"] = build_key;
     const bool built = cache_.Has("build", build_key);
-    const bool detected = scene.detector.kind == "file" || cache_.Has("detect", detect_key);
+    const bool detected = detector.kind == "file" || cache_.Has("detect", detect_key);
     r.cache["detect"] = built || detected ? "hit" : "miss";
-    if (detected && scene.detector.kind != "file") cache_.CountHit("detect");
+    if (detected && detector.kind != "file") cache_.CountHit("detect");
     const fs::path build_dir =
         cache_.GetOrMake("build", build_key, build_inputs, [&](const fs::path& tmp) {
           auto& memo = memos[HashJson(
@@ -184,7 +185,8 @@ class SceneRunner {
                {"lifting", GroupUsed(config, graph::LiftingOptions::Table())},
                {"segmenter", GroupUsed(config, detect::BoxSegmenterOptions::Table())}})];
           if (!memo) memo = std::make_unique<graph::LiftMemo>();
-          Build(scene, input, detect_config, config, detect_key, detect_inputs, memo.get(), tmp);
+          Build(scene, detector, input, detect_config, config, detect_key, detect_inputs,
+                memo.get(), tmp);
         });
     r.cache["build"] = built ? "hit" : "miss";
     r.graph_json = build_dir / scene.id / io::kGraphJsonName;
@@ -233,20 +235,27 @@ class SceneRunner {
  private:
   // What the detections of a scene are made of: a file named by the suite (its bytes), or the
   // detector, its option groups and model files over the scene's selected frames.
-  static json DetectInputs(const SceneSpec& scene, const SceneInput& input,
+  static json DetectInputs(const DetectorSpec& detector, const SceneInput& input,
                            const Config& detect_config, const json& frames) {
-    if (scene.detector.kind == "file")
-      return {{"file", scene.detector.detections.string()},
-              {"file_hash", HashFile(scene.detector.detections)}};
+    if (detector.kind == "file" && detector.objects.empty())
+      return {{"file", detector.detections.string()}, {"file_hash", HashFile(detector.detections)}};
     json inputs = {{"code", CodeId()},
                    {"scene", input.key},
-                   {"detector", scene.detector.kind},
+                   {"detector", detector.kind},
                    {"frames", frames},
-                   {"options", DetectorOptionsUsed(scene.detector.kind, detect_config)}};
-    if (scene.detector.kind == "dnn") {
-      inputs["model"] = HashFile(scene.detector.model);
-      inputs["classes"] = HashFile(scene.detector.classes);
-      if (!scene.detector.weights.empty()) inputs["weights"] = HashFile(scene.detector.weights);
+                   {"options", DetectorOptionsUsed(detector.kind, detect_config)}};
+    if (detector.kind == "file") inputs["file_hash"] = HashFile(detector.detections);
+    if (detector.kind == "dnn") {
+      inputs["model"] = HashFile(detector.model);
+      inputs["classes"] = HashFile(detector.classes);
+      if (!detector.weights.empty()) inputs["weights"] = HashFile(detector.weights);
+    }
+    if (!detector.objects.empty()) {
+      inputs["objects"] = detector.objects;
+      if (detector.objects == "oracle")
+        inputs["object_options"] = DetectorOptionsUsed("oracle", detect_config);
+      else
+        inputs["object_detections"] = HashFile(detector.object_detections);
     }
     return inputs;
   }
@@ -260,9 +269,9 @@ class SceneRunner {
     return cache_.GetOrMake(stage, key, inputs, make);
   }
 
-  void Build(const SceneSpec& scene, const SceneInput& input, Config detect_config, Config config,
-             const std::string& detect_key, const json& detect_inputs, graph::LiftMemo* memo,
-             const fs::path& tmp) {
+  void Build(const SceneSpec& scene, const DetectorSpec& detector, const SceneInput& input,
+             Config detect_config, Config config, const std::string& detect_key,
+             const json& detect_inputs, graph::LiftMemo* memo, const fs::path& tmp) {
     graph::BuildInputSpec in_spec;
     in_spec.scene_dir = input.root / scene.id;
     in_spec.video_id = scene.video_id;
@@ -270,15 +279,19 @@ class SceneRunner {
     in_spec.scene_id = scene.id;
     graph::BuildInput in = graph::OpenBuildInput(in_spec);
     detect::SourceSpec source_spec;
-    source_spec.detector = scene.detector.kind;
-    source_spec.detections_path = scene.detector.detections;
-    source_spec.model_path = scene.detector.model;
-    source_spec.weights_path = scene.detector.weights;
-    source_spec.classes_path = scene.detector.classes;
-    const bool recorded = scene.detector.kind != "file" && cache_.Has("detect", detect_key);
+    source_spec.detector = detector.kind;
+    source_spec.detections_path = detector.detections;
+    source_spec.model_path = detector.model;
+    source_spec.weights_path = detector.weights;
+    source_spec.classes_path = detector.classes;
+    source_spec.object_detector = detector.objects;
+    source_spec.object_detections_path = detector.object_detections;
+    const bool recorded = detector.kind != "file" && cache_.Has("detect", detect_key);
     if (recorded) {
       source_spec.detector = "file";
       source_spec.detections_path = cache_.Dir("detect", detect_key) / kDetectionsName;
+      source_spec.object_detector.clear();  // the recording holds the paired result
+      source_spec.object_detections_path.clear();
     }
     const auto source = detect::MakeDetectionSource(source_spec, in.context, detect_config);
     std::unique_ptr<detect::RecordingSource> recorder;

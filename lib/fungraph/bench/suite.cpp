@@ -145,7 +145,10 @@ DetectorSpec ParseDetector(const nlohmann::json& j, const std::string& path, con
                            bool check_exist, Problems& p) {
   DetectorSpec d;
   if (!IsObject(j, path, p)) return d;
-  CheckKeys(j, path, {"kind", "set", "detections", "model", "weights", "classes"}, p);
+  CheckKeys(
+      j, path,
+      {"kind", "set", "detections", "model", "weights", "classes", "objects", "object_detections"},
+      p);
   d.kind = GetString(j, "kind", path, p, "oracle");
   if (d.kind != "oracle" && d.kind != "file" && d.kind != "dnn")
     p.Add(path + "/kind", "must be oracle, file or dnn (got \"" + d.kind + "\")");
@@ -166,11 +169,20 @@ DetectorSpec ParseDetector(const nlohmann::json& j, const std::string& path, con
     p.Add(path, "kind file needs \"detections\": a fungraph-detections file");
   if (d.kind == "dnn" && (d.model.empty() || d.classes.empty()))
     p.Add(path, "kind dnn needs \"model\" and \"classes\"");
+  d.objects = GetString(j, "objects", path, p);
+  d.object_detections = SuitePath(suite, GetString(j, "object_detections", path, p));
+  if (!d.objects.empty() && d.objects != "oracle" && d.objects != "file")
+    p.Add(path + "/objects", "must be oracle or file (got \"" + d.objects + "\")");
+  if (d.objects == "oracle" && d.kind == "oracle")
+    p.Add(path + "/objects", "the oracle cannot be paired with itself");
+  if ((d.objects == "file") != !d.object_detections.empty())
+    p.Add(path, "objects file and \"object_detections\" go together");
   if (check_exist)
     for (const auto& [key, file] : {std::pair{"detections", d.detections},
                                     {"model", d.model},
                                     {"weights", d.weights},
-                                    {"classes", d.classes}})
+                                    {"classes", d.classes},
+                                    {"object_detections", d.object_detections}})
       if (!file.empty() && !fs::exists(file))
         p.Add(path + "/" + key, "no such file: " + file.string());
   return d;
@@ -278,7 +290,7 @@ void ParseVariants(const nlohmann::json& j, const fs::path& suite_path,
     const std::string path = "/variants/" + std::to_string(i);
     if (!IsObject(variants[i], path, p)) continue;
     const auto& vj = variants[i];
-    CheckKeys(vj, path, {"name", "config", "set", "queries"}, p);
+    CheckKeys(vj, path, {"name", "config", "set", "queries", "detector"}, p);
     VariantSpec v;
     v.json_path = path;
     v.name = GetString(vj, "name", path, p);
@@ -292,6 +304,9 @@ void ParseVariants(const nlohmann::json& j, const fs::path& suite_path,
       v.config.clear();
     }
     if (vj.contains("set") && IsObject(vj.at("set"), path + "/set", p)) v.set = vj.at("set");
+    if (vj.contains("detector"))
+      v.detector = ParseDetector(vj.at("detector"), path + "/detector", suite_path,
+                                 options.check_inputs_exist, p);
     if (vj.contains("queries")) {
       if (vj.at("queries").is_boolean())
         v.queries = vj.at("queries").get<bool>();
@@ -303,6 +318,35 @@ void ParseVariants(const nlohmann::json& j, const fs::path& suite_path,
     for (const auto& problem : VariantOptionProblems(v, options.sets)) p.Add(path, problem);
     s.variants.push_back(std::move(v));
   }
+}
+
+// A table's variant list: `one` ("variant": "a") or `many` ("variants": ["a", "b"]), not both.
+std::vector<std::string> OneOrMany(const nlohmann::json& j, const std::string& one,
+                                   const std::string& many, const std::string& path, Problems& p) {
+  if (j.contains(one) == j.contains(many)) {
+    p.Add(path, "give exactly one of \"" + one + "\" and \"" + many + "\"");
+    return {};
+  }
+  if (j.contains(one)) return {GetString(j, one, path, p)};
+  std::vector<std::string> names;
+  const auto& list = j.at(many);
+  if (!list.is_array() || list.empty()) {
+    p.Add(path + "/" + many, "expected a non-empty list of variant names");
+    return {};
+  }
+  for (size_t i = 0; i < list.size(); ++i) {
+    if (!list[i].is_string())
+      p.Add(path + "/" + many + "/" + std::to_string(i), "expected a variant name");
+    else
+      names.push_back(list[i].get<std::string>());
+  }
+  return names;
+}
+
+// The JSON path of the i-th name OneOrMany returned: "<path>/<one>" or "<path>/<one>s/<i>".
+std::string ListPath(const nlohmann::json& j, const std::string& path, const std::string& one,
+                     size_t i) {
+  return j.contains(one) ? path + "/" + one : path + "/" + one + "s/" + std::to_string(i);
 }
 
 void ParseTables(const nlohmann::json& j, const fs::path& suite_path,
@@ -346,9 +390,11 @@ void ParseTables(const nlohmann::json& j, const fs::path& suite_path,
     }
   }
   if (t.contains("II") && IsObject(t.at("II"), "/tables/II", p)) {
-    CheckKeys(t.at("II"), "/tables/II", {"variant"}, p);
-    s.tables.table2_variant = GetString(t.at("II"), "variant", "/tables/II", p);
-    need_variant(s.tables.table2_variant, "/tables/II/variant", false);
+    CheckKeys(t.at("II"), "/tables/II", {"variant", "variants"}, p);
+    s.tables.table2_variants = OneOrMany(t.at("II"), "variant", "variants", "/tables/II", p);
+    for (size_t i = 0; i < s.tables.table2_variants.size(); ++i)
+      need_variant(s.tables.table2_variants[i], ListPath(t.at("II"), "/tables/II", "variant", i),
+                   false);
   }
   if (t.contains("III") && IsObject(t.at("III"), "/tables/III", p)) {
     const auto& t3 = t.at("III");
@@ -378,11 +424,13 @@ void ParseTables(const nlohmann::json& j, const fs::path& suite_path,
     }
   }
   if (t.contains("IV") && IsObject(t.at("IV"), "/tables/IV", p)) {
-    CheckKeys(t.at("IV"), "/tables/IV", {"baseline", "method"}, p);
+    CheckKeys(t.at("IV"), "/tables/IV", {"baseline", "method", "methods"}, p);
     s.tables.table4_baseline = GetString(t.at("IV"), "baseline", "/tables/IV", p);
-    s.tables.table4_method = GetString(t.at("IV"), "method", "/tables/IV", p);
+    s.tables.table4_methods = OneOrMany(t.at("IV"), "method", "methods", "/tables/IV", p);
     need_variant(s.tables.table4_baseline, "/tables/IV/baseline", true);
-    need_variant(s.tables.table4_method, "/tables/IV/method", true);
+    for (size_t i = 0; i < s.tables.table4_methods.size(); ++i)
+      need_variant(s.tables.table4_methods[i], ListPath(t.at("IV"), "/tables/IV", "method", i),
+                   true);
   }
 }
 
@@ -399,6 +447,10 @@ VariantSpec DeriveVariant(const VariantSpec& base, const std::string& key,
   d.name = DerivedVariantName(base.name, key, value);
   d.set[key] = value;
   return d;
+}
+
+const DetectorSpec& DetectorOf(const SceneSpec& scene, const VariantSpec& variant) {
+  return variant.detector ? *variant.detector : scene.detector;
 }
 
 const VariantSpec* FindVariant(const Suite& suite, const std::string& name) {

@@ -24,6 +24,10 @@ struct DetectorSpec {
   nlohmann::json set = nlohmann::json::object();  // {"oracle.miss_rate": 0.1, ...}
   std::filesystem::path detections;               // file
   std::filesystem::path model, weights, classes;  // dnn
+  // Paired object detector (detect/paired_source.h): "" (this detector gives objects too),
+  // "oracle" or "file" (object_detections, e.g. a second model's saved detections).
+  std::string objects;
+  std::filesystem::path object_detections;
 };
 
 struct SceneSpec {
@@ -43,6 +47,8 @@ struct VariantSpec {
   std::filesystem::path config;                   // base config file (empty: the tools' defaults)
   nlohmann::json set = nlohmann::json::object();  // {"group.key": value}
   bool queries = true;  // run query + Task 2 export (false: build and Task 1 only)
+  // Replaces every scene's detector (compare detectors on the same scenes); unset: the scene's.
+  std::optional<DetectorSpec> detector;
   std::string json_path;
 };
 
@@ -53,12 +59,13 @@ struct CocoEntry {
 };
 
 struct TablesSpec {
-  std::vector<CocoEntry> table1;  // Table I: 2D detection mAP (empty: not written)
-  std::string table2_variant;     // Table II: per-affordance AP of this variant
-  std::string table3_variant;     // Table III: theta_bbox ablation around this variant
-  std::string table3_key;         //   option key varied ("detection_filter.min_element_confidence")
-  std::vector<double> table3_values;           //   one row per value
-  std::string table4_baseline, table4_method;  // Table IV: ConceptGraphs-style vs FunGraph
+  std::vector<CocoEntry> table1;             // Table I: 2D detection mAP (empty: not written)
+  std::vector<std::string> table2_variants;  // Table II: per-affordance AP, a block per variant
+  std::string table3_variant;                // Table III: theta_bbox ablation around this variant
+  std::string table3_key;  //   option key varied ("detection_filter.min_element_confidence")
+  std::vector<double> table3_values;        //   one row per value
+  std::string table4_baseline;              // Table IV: ConceptGraphs-style baseline
+  std::vector<std::string> table4_methods;  //   vs FunGraph variants, a block per method
 };
 
 struct Suite {
@@ -96,6 +103,8 @@ std::string DerivedVariantName(const std::string& base, const std::string& key,
 VariantSpec DeriveVariant(const VariantSpec& base, const std::string& key,
                           const nlohmann::json& value);
 const VariantSpec* FindVariant(const Suite& suite, const std::string& name);
+// The detector of `scene` in `variant`: the variant's when it names one, else the scene's.
+const DetectorSpec& DetectorOf(const SceneSpec& scene, const VariantSpec& variant);
 
 // The config a variant's tools read: its base file, then `scene_set` (a scene's detector options),
 // then the variant's "set" values, then `cli_sets` (--set).

@@ -108,6 +108,12 @@ std::vector<TableColumn> ApColumns() {
           {"ap10", "AP10", "\\textbf{AP$_{10}$}", K::kPercent}};
 }
 
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string text;
+  for (const auto& n : names) text += (text.empty() ? "" : ", ") + n;
+  return text;
+}
+
 Table Table1(const Suite& suite) {
   using K = TableColumn::Kind;
   Table t;
@@ -139,14 +145,17 @@ Table Table2(const Suite& suite, const SuiteScores& scores) {
               suite.classes + ").";
   t.columns = {{"affordance", "Affordance", "\\textbf{Affordance}", K::kText}};
   for (auto& c : ApColumns()) t.columns.push_back(c);
-  const auto& r = Scores(scores, suite.tables.table2_variant).task1;
-  const std::string source = SourceLabel(suite) + ", variant " + suite.tables.table2_variant;
-  for (const auto& name : PaperAffordanceOrder(suite.classes == "paper7")) {
-    const auto* c = FindClass(r, name);
-    if (!c) continue;
-    t.rows.push_back({source, ApCells(AffordanceTitle(name), c->ap, c->ap50, c->ap25, c->ap10)});
+  for (const auto& variant : suite.tables.table2_variants) {
+    const auto& r = Scores(scores, variant).task1;
+    const std::string source =
+        SourceLabel(suite, FindVariant(suite, variant)) + ", variant " + variant;
+    for (const auto& name : PaperAffordanceOrder(suite.classes == "paper7")) {
+      const auto* c = FindClass(r, name);
+      if (!c) continue;
+      t.rows.push_back({source, ApCells(AffordanceTitle(name), c->ap, c->ap50, c->ap25, c->ap10)});
+    }
+    t.rows.push_back({source, ApCells("Average", r.ap, r.ap50, r.ap25, r.ap10)});
   }
-  t.rows.push_back({source, ApCells("Average", r.ap, r.ap50, r.ap25, r.ap10)});
   if (suite.paper_reference)
     for (const auto& p : PaperTable2())
       t.rows.push_back({"paper", {p.label, p.ap, p.ap50, p.ap25, p.ap10}});
@@ -166,7 +175,8 @@ Table Table3(const Suite& suite, const SuiteScores& scores) {
     const std::string variant =
         DerivedVariantName(suite.tables.table3_variant, suite.tables.table3_key, v);
     const auto& r = Scores(scores, variant).task1;
-    t.rows.push_back({SourceLabel(suite) + ", variant " + suite.tables.table3_variant,
+    t.rows.push_back({SourceLabel(suite, FindVariant(suite, variant)) + ", variant " +
+                          suite.tables.table3_variant,
                       ApCells(v, r.ap, r.ap50, r.ap25, r.ap10)});
   }
   if (suite.paper_reference)
@@ -182,7 +192,7 @@ Table Table4(const Suite& suite, const SuiteScores& scores) {
   t.name = "table4_task_grounding";
   t.caption = "Task-driven affordance grounding: per-query success (IoU >= " +
               std::to_string(suite.success_iou).substr(0, 4) + " and > 0), " +
-              suite.tables.table4_baseline + " vs " + suite.tables.table4_method + ".";
+              suite.tables.table4_baseline + " vs " + JoinNames(suite.tables.table4_methods) + ".";
   t.columns = {{"scene", "Scene", "\\textbf{Scene}", K::kText},
                {"queries", "#Queries", "\\textbf{\\#Queries}", K::kCount},
                {"baseline_ap25", "ConceptGraphs AP25", "AP$_{25}$", K::kPercent},
@@ -194,24 +204,27 @@ Table Table4(const Suite& suite, const SuiteScores& scores) {
        "\\multicolumn{2}{c}{\\textbf{FunGraph (ours)}}"},
       {"", "", "AP$_{25}$", "AP$_{>0}$", "AP$_{25}$", "AP$_{>0}$"}};
   const auto& base = Scores(scores, suite.tables.table4_baseline).queries;
-  const auto& method = Scores(scores, suite.tables.table4_method).queries;
-  if (!base || !method) throw Error(ErrorKind::kUsage, {}, "Table IV needs the query stage");
-  const std::string source = SourceLabel(suite);
   auto rate_of = [](const eval::GroundingSuccessResult& r, const std::string& visit) {
     for (const auto& s : r.scenes)
       if (s.visit_id == visit) return s;
     return eval::GroundingRate{visit, 0, 0, 0, NAN, NAN};
   };
-  for (const auto& m : method->scenes) {
-    const auto b = rate_of(*base, m.visit_id);
-    t.rows.push_back({source,
-                      {m.visit_id, m.num_queries, Num(b.rate25), Num(b.rate_any), Num(m.rate25),
-                       Num(m.rate_any)}});
+  for (const auto& method_name : suite.tables.table4_methods) {
+    const auto& method = Scores(scores, method_name).queries;
+    if (!base || !method) throw Error(ErrorKind::kUsage, {}, "Table IV needs the query stage");
+    std::string source = SourceLabel(suite, FindVariant(suite, method_name));
+    if (suite.tables.table4_methods.size() > 1) source += ", variant " + method_name;
+    for (const auto& m : method->scenes) {
+      const auto b = rate_of(*base, m.visit_id);
+      t.rows.push_back({source,
+                        {m.visit_id, m.num_queries, Num(b.rate25), Num(b.rate_any), Num(m.rate25),
+                         Num(m.rate_any)}});
+    }
+    t.rows.push_back(
+        {source,
+         {"Total", method->total.num_queries, Num(base->total.rate25), Num(base->total.rate_any),
+          Num(method->total.rate25), Num(method->total.rate_any)}});
   }
-  t.rows.push_back(
-      {source,
-       {"Total", method->total.num_queries, Num(base->total.rate25), Num(base->total.rate_any),
-        Num(method->total.rate25), Num(method->total.rate_any)}});
   if (suite.paper_reference)
     for (const auto& p : PaperTable4())
       t.rows.push_back(
@@ -221,9 +234,14 @@ Table Table4(const Suite& suite, const SuiteScores& scores) {
 
 }  // namespace
 
-std::string SourceLabel(const Suite& suite) {
+std::string SourceLabel(const Suite& suite, const VariantSpec* variant) {
   std::set<std::string> detectors;
-  for (const auto& s : suite.scenes) detectors.insert(s.detector.kind);
+  for (const auto& s : suite.scenes) {
+    const DetectorSpec& d = variant ? DetectorOf(s, *variant) : s.detector;
+    std::string label = d.kind == "dnn" ? "dnn:" + d.model.filename().string() : d.kind;
+    if (!d.objects.empty()) label = "elements " + label + ", objects " + d.objects;
+    detectors.insert(label);
+  }
   std::string d;
   for (const auto& k : detectors) d += (d.empty() ? "" : "+") + k;
   return "fungraph, " + suite.scene_set + ", " + d;
@@ -373,7 +391,7 @@ std::vector<Table> SuiteTables(const Suite& suite, const SuiteScores& scores) {
     return true;
   };
   if (!suite.tables.table1.empty()) tables.push_back(Table1(suite));
-  if (!suite.tables.table2_variant.empty() && have({suite.tables.table2_variant}, "II"))
+  if (!suite.tables.table2_variants.empty() && have(suite.tables.table2_variants, "II"))
     tables.push_back(Table2(suite, scores));
   if (!suite.tables.table3_variant.empty()) {
     std::vector<std::string> names;
@@ -381,8 +399,9 @@ std::vector<Table> SuiteTables(const Suite& suite, const SuiteScores& scores) {
       names.push_back(DerivedVariantName(suite.tables.table3_variant, suite.tables.table3_key, v));
     if (have(names, "III")) tables.push_back(Table3(suite, scores));
   }
-  if (!suite.tables.table4_method.empty() &&
-      have({suite.tables.table4_baseline, suite.tables.table4_method}, "IV"))
+  std::vector<std::string> table4_variants = suite.tables.table4_methods;
+  table4_variants.push_back(suite.tables.table4_baseline);
+  if (!suite.tables.table4_methods.empty() && have(table4_variants, "IV"))
     tables.push_back(Table4(suite, scores));
   return tables;
 }

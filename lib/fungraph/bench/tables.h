@@ -73,6 +73,6 @@ std::vector<Table> SuiteTables(const Suite& suite, const SuiteScores& scores);
 nlohmann::json SuiteMetrics(const Suite& suite, const SuiteScores& scores);
 
 // "fungraph, <scene set>, <detector>" for our rows.
-std::string SourceLabel(const Suite& suite);
+std::string SourceLabel(const Suite& suite, const VariantSpec* variant = nullptr);
 
 }  // namespace fungraph::bench
