@@ -54,10 +54,14 @@ int main(int argc, char** argv) {
     job.chat = chat.get();
     const auto lock = app::LockOutput(job.out, argc, argv);
     query::RunQueryJob(job, options);
-    const auto out_dir =
-        job.out.has_parent_path() ? job.out.parent_path() : std::filesystem::path(".");
-    if (chat) app::ReportLlmUsage(*chat, out_dir / "llm_usage.json");
-    app::WriteConfigUsed(out_dir / "config_used.json", config, argc, argv,
+    // <stem>.config_used.json (and <stem>.llm_usage.json) beside the answers: two runs into one
+    // folder keep their own records.
+    auto beside_out = [&](const std::string& suffix) {
+      std::filesystem::path p = job.out;
+      return p.replace_filename(job.out.stem().string() + suffix);
+    };
+    if (chat) app::ReportLlmUsage(*chat, beside_out(".llm_usage.json"));
+    app::WriteConfigUsed(beside_out(".config_used.json"), config, argc, argv,
                          {{"graph", graph_path},
                           {"descriptions", descriptions_path},
                           {"task", job.task},

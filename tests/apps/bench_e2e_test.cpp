@@ -107,7 +107,7 @@ TEST(Bench, RunTablesEqualTheToolsRunByHand) {
                       (scenes / id / (std::string(id) + "_descriptions.json")).string() +
                       " --out " + (dir / id / "answers.json").string() + config),
               0);
-    // One folder of answers files for export (query writes config_used.json beside its output).
+    // One folder of answers files for export (query writes <stem>.config_used.json beside its output).
     fs::copy_file(dir / id / "answers.json", answers / (std::string(id) + ".json"));
   }
   ASSERT_EQ(

@@ -68,6 +68,8 @@ TEST(LlmPath, BuildAndQueryRerunFromTheCacheWithoutAServer) {
   }
   ASSERT_EQ(RunTool(query + " --out " + (dir / "q2/a.json").string() + " --llm-offline"), 0);
   EXPECT_EQ(testing::ReadText(dir / "q1/a.json"), testing::ReadText(dir / "q2/a.json"));
+  EXPECT_TRUE(fs::exists(dir / "q2/a.llm_usage.json"));  // <stem>.llm_usage.json
+  EXPECT_TRUE(fs::exists(dir / "q2/a.config_used.json"));
   // A task the cache has never seen, offline: exit 4.
   EXPECT_EQ(RunTool(bin + "/fungraph-query --graph " + (g1 / "graph.json").string() +
                     " --task 'Turn on the light' --grounder llm --llm-offline --llm-cache " +

@@ -186,7 +186,8 @@ TEST(FungraphQueryCli, AnswersDescriptionsAndMapsErrorsToExitCodes) {
   ASSERT_EQ(r.answers.size(), 2u);
   EXPECT_EQ(r.answers[0].element_ids, Ids{"F1"});
   EXPECT_EQ(r.answers[1].element_ids, Ids{"F2"});
-  EXPECT_TRUE(fs::exists(tmp / "out" / "config_used.json"));
+  EXPECT_TRUE(fs::exists(tmp / "out" / "answers.config_used.json"));
+  EXPECT_FALSE(fs::exists(tmp / "out" / "config_used.json"));
   auto code = [](const std::string& cmd) {
     const int status = std::system((cmd + " 2>/dev/null").c_str());
     return WEXITSTATUS(status);
