@@ -100,6 +100,11 @@ TEST(LlmGrounder, SendsAWellFormedChatRequestAndParsesTheAnswer) {
   EXPECT_EQ(body["temperature"], 0.0);
   ASSERT_EQ(body["messages"].size(), 2u);
   EXPECT_EQ(body["messages"][0]["role"], "system");
+  // The affordances from core's list, in the words (and bytes) the prompt always had.
+  EXPECT_NE(body["messages"][0]["content"].get<std::string>().find(
+                "affordance (rotate, key_press, tip_push, hook_pull, pinch_pull, hook_turn, "
+                "foot_push, plug_in, unplug), center and extent. Given a task"),
+            std::string::npos);
   EXPECT_EQ(body["messages"][1]["role"], "user");
   const std::string user = body["messages"][1]["content"];
   EXPECT_NE(user.find("Task: Open the freezer"), std::string::npos);

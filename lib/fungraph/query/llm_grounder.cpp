@@ -4,6 +4,7 @@
 #include <regex>
 #include <set>
 
+#include "fungraph/core/affordance.h"
 #include "fungraph/core/error.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/io/graph_json.h"
@@ -11,14 +12,21 @@
 namespace fungraph::query {
 namespace {
 
-constexpr const char* kSystemPrompt =
-    "You ground household tasks in a 3D scene graph. The graph is JSON: objects with id, label, "
-    "center and extent in metres (z is up), relations to other objects, and parts: functional "
-    "elements (handles, knobs, buttons, switches, pedals, sockets) with id, label, affordance "
-    "(rotate, key_press, tip_push, hook_pull, pinch_pull, hook_turn, foot_push, plug_in, unplug), "
-    "center and extent. Given a task, answer with the ids of the functional element(s) an agent "
-    "must interact with to accomplish it; several when the task needs several. Reply with only a "
-    "JSON object: {\"node_ids\": [\"F1\"], \"explanation\": \"one sentence\", \"confidence\": 0.8}";
+// The affordance names come from core's one list (their order is the class-id order, so the
+// prompt bytes, and the response-cache keys made from them, stay the same).
+const std::string& SystemPrompt() {
+  static const std::string prompt =
+      "You ground household tasks in a 3D scene graph. The graph is JSON: objects with id, label, "
+      "center and extent in metres (z is up), relations to other objects, and parts: functional "
+      "elements (handles, knobs, buttons, switches, pedals, sockets) with id, label, affordance "
+      "(" +
+      ValidAffordanceNames() +
+      "), center and extent. Given a task, answer with the ids of the functional element(s) an "
+      "agent must interact with to accomplish it; several when the task needs several. Reply with "
+      "only a JSON object: {\"node_ids\": [\"F1\"], \"explanation\": \"one sentence\", "
+      "\"confidence\": 0.8}";
+  return prompt;
+}
 
 // answer_kind "objects" (the ConceptGraphs-style baseline): the model names object nodes.
 constexpr const char* kSystemPromptObjects =
@@ -68,7 +76,9 @@ llm::ChatRequest BuildChatRequest(const SceneGraph& graph, const std::string& ta
   request.max_tokens = options.llm_max_tokens;
   request.want_json = true;
   request.messages = {
-      {"system", options.answer_kind == kAnswerObjects ? kSystemPromptObjects : kSystemPrompt, {}},
+      {"system",
+       options.answer_kind == kAnswerObjects ? std::string(kSystemPromptObjects) : SystemPrompt(),
+       {}},
       {"user", "Scene graph:\n" + DumpJson(io::CompactGraphJson(graph)) + "\n\nTask: " + task, {}}};
   return request;
 }
