@@ -24,6 +24,7 @@
 #include "fungraph/graph/build_io.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/graph_json.h"
+#include "fungraph/io/visit_files.h"
 #include "fungraph/query/run_queries.h"
 #include "fungraph/synth/generate.h"
 
@@ -213,8 +214,7 @@ class SceneRunner {
                              Config c = config;
                              query::QueryJob job;
                              job.graph_json = r.graph_json;
-                             job.descriptions =
-                                 input.root / scene.id / (scene.id + "_descriptions.json");
+                             job.descriptions = io::VisitFiles(input.root, scene.id).descriptions();
                              job.out = tmp / kAnswersName;
                              query::RunQueryJob(job, c.Get(query::QueryOptions::Table()));
                            }) /

@@ -18,6 +18,7 @@
 #include "fungraph/eval/scan_association.h"
 #include "fungraph/graph/options.h"
 #include "fungraph/io/files.h"
+#include "fungraph/io/visit_files.h"
 #include "fungraph/query/grounding.h"
 #include "fungraph/synth/generate.h"
 
@@ -272,8 +273,9 @@ void ParseScenes(const nlohmann::json& j, const fs::path& suite_path,
     if (scene.detector.kind == "oracle" && real && options.check_inputs_exist &&
         !scene.scenefun3d_root.empty() && fs::is_directory(scene.scenefun3d_root / scene.id)) {
       // The oracle needs annotations; real visits have them in train/val only.
-      if (!fs::exists(scene.scenefun3d_root / scene.id / (scene.id + "_annotations.json")))
-        p.Add(path + "/detector", "the oracle needs " + scene.id + "_annotations.json");
+      const io::VisitFiles files(scene.scenefun3d_root, scene.id);
+      if (!fs::exists(files.annotations()))
+        p.Add(path + "/detector", "the oracle needs " + files.annotations().filename().string());
     }
     s.scenes.push_back(std::move(scene));
   }

@@ -19,6 +19,7 @@
 #include "fungraph/io/output_dir.h"
 #include "fungraph/io/safe_paths.h"
 #include "fungraph/io/scenefun3d_scene.h"
+#include "fungraph/io/visit_files.h"
 
 namespace fungraph::dataset {
 namespace fs = std::filesystem;
@@ -160,16 +161,7 @@ std::vector<std::string> ListVisits(const fs::path& root) {
   std::error_code ec;
   if (!fs::is_directory(root, ec))
     ThrowMissingInput(root, "expected a folder of SceneFun3D visits (<root>/<visit_id>/...)");
-  std::vector<std::string> visits;
-  for (const auto& e : fs::directory_iterator(root)) {
-    if (!e.is_directory()) continue;
-    const std::string name = e.path().filename().string();
-    if (fs::exists(e.path() / (name + "_laser_scan.ply")) ||
-        fs::exists(e.path() / (name + "_annotations.json")))
-      visits.push_back(name);
-  }
-  std::sort(visits.begin(), visits.end());
-  return visits;
+  return io::ListVisits(root, io::kVisitScan | io::kVisitAnnotations);
 }
 
 OfficialSplit ReadOfficialSplit(const fs::path& lists_dir) {

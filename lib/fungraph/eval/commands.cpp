@@ -23,6 +23,7 @@
 #include "fungraph/io/safe_paths.h"
 #include "fungraph/io/scenefun3d_scene.h"
 #include "fungraph/io/synthetic_gt.h"
+#include "fungraph/io/visit_files.h"
 #include "fungraph/query/grounding_io.h"
 
 namespace fs = std::filesystem;
@@ -53,11 +54,11 @@ bool Contains(const std::vector<std::string>& list, const std::string& value) {
 }
 
 fs::path ScanPath(const fs::path& scenes_root, const std::string& visit) {
-  return scenes_root / visit / (visit + "_laser_scan.ply");
+  return io::VisitFiles(scenes_root, visit).laser_scan();
 }
 
 fs::path DescriptionsPath(const fs::path& scenes_root, const std::string& visit) {
-  return scenes_root / visit / (visit + "_descriptions.json");
+  return io::VisitFiles(scenes_root, visit).descriptions();
 }
 
 void WarnOfficialWouldFail(ReadReport& r) {
@@ -85,7 +86,7 @@ void RequireGroundTruth(const fs::path& root, const std::vector<std::string>& as
       "submission from fungraph-query's answers and score it on the leaderboard";
   for (const auto& v : visits) {
     const fs::path dir = root / v;
-    const fs::path ann = dir / (v + "_annotations.json");
+    const fs::path ann = io::VisitFiles(root, v).annotations();
     const fs::path desc = DescriptionsPath(root, v);
     const bool looks_like_visit = fs::is_regular_file(ScanPath(root, v)) ||
                                   fs::is_regular_file(desc) || fs::is_regular_file(ann);
@@ -651,14 +652,7 @@ ExpectedUnits ExpectedUnitsOfGtDir(const ValidateJob& job) {
 std::vector<std::string> ScanVisits(const fs::path& scenes_root) {
   if (!fs::is_directory(scenes_root))
     ThrowMissingInput(scenes_root, "expected a scenes root folder");
-  std::vector<std::string> visits;
-  for (const auto& e : fs::directory_iterator(scenes_root)) {
-    const std::string v = e.path().filename().string();
-    if (io::IsDirectoryEntry(e) && fs::is_regular_file(ScanPath(scenes_root, v)))
-      visits.push_back(v);
-  }
-  std::sort(visits.begin(), visits.end());
-  return visits;
+  return io::ListVisits(scenes_root, io::kVisitScan);
 }
 
 // Task 1: one unit per visit; Task 2: one per description (annot_id not needed).

@@ -10,6 +10,7 @@
 #include "fungraph/io/file_lists.h"
 #include "fungraph/io/ply.h"
 #include "fungraph/io/scenefun3d_json.h"
+#include "fungraph/io/visit_files.h"
 
 namespace fs = std::filesystem;
 
@@ -55,7 +56,7 @@ PerVisit SelectVisit(std::vector<PerVisit> entries, const std::string& visit,
 }  // namespace
 
 SceneAnnotations ReadVisitAnnotations(const fs::path& scenes_root, const std::string& visit) {
-  const fs::path path = scenes_root / visit / (visit + "_annotations.json");
+  const fs::path path = io::VisitFiles(scenes_root, visit).annotations();
   if (!fs::is_regular_file(path))
     ThrowMissingInput(path, "scoring needs the visit's ground-truth annotations");
   auto files = io::ReadAnnotationsFile(path);
@@ -64,7 +65,7 @@ SceneAnnotations ReadVisitAnnotations(const fs::path& scenes_root, const std::st
 }
 
 io::SceneDescriptions ReadVisitDescriptions(const fs::path& scenes_root, const std::string& visit) {
-  const fs::path path = scenes_root / visit / (visit + "_descriptions.json");
+  const fs::path path = io::VisitFiles(scenes_root, visit).descriptions();
   if (!fs::is_regular_file(path))
     ThrowMissingInput(path, "Task 2 needs the visit's task descriptions");
   return SelectVisit(io::ReadDescriptionsFile(path), visit, path);
@@ -73,13 +74,7 @@ io::SceneDescriptions ReadVisitDescriptions(const fs::path& scenes_root, const s
 std::vector<std::string> ListSceneVisits(const fs::path& scenes_root) {
   if (!fs::is_directory(scenes_root))
     ThrowMissingInput(scenes_root, "expected a scenes root folder");
-  std::vector<std::string> visits;
-  for (const auto& e : fs::directory_iterator(scenes_root)) {
-    if (!io::IsDirectoryEntry(e)) continue;
-    const std::string v = e.path().filename().string();
-    if (fs::is_regular_file(e.path() / (v + "_annotations.json"))) visits.push_back(v);
-  }
-  std::sort(visits.begin(), visits.end());
+  const std::vector<std::string> visits = io::ListVisits(scenes_root, io::kVisitAnnotations);
   if (visits.empty())
     ThrowBadInput(scenes_root, "no <visit>/<visit>_annotations.json under the scenes root");
   return visits;
@@ -91,9 +86,9 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
   const auto visits = visits_in.empty() ? ListSceneVisits(scenes_root) : visits_in;
   std::vector<std::vector<EvalUnit>> per_visit(visits.size());
   tbb::parallel_for(size_t{0}, visits.size(), [&](size_t i) {
-    const fs::path dir = scenes_root / visits[i];
-    const fs::path scan = dir / (visits[i] + "_laser_scan.ply");
-    const fs::path annotations_path = dir / (visits[i] + "_annotations.json");
+    const io::VisitFiles files(scenes_root, visits[i]);
+    const fs::path scan = files.laser_scan();
+    const fs::path annotations_path = files.annotations();
     if (!fs::is_regular_file(scan))
       ThrowMissingInput(scan, "the laser scan gives the vertex count");
     const size_t n = io::ReadPlyVertexCount(scan);
@@ -104,7 +99,7 @@ std::vector<EvalUnit> BuildUnitsFromScenes(const fs::path& scenes_root,
       u.gt_ids = BuildTask1Gt(ann, n, annotations_path.string());
       per_visit[i].push_back(std::move(u));
     } else {
-      const fs::path desc_path = dir / (visits[i] + "_descriptions.json");
+      const fs::path desc_path = files.descriptions();
       for (const auto& desc : ReadVisitDescriptions(scenes_root, visits[i]).descriptions) {
         EvalUnit u;
         u.name = visits[i] + "_" + desc.desc_id;
@@ -163,10 +158,10 @@ std::vector<uint32_t> GtIndicesOfDescription(const SceneAnnotations& ann,
 // Every description of one visit with its GT and the union of its predicted masks.
 std::vector<PerQuery> LoadVisitQueries(const fs::path& scenes_root, const std::string& visit,
                                        const fs::path& pred_dir, ClassSet classes) {
-  const fs::path dir = scenes_root / visit;
-  const fs::path scan = dir / (visit + "_laser_scan.ply");
-  const fs::path annotations_path = dir / (visit + "_annotations.json");
-  const fs::path desc_path = dir / (visit + "_descriptions.json");
+  const io::VisitFiles files(scenes_root, visit);
+  const fs::path scan = files.laser_scan();
+  const fs::path annotations_path = files.annotations();
+  const fs::path desc_path = files.descriptions();
   if (!fs::is_regular_file(scan)) ThrowMissingInput(scan, "the laser scan gives the vertex count");
   const size_t n = io::ReadPlyVertexCount(scan);
   const SceneAnnotations ann = ReadVisitAnnotations(scenes_root, visit);

@@ -11,10 +11,11 @@
 #include "fungraph/core/error.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/io/camera_files.h"
+#include "fungraph/io/file_lists.h"
 #include "fungraph/io/npy.h"
 #include "fungraph/io/parse_util.h"
 #include "fungraph/io/ply.h"
-#include "fungraph/io/file_lists.h"
+#include "fungraph/io/visit_files.h"
 
 namespace fungraph::io {
 namespace fs = std::filesystem;
@@ -100,15 +101,21 @@ SceneFun3DScene SceneFun3DScene::Open(const fs::path& root, const std::string& v
   return SceneFun3DScene(root / visit_id);
 }
 
-fs::path SceneFun3DScene::laser_scan_path() const { return dir_ / (visit_id_ + "_laser_scan.ply"); }
+fs::path SceneFun3DScene::laser_scan_path() const {
+  return VisitFiles::InFolder(dir_, visit_id_).laser_scan();
+}
 fs::path SceneFun3DScene::annotations_path() const {
-  return dir_ / (visit_id_ + "_annotations.json");
+  return VisitFiles::InFolder(dir_, visit_id_).annotations();
 }
 fs::path SceneFun3DScene::descriptions_path() const {
-  return dir_ / (visit_id_ + "_descriptions.json");
+  return VisitFiles::InFolder(dir_, visit_id_).descriptions();
 }
-fs::path SceneFun3DScene::motions_path() const { return dir_ / (visit_id_ + "_motions.json"); }
-fs::path SceneFun3DScene::crop_mask_path() const { return dir_ / (visit_id_ + "_crop_mask.npy"); }
+fs::path SceneFun3DScene::motions_path() const {
+  return VisitFiles::InFolder(dir_, visit_id_).motions();
+}
+fs::path SceneFun3DScene::crop_mask_path() const {
+  return VisitFiles::InFolder(dir_, visit_id_).crop_mask();
+}
 
 std::vector<std::string> SceneFun3DScene::video_ids() const {
   std::vector<std::string> ids;

@@ -19,6 +19,7 @@
 #include "fungraph/io/ply.h"
 #include "fungraph/io/scenefun3d_json.h"
 #include "fungraph/io/synthetic_gt.h"
+#include "fungraph/io/visit_files.h"
 #include "fungraph/synth/camera_path.h"
 #include "fungraph/synth/presets.h"
 #include "fungraph/synth/render.h"
@@ -258,7 +259,7 @@ void RefuseNonSyntheticTarget(const fs::path& visit_dir, bool overwrite) {
 
 // The laser scan (<visit>_laser_scan.ply in the Faro frame) and its crop mask.
 SampledScan WriteScan(const SceneModel& model, const ResolvedSynthOptions& ro,
-                      const Isometry3d& laser_from_room, const std::string& prefix) {
+                      const Isometry3d& laser_from_room, const io::VisitFiles& files) {
   ScanOptions scan_opt;
   scan_opt.spacing_m = ro.scan_spacing_m;
   scan_opt.element_spacing_m = ro.options.element_scan_spacing_m;
@@ -268,10 +269,10 @@ SampledScan WriteScan(const SceneModel& model, const ResolvedSynthOptions& ro,
   cloud.positions.reserve(scan.points_room.size());
   for (const auto& p : scan.points_room) cloud.positions.push_back(laser_from_room * p);
   cloud.colors_rgb = scan.colors_rgb;
-  io::WritePly(prefix + "_laser_scan.ply", cloud);
+  io::WritePly(files.laser_scan(), cloud);
   std::vector<uint8_t> keep(scan.points_room.size(), 1);
   for (size_t i = scan.outside_begin; i < keep.size(); ++i) keep[i] = 0;
-  io::WriteNpyMask(prefix + "_crop_mask.npy", keep);
+  io::WriteNpyMask(files.crop_mask(), keep);
   return scan;
 }
 
@@ -604,20 +605,19 @@ fs::path GenerateScene(const SynthOptions& raw_options, const fs::path& root, bo
 
   const SceneModel model = BuildPreset(opt.preset, seed);
   const Isometry3d laser_from_room = LaserFromRoom(seed);
-  const std::string prefix = (visit_dir / visit).string();
-  const SampledScan scan = WriteScan(model, ro, laser_from_room, prefix);
+  const io::VisitFiles files = io::VisitFiles::InFolder(visit_dir, visit);
+  const SampledScan scan = WriteScan(model, ro, laser_from_room, files);
   LogInfo("synth: " + opt.preset + " scene, " + std::to_string(scan.points_room.size()) +
           " scan points, " + std::to_string(model.elements.size()) + " elements");
 
   const ScanOwners owners = PointsByOwner(scan, model);
   const SceneAnnotations annotations = BuildAnnotations(model, scan, owners, seed, visit);
-  io::WriteAnnotations(prefix + "_annotations.json", annotations);
+  io::WriteAnnotations(files.annotations(), annotations);
   std::vector<std::string> annot_ids;  // per element: the first annotations
   for (size_t e = 0; e < model.elements.size(); ++e)
     annot_ids.push_back(annotations.annotations[e].annot_id);
-  io::WriteDescriptions(prefix + "_descriptions.json",
-                        BuildDescriptions(model, annot_ids, seed, visit));
-  io::WriteMotions(prefix + "_motions.json",
+  io::WriteDescriptions(files.descriptions(), BuildDescriptions(model, annot_ids, seed, visit));
+  io::WriteMotions(files.motions(),
                    BuildMotions(model, scan, owners, annot_ids, laser_from_room, seed, visit));
   io::SyntheticGroundTruth gt = BuildGroundTruth(model, owners, annot_ids, laser_from_room, opt);
 
