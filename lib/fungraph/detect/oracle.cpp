@@ -315,6 +315,108 @@ std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
   return out;
 }
 
+namespace {
+
+// A noisy copy of true instance `g` (instance `index` of the frame), or nothing when the noise
+// drops it: missed, box jittered out of the image, or a mask with nothing left inside the box.
+std::optional<Detection> NoisyTrueDetection(const GroundTruthInstance& g, Rng& rng,
+                                            const OracleOptions& o, int width, int height,
+                                            const std::vector<std::string>& object_labels,
+                                            const std::vector<std::string>& element_labels) {
+  // Fixed number of draws per stage, so each noise knob leaves the others' draws unchanged.
+  const double u_miss = rng.Uniform();
+  const double u_confuse = rng.Uniform();
+  const uint64_t pick = rng.NextU64();
+  const double jx0 = rng.Normal(), jy0 = rng.Normal(), jx1 = rng.Normal(), jy1 = rng.Normal();
+  const double morph = rng.Normal();
+  const double u_score = rng.Uniform();
+  if (u_miss < o.miss_rate) return std::nullopt;
+
+  Detection d;
+  d.kind = g.kind;
+  d.label = g.label;
+  d.affordance = g.affordance;
+  const auto& vocab = g.kind == DetectionKind::kObject ? object_labels : element_labels;
+  if (u_confuse < o.label_confusion && vocab.size() > 1) {
+    std::vector<std::string> others;
+    for (const auto& l : vocab)
+      if (l != g.label) others.push_back(l);
+    d.label = others[pick % others.size()];
+    if (g.kind == DetectionKind::kElement) d.affordance = FindAffordance(d.label);
+  }
+  const double bw = g.box_px.width(), bh = g.box_px.height();
+  d.box_px = ClipToImage(
+      {g.box_px.x_min + jx0 * o.box_jitter * bw, g.box_px.y_min + jy0 * o.box_jitter * bh,
+       g.box_px.x_max + jx1 * o.box_jitter * bw, g.box_px.y_max + jy1 * o.box_jitter * bh},
+      width, height);
+  if (d.box_px.empty()) return std::nullopt;
+  d.score = o.score_min + (o.score_max - o.score_min) * u_score;
+
+  if (o.masks && !g.mask.empty()) {
+    const int radius =
+        o.mask_dilate_px + static_cast<int>(std::lround(morph * o.mask_morph_sigma_px));
+    // Without a radius the truth's mask is only read (no copy); a morphology writes a new one.
+    cv::Mat morphed;
+    if (radius > 0)
+      cv::dilate(g.mask, morphed, Disk(radius));
+    else if (radius < 0)
+      cv::erode(g.mask, morphed, Disk(-radius));
+    else
+      morphed = g.mask;
+    // A box-prompted segmenter answers inside its box.
+    const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
+    const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
+    d.mask = cv::Mat::zeros(height, width, CV_8UC1);
+    if (c1 <= c0 || r1 <= r0) return std::nullopt;  // nothing left: the detector missed it
+    const cv::Rect roi(c0, r0, c1 - c0, r1 - r0);
+    morphed(roi).copyTo(d.mask(roi));
+    if (cv::countNonZero(d.mask(roi)) == 0) return std::nullopt;
+  }
+  d.feature = NoisyFeature(g.label, o, rng);  // what a CLIP crop sees: the true class
+  return d;
+}
+
+// False positive number `j` of a frame: a random box of a random class of `vocab`, with an
+// ellipse mask when masks are on; nothing when its box holds no pixel.
+std::optional<Detection> FalsePositive(
+    uint64_t fp_seed, int j, const std::vector<std::pair<DetectionKind, const std::string*>>& vocab,
+    const OracleOptions& o, int width, int height) {
+  Rng rng(fp_seed, 1 + static_cast<uint64_t>(j));
+  const auto& [kind, label] = vocab[rng.Index(vocab.size())];
+  const double lo = std::min(o.fp_min_size_ratio, o.fp_max_size_ratio);
+  const double hi = std::max(o.fp_min_size_ratio, o.fp_max_size_ratio);
+  const double bw = std::max(1.0, rng.Uniform(lo, hi) * width);
+  const double bh = std::max(1.0, rng.Uniform(lo, hi) * height);
+  const double x0 = rng.Uniform(-0.5, std::max(-0.5, width - 0.5 - bw));
+  const double y0 = rng.Uniform(-0.5, std::max(-0.5, height - 0.5 - bh));
+  Detection d;
+  d.kind = kind;
+  d.label = *label;
+  if (kind == DetectionKind::kElement) d.affordance = FindAffordance(*label);
+  d.box_px = ClipToImage({x0, y0, x0 + bw, y0 + bh}, width, height);
+  d.score = rng.Uniform(std::min(o.fp_score_min, o.fp_score_max),
+                        std::max(o.fp_score_min, o.fp_score_max));
+  if (o.masks) {
+    d.mask = cv::Mat::zeros(height, width, CV_8UC1);
+    const cv::Point centre(PixelIndex(0.5 * (d.box_px.x_min + d.box_px.x_max)),
+                           PixelIndex(0.5 * (d.box_px.y_min + d.box_px.y_max)));
+    cv::ellipse(d.mask, centre,
+                cv::Size(std::max(0, static_cast<int>(0.5 * d.box_px.width()) - 1),
+                         std::max(0, static_cast<int>(0.5 * d.box_px.height()) - 1)),
+                0, 0, 360, cv::Scalar(255), cv::FILLED);
+    if (cv::countNonZero(d.mask) == 0) {  // a box a few pixels wide: take its pixels
+      const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
+      const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
+      if (c1 <= c0 || r1 <= r0) return std::nullopt;
+      d.mask(cv::Rect(c0, r0, c1 - c0, r1 - r0)).setTo(255);
+    }
+  }
+  d.feature = NoisyFeature(*label, o, rng);
+  return d;
+}
+
+}  // namespace
+
 FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
                                  const std::string& frame_id, int width, int height,
                                  size_t frame_idx, const OracleOptions& o,
@@ -327,64 +429,11 @@ FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
   Rng frame_rng(o.seed, frame_idx);
   const uint64_t instance_seed = frame_rng.NextU64();
   const uint64_t fp_seed = frame_rng.NextU64();
-
   for (size_t i = 0; i < truth.size(); ++i) {
-    const GroundTruthInstance& g = truth[i];
     Rng rng(instance_seed, i);
-    // Fixed number of draws per stage, so each noise knob leaves the others' draws unchanged.
-    const double u_miss = rng.Uniform();
-    const double u_confuse = rng.Uniform();
-    const uint64_t pick = rng.NextU64();
-    const double jx0 = rng.Normal(), jy0 = rng.Normal(), jx1 = rng.Normal(), jy1 = rng.Normal();
-    const double morph = rng.Normal();
-    const double u_score = rng.Uniform();
-    if (u_miss < o.miss_rate) continue;
-
-    Detection d;
-    d.kind = g.kind;
-    d.label = g.label;
-    d.affordance = g.affordance;
-    const auto& vocab = g.kind == DetectionKind::kObject ? object_labels : element_labels;
-    if (u_confuse < o.label_confusion && vocab.size() > 1) {
-      std::vector<std::string> others;
-      for (const auto& l : vocab)
-        if (l != g.label) others.push_back(l);
-      d.label = others[pick % others.size()];
-      if (g.kind == DetectionKind::kElement) d.affordance = FindAffordance(d.label);
-    }
-    const double bw = g.box_px.width(), bh = g.box_px.height();
-    d.box_px = ClipToImage(
-        {g.box_px.x_min + jx0 * o.box_jitter * bw, g.box_px.y_min + jy0 * o.box_jitter * bh,
-         g.box_px.x_max + jx1 * o.box_jitter * bw, g.box_px.y_max + jy1 * o.box_jitter * bh},
-        width, height);
-    if (d.box_px.empty()) continue;
-    d.score = o.score_min + (o.score_max - o.score_min) * u_score;
-
-    if (o.masks && !g.mask.empty()) {
-      const int radius =
-          o.mask_dilate_px + static_cast<int>(std::lround(morph * o.mask_morph_sigma_px));
-      // Without a radius the truth's mask is only read (no copy); a morphology writes a new one.
-      cv::Mat morphed;
-      if (radius > 0)
-        cv::dilate(g.mask, morphed, Disk(radius));
-      else if (radius < 0)
-        cv::erode(g.mask, morphed, Disk(-radius));
-      else
-        morphed = g.mask;
-      // A box-prompted segmenter answers inside its box.
-      const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
-      const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
-      d.mask = cv::Mat::zeros(height, width, CV_8UC1);
-      if (c1 <= c0 || r1 <= r0) continue;  // nothing left: the detector missed it
-      const cv::Rect roi(c0, r0, c1 - c0, r1 - r0);
-      morphed(roi).copyTo(d.mask(roi));
-      if (cv::countNonZero(d.mask(roi)) == 0) continue;
-    }
-    d.feature = NoisyFeature(g.label, o, rng);  // what a CLIP crop sees: the true class
-    out.detections.push_back(std::move(d));
+    if (auto d = NoisyTrueDetection(truth[i], rng, o, width, height, object_labels, element_labels))
+      out.detections.push_back(std::move(*d));
   }
-
-  // False positives.
   Rng fp_rng(fp_seed, 0);
   std::vector<std::pair<DetectionKind, const std::string*>> vocab;
   if (o.objects)
@@ -394,40 +443,9 @@ FrameDetections ApplyOracleNoise(const std::vector<GroundTruthInstance>& truth,
   const double whole = std::floor(o.false_positives_per_frame);
   const int count =
       static_cast<int>(whole) + (fp_rng.Uniform() < o.false_positives_per_frame - whole ? 1 : 0);
-  for (int j = 0; j < count && !vocab.empty(); ++j) {
-    Rng rng(fp_seed, 1 + static_cast<uint64_t>(j));
-    const auto& [kind, label] = vocab[rng.Index(vocab.size())];
-    const double lo = std::min(o.fp_min_size_ratio, o.fp_max_size_ratio);
-    const double hi = std::max(o.fp_min_size_ratio, o.fp_max_size_ratio);
-    const double bw = std::max(1.0, rng.Uniform(lo, hi) * width);
-    const double bh = std::max(1.0, rng.Uniform(lo, hi) * height);
-    const double x0 = rng.Uniform(-0.5, std::max(-0.5, width - 0.5 - bw));
-    const double y0 = rng.Uniform(-0.5, std::max(-0.5, height - 0.5 - bh));
-    Detection d;
-    d.kind = kind;
-    d.label = *label;
-    if (kind == DetectionKind::kElement) d.affordance = FindAffordance(*label);
-    d.box_px = ClipToImage({x0, y0, x0 + bw, y0 + bh}, width, height);
-    d.score = rng.Uniform(std::min(o.fp_score_min, o.fp_score_max),
-                          std::max(o.fp_score_min, o.fp_score_max));
-    if (o.masks) {
-      d.mask = cv::Mat::zeros(height, width, CV_8UC1);
-      const cv::Point centre(PixelIndex(0.5 * (d.box_px.x_min + d.box_px.x_max)),
-                             PixelIndex(0.5 * (d.box_px.y_min + d.box_px.y_max)));
-      cv::ellipse(d.mask, centre,
-                  cv::Size(std::max(0, static_cast<int>(0.5 * d.box_px.width()) - 1),
-                           std::max(0, static_cast<int>(0.5 * d.box_px.height()) - 1)),
-                  0, 0, 360, cv::Scalar(255), cv::FILLED);
-      if (cv::countNonZero(d.mask) == 0) {  // a box a few pixels wide: take its pixels
-        const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
-        const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
-        if (c1 <= c0 || r1 <= r0) continue;
-        d.mask(cv::Rect(c0, r0, c1 - c0, r1 - r0)).setTo(255);
-      }
-    }
-    d.feature = NoisyFeature(*label, o, rng);
-    out.detections.push_back(std::move(d));
-  }
+  for (int j = 0; j < count && !vocab.empty(); ++j)
+    if (auto d = FalsePositive(fp_seed, j, vocab, o, width, height))
+      out.detections.push_back(std::move(*d));
   return out;
 }
 

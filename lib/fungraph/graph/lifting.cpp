@@ -20,6 +20,70 @@ const char* LiftOutcomeName(LiftOutcome outcome) {
   return "?";
 }
 
+namespace {
+
+// The whole pixels of `b`: pixel (c, r) covers [c - 0.5, c + 0.5); it is in the box when its
+// centre is, i.e. x_min <= c < x_max. Empty when it holds no pixel; `b` is finite.
+cv::Rect BoxPixels(const Box2d& b, int w, int h) {
+  const int c0 = std::max(0, static_cast<int>(std::ceil(b.x_min)));
+  const int r0 = std::max(0, static_cast<int>(std::ceil(b.y_min)));
+  const int c1 = std::min(w, static_cast<int>(std::ceil(b.x_max)));
+  const int r1 = std::min(h, static_cast<int>(std::ceil(b.y_max)));
+  if (c1 <= c0 || r1 <= r0) return {};
+  return {c0, r0, c1 - c0, r1 - r0};
+}
+
+// Depth at the frame's size: work on the box only (a hires frame has 2.8 M pixels and ~30
+// detections). The region starts on the stride grid so the sampled pixels are those of a
+// full-frame pass.
+Points BoxPointsAtFrameSize(const cv::Mat& depth_m, const PinholeIntrinsics& intrinsics,
+                            const Eigen::Isometry3d& world_from_cam, const cv::Rect& box,
+                            const cv::Mat& source_mask, int stride, double max_depth_m) {
+  const int rc0 = box.x - box.x % stride, rr0 = box.y - box.y % stride;
+  const cv::Rect region(rc0, rr0, box.x + box.width - rc0, box.y + box.height - rr0);
+  const cv::Rect box_in_region(box.x - rc0, box.y - rr0, box.width, box.height);
+  cv::Mat mask(region.size(), CV_8UC1, cv::Scalar(0));
+  if (source_mask.empty())
+    mask(box_in_region).setTo(255);
+  else
+    source_mask(box).copyTo(mask(box_in_region));
+  const cv::Mat depth_region = depth_m(region);
+  mask.setTo(0, depth_region > max_depth_m);
+  PinholeIntrinsics region_intrinsics = intrinsics;
+  region_intrinsics.width = region.width;
+  region_intrinsics.height = region.height;
+  region_intrinsics.cx -= rc0;
+  region_intrinsics.cy -= rr0;
+  return DepthToWorldPoints(depth_region, region_intrinsics, world_from_cam, mask, stride);
+}
+
+// Depth at another resolution: bring the full-frame mask to it and scale the camera.
+Points BoxPointsAtDepthSize(const cv::Mat& depth_m, const PinholeIntrinsics& intrinsics,
+                            const Eigen::Isometry3d& world_from_cam, const cv::Rect& box,
+                            const cv::Mat& source_mask, int stride, double max_depth_m) {
+  const int w = intrinsics.width, h = intrinsics.height;
+  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  if (source_mask.empty())
+    mask(box).setTo(255);
+  else
+    source_mask(box).copyTo(mask(box));
+  cv::resize(mask, mask, depth_m.size(), 0, 0, cv::INTER_NEAREST);
+  PinholeIntrinsics depth_intrinsics = intrinsics;
+  depth_intrinsics.width = depth_m.cols;
+  depth_intrinsics.height = depth_m.rows;
+  const double sx = static_cast<double>(depth_m.cols) / w,
+               sy = static_cast<double>(depth_m.rows) / h;
+  depth_intrinsics.fx *= sx;
+  depth_intrinsics.cx = (intrinsics.cx + 0.5) * sx - 0.5;
+  depth_intrinsics.fy *= sy;
+  depth_intrinsics.cy = (intrinsics.cy + 0.5) * sy - 0.5;
+  // Too-far readings are masked out here; DepthToWorldPoints skips non-finite and <= 0 depth.
+  mask.setTo(0, depth_m > max_depth_m);
+  return DepthToWorldPoints(depth_m, depth_intrinsics, world_from_cam, mask, stride);
+}
+
+}  // namespace
+
 LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
                          const PinholeIntrinsics& intrinsics,
                          const Eigen::Isometry3d& world_from_cam, const LiftingOptions& options,
@@ -32,19 +96,13 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
     result.outcome = LiftOutcome::kEmptyMask;
     return result;
   }
-  // Box in whole pixels: pixel (c, r) covers [c - 0.5, c + 0.5); it is in the box when its
-  // centre is, i.e. x_min <= c < x_max.
-  const int c0 = std::max(0, static_cast<int>(std::ceil(detection.box_px.x_min)));
-  const int r0 = std::max(0, static_cast<int>(std::ceil(detection.box_px.y_min)));
-  const int c1 = std::min(w, static_cast<int>(std::ceil(detection.box_px.x_max)));
-  const int r1 = std::min(h, static_cast<int>(std::ceil(detection.box_px.y_max)));
-  if (c1 <= c0 || r1 <= r0 || depth_m.empty()) {
+  const cv::Rect box_rect = BoxPixels(b, w, h);
+  if (box_rect.empty() || depth_m.empty()) {
     result.outcome = depth_m.empty() ? LiftOutcome::kNoValidDepth : LiftOutcome::kEmptyMask;
     return result;
   }
   const bool is_object = detection.kind == DetectionKind::kObject;
   const int stride = is_object ? options.object_pixel_stride : options.element_pixel_stride;
-  const cv::Rect box_rect(c0, r0, c1 - c0, r1 - r0);
   cv::Mat source_mask = detection.mask;
   if (source_mask.empty() && segmenter && options.segment_without_mask)
     source_mask = segmenter(detection, depth_m, w, h);
@@ -57,47 +115,10 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
     result.outcome = LiftOutcome::kEmptyMask;
     return result;
   }
-  Points points;
-  if (depth_m.cols == w && depth_m.rows == h) {
-    // Work on the box only (a hires frame has 2.8 M pixels and ~30 detections). The region
-    // starts on the stride grid so the sampled pixels are those of a full-frame pass.
-    const int rc0 = c0 - c0 % stride, rr0 = r0 - r0 % stride;
-    const cv::Rect region(rc0, rr0, c1 - rc0, r1 - rr0);
-    const cv::Rect box_in_region(c0 - rc0, r0 - rr0, c1 - c0, r1 - r0);
-    cv::Mat mask(region.size(), CV_8UC1, cv::Scalar(0));
-    if (source_mask.empty())
-      mask(box_in_region).setTo(255);
-    else
-      source_mask(box_rect).copyTo(mask(box_in_region));
-    const cv::Mat depth_region = depth_m(region);
-    mask.setTo(0, depth_region > options.max_depth_m);
-    PinholeIntrinsics region_intrinsics = intrinsics;
-    region_intrinsics.width = region.width;
-    region_intrinsics.height = region.height;
-    region_intrinsics.cx -= rc0;
-    region_intrinsics.cy -= rr0;
-    points = DepthToWorldPoints(depth_region, region_intrinsics, world_from_cam, mask, stride);
-  } else {
-    // Depth at another resolution: bring the full-frame mask to it and scale the camera.
-    cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
-    if (source_mask.empty())
-      mask(box_rect).setTo(255);
-    else
-      source_mask(box_rect).copyTo(mask(box_rect));
-    cv::resize(mask, mask, depth_m.size(), 0, 0, cv::INTER_NEAREST);
-    PinholeIntrinsics depth_intrinsics = intrinsics;
-    depth_intrinsics.width = depth_m.cols;
-    depth_intrinsics.height = depth_m.rows;
-    const double sx = static_cast<double>(depth_m.cols) / w,
-                 sy = static_cast<double>(depth_m.rows) / h;
-    depth_intrinsics.fx *= sx;
-    depth_intrinsics.cx = (intrinsics.cx + 0.5) * sx - 0.5;
-    depth_intrinsics.fy *= sy;
-    depth_intrinsics.cy = (intrinsics.cy + 0.5) * sy - 0.5;
-    // Too-far readings are masked out here; DepthToWorldPoints skips non-finite and <= 0 depth.
-    mask.setTo(0, depth_m > options.max_depth_m);
-    points = DepthToWorldPoints(depth_m, depth_intrinsics, world_from_cam, mask, stride);
-  }
+  const auto box_points =
+      depth_m.cols == w && depth_m.rows == h ? BoxPointsAtFrameSize : BoxPointsAtDepthSize;
+  Points points = box_points(depth_m, intrinsics, world_from_cam, box_rect, source_mask, stride,
+                             options.max_depth_m);
   if (points.empty()) {
     result.outcome = LiftOutcome::kNoValidDepth;
     return result;

@@ -146,6 +146,93 @@ void CheckLinkKinds(const SceneGraph& graph, const GraphEdge& e, const std::stri
         parent.empty() ? json(nullptr) : json(parent));
 }
 
+// nodes[i] of a graph file; `graph` holds the nodes before it (for the duplicate-id check).
+GraphNode NodeFromJson(const json& jn, const std::string& where, const std::string& source,
+                       const SceneGraph& graph) {
+  GraphNode n;
+  n.id = RequireJsonString(jn, "id", source, where);
+  if (n.id.empty()) Bad(source, where + ".id: must not be empty", jn.at("id"));
+  if (graph.has(n.id)) Bad(source, where + ".id: duplicate node id", n.id);
+  n.kind = ParseNodeKind(RequireJsonString(jn, "kind", source, where), source);
+  n.label = RequireJsonString(jn, "label", source, where);
+  if (jn.contains("affordance") && !jn.at("affordance").is_null()) {
+    if (!jn.at("affordance").is_string())
+      Bad(source, where + ".affordance: expected a string or null", jn.at("affordance"));
+    n.affordance = ParseAffordanceClass(jn.at("affordance").get<std::string>(), source);
+  }
+  if (jn.contains("parent") && !jn.at("parent").is_null()) {
+    if (!jn.at("parent").is_string())
+      Bad(source, where + ".parent: expected a string or null", jn.at("parent"));
+    n.parent_id = jn.at("parent").get<std::string>();
+  }
+  n.center_m = ParseVec3(RequireJsonField(jn, "center", source, where), source, where + ".center");
+  if (jn.contains("bbox") && !jn.at("bbox").is_null()) {
+    const json& b = jn.at("bbox");
+    n.bbox_m = Eigen::AlignedBox3d(
+        ParseVec3(RequireJsonField(b, "min", source, where + ".bbox"), source, where + ".bbox.min"),
+        ParseVec3(RequireJsonField(b, "max", source, where + ".bbox"), source,
+                  where + ".bbox.max"));
+  }
+  const json& nd = RequireJsonField(jn, "num_detections", source, where);
+  if (!nd.is_number_integer() || nd.get<int64_t>() < 0)
+    Bad(source, where + ".num_detections: expected an integer >= 0", nd);
+  n.num_detections = nd.get<int>();
+  const json& conf = RequireJsonField(jn, "confidence", source, where);
+  if (!conf.is_number()) Bad(source, where + ".confidence: expected a number", conf);
+  n.confidence = conf.get<double>();
+  if (jn.contains("label_votes")) {
+    const json& votes = jn.at("label_votes");
+    if (!votes.is_object()) Bad(source, where + ".label_votes: expected an object", votes);
+    for (const auto& [label, count] : votes.items()) {
+      if (!count.is_number_integer())
+        Bad(source, where + ".label_votes." + label + ": expected an integer", count);
+      n.label_votes[label] = count.get<int>();
+    }
+  }
+  if (jn.contains("feature")) {
+    const json& f = jn.at("feature");
+    if (!f.is_array()) Bad(source, where + ".feature: expected an array of numbers", f);
+    for (const json& v : f) {
+      if (!v.is_number()) Bad(source, where + ".feature: expected an array of numbers", v);
+      n.feature.push_back(v.get<float>());
+    }
+  }
+  return n;
+}
+
+// Every parent named by a node is an object node of the graph.
+void CheckParents(const SceneGraph& graph, const std::string& source) {
+  for (const GraphNode& n : graph.nodes()) {
+    if (n.parent_id.empty()) continue;
+    const GraphNode* parent = graph.find(n.parent_id);
+    if (!parent || parent->kind != NodeKind::kObject)
+      Bad(source, "node " + n.id + ": parent is not an object node of this graph", n.parent_id);
+  }
+}
+
+// links[i] of a graph file, checked against the nodes of `graph`.
+GraphEdge EdgeFromJson(const json& jl, const std::string& where, const std::string& source,
+                       const SceneGraph& graph) {
+  GraphEdge e;
+  e.source_id = RequireJsonString(jl, "source", source, where);
+  e.target_id = RequireJsonString(jl, "target", source, where);
+  e.relation = RequireJsonString(jl, "relation", source, where);
+  if (!graph.has(e.source_id)) Bad(source, where + ".source: unknown node id", e.source_id);
+  if (!graph.has(e.target_id)) Bad(source, where + ".target: unknown node id", e.target_id);
+  CheckLinkKinds(graph, e, source, where);
+  if (jl.contains("affordance") && !jl.at("affordance").is_null()) {
+    if (!jl.at("affordance").is_string())
+      Bad(source, where + ".affordance: expected a string or null", jl.at("affordance"));
+    e.affordance = ParseAffordanceClass(jl.at("affordance").get<std::string>(), source);
+  }
+  if (jl.contains("confidence")) {
+    if (!jl.at("confidence").is_number())
+      Bad(source, where + ".confidence: expected a number", jl.at("confidence"));
+    e.confidence = jl.at("confidence").get<double>();
+  }
+  return e;
+}
+
 }  // namespace
 
 SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
@@ -160,90 +247,13 @@ SceneGraph SceneGraphFromJson(const json& j, const std::string& source) {
   }
   const json& nodes = RequireJsonField(j, "nodes", source, "top level");
   if (!nodes.is_array()) Bad(source, "'nodes' must be an array", nodes.type_name());
-  for (size_t i = 0; i < nodes.size(); ++i) {
-    const json& jn = nodes[i];
-    const std::string where = "nodes[" + std::to_string(i) + "]";
-    GraphNode n;
-    n.id = RequireJsonString(jn, "id", source, where);
-    if (n.id.empty()) Bad(source, where + ".id: must not be empty", jn.at("id"));
-    if (graph.has(n.id)) Bad(source, where + ".id: duplicate node id", n.id);
-    n.kind = ParseNodeKind(RequireJsonString(jn, "kind", source, where), source);
-    n.label = RequireJsonString(jn, "label", source, where);
-    if (jn.contains("affordance") && !jn.at("affordance").is_null()) {
-      if (!jn.at("affordance").is_string())
-        Bad(source, where + ".affordance: expected a string or null", jn.at("affordance"));
-      n.affordance = ParseAffordanceClass(jn.at("affordance").get<std::string>(), source);
-    }
-    if (jn.contains("parent") && !jn.at("parent").is_null()) {
-      if (!jn.at("parent").is_string())
-        Bad(source, where + ".parent: expected a string or null", jn.at("parent"));
-      n.parent_id = jn.at("parent").get<std::string>();
-    }
-    n.center_m =
-        ParseVec3(RequireJsonField(jn, "center", source, where), source, where + ".center");
-    if (jn.contains("bbox") && !jn.at("bbox").is_null()) {
-      const json& b = jn.at("bbox");
-      n.bbox_m = Eigen::AlignedBox3d(ParseVec3(RequireJsonField(b, "min", source, where + ".bbox"),
-                                               source, where + ".bbox.min"),
-                                     ParseVec3(RequireJsonField(b, "max", source, where + ".bbox"),
-                                               source, where + ".bbox.max"));
-    }
-    const json& nd = RequireJsonField(jn, "num_detections", source, where);
-    if (!nd.is_number_integer() || nd.get<int64_t>() < 0)
-      Bad(source, where + ".num_detections: expected an integer >= 0", nd);
-    n.num_detections = nd.get<int>();
-    const json& conf = RequireJsonField(jn, "confidence", source, where);
-    if (!conf.is_number()) Bad(source, where + ".confidence: expected a number", conf);
-    n.confidence = conf.get<double>();
-    if (jn.contains("label_votes")) {
-      const json& votes = jn.at("label_votes");
-      if (!votes.is_object()) Bad(source, where + ".label_votes: expected an object", votes);
-      for (const auto& [label, count] : votes.items()) {
-        if (!count.is_number_integer())
-          Bad(source, where + ".label_votes." + label + ": expected an integer", count);
-        n.label_votes[label] = count.get<int>();
-      }
-    }
-    if (jn.contains("feature")) {
-      const json& f = jn.at("feature");
-      if (!f.is_array()) Bad(source, where + ".feature: expected an array of numbers", f);
-      for (const json& v : f) {
-        if (!v.is_number()) Bad(source, where + ".feature: expected an array of numbers", v);
-        n.feature.push_back(v.get<float>());
-      }
-    }
-    graph.AddNode(std::move(n));
-  }
-  for (const GraphNode& n : graph.nodes()) {
-    if (n.parent_id.empty()) continue;
-    const GraphNode* parent = graph.find(n.parent_id);
-    if (!parent || parent->kind != NodeKind::kObject)
-      Bad(source, "node " + n.id + ": parent is not an object node of this graph", n.parent_id);
-  }
+  for (size_t i = 0; i < nodes.size(); ++i)
+    graph.AddNode(NodeFromJson(nodes[i], "nodes[" + std::to_string(i) + "]", source, graph));
+  CheckParents(graph, source);
   const json& links = RequireJsonField(j, "links", source, "top level");
   if (!links.is_array()) Bad(source, "'links' must be an array", links.type_name());
-  for (size_t i = 0; i < links.size(); ++i) {
-    const json& jl = links[i];
-    const std::string where = "links[" + std::to_string(i) + "]";
-    GraphEdge e;
-    e.source_id = RequireJsonString(jl, "source", source, where);
-    e.target_id = RequireJsonString(jl, "target", source, where);
-    e.relation = RequireJsonString(jl, "relation", source, where);
-    if (!graph.has(e.source_id)) Bad(source, where + ".source: unknown node id", e.source_id);
-    if (!graph.has(e.target_id)) Bad(source, where + ".target: unknown node id", e.target_id);
-    CheckLinkKinds(graph, e, source, where);
-    if (jl.contains("affordance") && !jl.at("affordance").is_null()) {
-      if (!jl.at("affordance").is_string())
-        Bad(source, where + ".affordance: expected a string or null", jl.at("affordance"));
-      e.affordance = ParseAffordanceClass(jl.at("affordance").get<std::string>(), source);
-    }
-    if (jl.contains("confidence")) {
-      if (!jl.at("confidence").is_number())
-        Bad(source, where + ".confidence: expected a number", jl.at("confidence"));
-      e.confidence = jl.at("confidence").get<double>();
-    }
-    graph.AddEdge(std::move(e));
-  }
+  for (size_t i = 0; i < links.size(); ++i)
+    graph.AddEdge(EdgeFromJson(links[i], "links[" + std::to_string(i) + "]", source, graph));
   return graph;
 }
 

@@ -243,9 +243,12 @@ RenderScene RenderScene::FromModel(const SceneModel& model) {
   return s;
 }
 
-void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
-                 const Eigen::Isometry3d& cam_from_room, const RenderRequest& request,
-                 RenderBuffers& buf, RenderOutput& out) {
+namespace {
+
+// Rasterises every triangle into buf.inv_depth (1 / z, 0 = empty) and buf.triangle_ids (-1 =
+// empty), nearest surface first; triangles crossing the near plane are clipped.
+void Rasterise(const RenderScene& scene, const PinholeIntrinsics& k,
+               const Eigen::Isometry3d& cam_from_room, RenderBuffers& buf) {
   const int W = k.width, H = k.height;
   const size_t n_px = static_cast<size_t>(W) * H;
   buf.inv_depth.assign(n_px, 0.0f);
@@ -294,7 +297,15 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
       FillTriangle(project(poly[0]), project(poly[i]), project(poly[i + 1]),
                    static_cast<int32_t>(ti), W, H, buf.inv_depth.data(), buf.triangle_ids.data());
   }
+}
 
+// Depth, instance ids and shaded colour of every pixel from the rasterised buffers.
+void ResolvePixels(const RenderScene& scene, const PinholeIntrinsics& k,
+                   const Eigen::Isometry3d& cam_from_room, const RenderRequest& request,
+                   const RenderBuffers& buf, RenderOutput& out) {
+  const int W = k.width, H = k.height;
+  const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy);
+  const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
   out.depth_m.create(H, W, CV_32FC1);
   if (request.instance) out.instance.create(H, W, CV_16UC1);
   if (request.color) out.bgr.create(H, W, CV_8UC3);
@@ -344,6 +355,15 @@ void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
       }
     }
   });
+}
+
+}  // namespace
+
+void RenderFrame(const RenderScene& scene, const PinholeIntrinsics& k,
+                 const Eigen::Isometry3d& cam_from_room, const RenderRequest& request,
+                 RenderBuffers& buf, RenderOutput& out) {
+  Rasterise(scene, k, cam_from_room, buf);
+  ResolvePixels(scene, k, cam_from_room, request, buf, out);
 }
 
 }  // namespace fungraph::synth
