@@ -14,6 +14,7 @@
 #include "fungraph/graph/build_io.h"
 #include "fungraph/graph/builder.h"
 #include "fungraph/graph/labels.h"
+#include "fungraph/graph/vlm_relations.h"
 #include "fungraph/io/output_dir.h"
 #include "fungraph/io/safe_paths.h"
 #include "llm_flags.h"
@@ -109,14 +110,12 @@ int main(int argc, char** argv) {
     const auto threads = app::LimitThreads(common.threads);
     app::ApplyLlmFlags(config, llm_flags);
     const graph::BuilderOptions options = graph::BuilderOptions::FromConfig(config);
-    // No silent no-op: the VLM relation vote has no proposer yet (docs/llm.md).
-    if (options.relations.use_vlm)
-      ThrowConfig("relations.use_vlm", "the VLM relation vote is not available in fungraph-build",
-                  "true", "set relations.use_vlm=false: relations come from geometry");
     // The model's settings are read only when a step uses it, so default builds stay as they were
-    // (an --llm-* flag without --namer vlm is an unused override: exit 2).
+    // (an --llm-* flag without a VLM namer or relations.use_vlm is an unused override: exit 2).
+    const bool vlm_namer_used = namer == "vlm" || namer == "vlm-nocontext";
     std::unique_ptr<llm::ChatClient> chat;
-    if (namer != "rules") chat = llm::MakeChatClient(config.Get(llm::LlmOptions::Table()));
+    if (vlm_namer_used || options.relations.use_vlm)
+      chat = llm::MakeChatClient(config.Get(llm::LlmOptions::Table()));
     const auto segmenter_options = config.Get(detect::BoxSegmenterOptions::Table());
     graph::BuildInput in = graph::OpenBuildInput(input);
     const auto source = detect::MakeDetectionSource(detector, in.context, config);
@@ -125,7 +124,7 @@ int main(int argc, char** argv) {
     inputs["detector"] = source->name();
     inputs["frame_stride"] = settings.frame_stride;
     inputs["max_frames"] = settings.max_frames;
-    if (chat) inputs["namer"] = namer;
+    if (vlm_namer_used) inputs["namer"] = namer;
     if (const auto* oracle = dynamic_cast<const detect::OracleDetector*>(source.get());
         oracle && in.sequence->size() > 0) {
       // theta_area the oracle applies (frame size of the sequence's first frame).
@@ -160,9 +159,14 @@ int main(int argc, char** argv) {
     settings.scene_id = in.scene_id;
     settings.segmenter = graph::DepthBoxSegmenter(segmenter_options);
     std::optional<graph::VlmElementNamer> vlm_namer;
-    if (chat) {
+    if (vlm_namer_used) {
       vlm_namer.emplace(*chat, *in.sequence, namer == "vlm", options.relations.up_axis);
       settings.namer = &*vlm_namer;
+    }
+    std::optional<graph::VlmRelationProposer> vlm_relations;
+    if (options.relations.use_vlm) {
+      vlm_relations.emplace(*chat, *in.sequence, options.relations);
+      settings.relations = &*vlm_relations;
     }
     LogInfo("building ", in.scene_id, " from ", in.sequence->name(), " (", in.sequence->size(),
             " frames) with ", source->name());

@@ -527,6 +527,19 @@ void BindGraph(py::module_& m) {
       .def_readonly("confidence", &GraphNode::confidence)
       .def_readonly("label_votes", &GraphNode::label_votes)
       .def_property_readonly(
+          "sources",
+          [](const GraphNode& n) {
+            py::list out;
+            for (const NodeSource& s : n.sources)
+              out.append(py::dict(py::arg("frame_id") = s.frame_id,
+                                  py::arg("box_px") = py::make_tuple(s.x_min_px, s.y_min_px,
+                                                                     s.x_max_px, s.y_max_px),
+                                  py::arg("score") = s.score));
+            return out;
+          },
+          "the detections merged into the node: dicts of frame_id, box_px (x_min, y_min, x_max, "
+          "y_max) and score")
+      .def_property_readonly(
           "points",
           [](py::object self) { return PointsView(self.cast<const GraphNode&>().points_m, self); },
           "N x 3 float64 view of the node's points (no copy)")

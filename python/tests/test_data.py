@@ -87,6 +87,9 @@ def test_graph_nodes_points_and_edges_match_the_files(synthetic):
         assert node.kind == r["kind"] and node.label == r["label"]
         offset, n = r["point_offset"], r["num_points"]
         assert np.array_equal(node.points, ply[offset:offset + n])
+        assert [(s["frame_id"], list(s["box_px"]), s["score"]) for s in node.sources] == \
+            [(s["frame_id"], s["box_px"], s["score"]) for s in r["sources"]]
+        assert len(node.sources) == node.num_detections
     elements = [n for n in graph.nodes if n.kind == "element"]
     assert elements and all(e.affordance in fungraph.affordance_names() for e in elements)
     with_parent = [e for e in elements if e.parent_id]

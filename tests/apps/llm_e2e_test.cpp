@@ -1,6 +1,6 @@
 // The model path through the executables against a local fake server (no network): fungraph-build
-// --namer vlm and fungraph-query --grounder llm fill a response cache; the reruns with the server
-// gone and --llm-offline give byte-identical graphs and answers.
+// --namer vlm, its relations.use_vlm vote and fungraph-query --grounder llm fill a response cache;
+// the reruns with the server gone and --llm-offline give byte-identical graphs and answers.
 
 #include <gtest/gtest.h>
 
@@ -38,7 +38,10 @@ TEST(LlmPath, BuildAndQueryRerunFromTheCacheWithoutAServer) {
                             " --detector oracle --namer vlm --llm-cache " + cache.string();
   size_t named = 0;
   {
-    FakeHttpServer server(Replies("{\"name\": \"test handle\"}", 200), 60);
+    // Group requests ("GPT-Context") read the numbers, single-element ones the name.
+    FakeHttpServer server(
+        Replies("{\"name\": \"test handle\", \"1\": \"test handle\", \"2\": \"test knob\"}", 200),
+        60);
     ASSERT_EQ(RunTool(build + " --out " + (dir / "g1").string() + " --llm-url " + server.url()), 0);
     named = server.requests().size();
     ASSERT_GT(named, 0u);
@@ -75,11 +78,37 @@ TEST(LlmPath, BuildAndQueryRerunFromTheCacheWithoutAServer) {
                     " --task 'Turn on the light' --grounder llm --llm-offline --llm-cache " +
                     cache.string() + " --out " + (dir / "q3/a.json").string() + " 2>/dev/null"),
             4);
-  // The VLM relation vote is not built: asking for it is refused, not ignored.
-  EXPECT_EQ(RunTool(bin + "/fungraph-build --scene " + (scenes / "900001").string() +
-                    " --detector oracle --out " + (dir / "g3").string() +
-                    " --set relations.use_vlm=true 2>/dev/null"),
-            6);
+  // The paper's relations by VLM vote: one request per frame showing two or more objects; the
+  // votes replace the geometric relations, and the offline rerun is byte-identical.
+  const std::string relations = bin + "/fungraph-build --scene " + (scenes / "900001").string() +
+                                " --detector oracle --set relations.use_vlm=true --llm-cache " +
+                                cache.string();
+  size_t views = 0;
+  {
+    FakeHttpServer server(
+        Replies("{\"relations\": [{\"subject\": 2, \"relation\": \"below\", \"object\": 1}]}", 200),
+        60);
+    ASSERT_EQ(RunTool(relations + " --out " + (dir / "r1").string() + " --llm-url " + server.url()),
+              0);
+    views = server.requests().size();
+    ASSERT_GT(views, 0u);
+    EXPECT_LE(views, 30u);
+    EXPECT_NE(server.requests()[0].find("Numbered boxes mark objects"), std::string::npos);
+  }
+  const auto graph = nlohmann::json::parse(testing::ReadText(dir / "r1/900001/graph.json"));
+  size_t spatial = 0;
+  for (const auto& link : graph["links"]) {
+    if (link["relation"] == "has_part") continue;
+    ++spatial;
+    EXPECT_EQ(link["relation"], "above") << link.dump();  // "2 below 1" is "1 above 2"
+  }
+  EXPECT_GT(spatial, 0u);
+  ASSERT_EQ(RunTool(relations + " --out " + (dir / "r2").string() + " --llm-offline"), 0);
+  EXPECT_EQ(testing::ReadText(dir / "r1/900001/graph.json"),
+            testing::ReadText(dir / "r2/900001/graph.json"));
+  EXPECT_EQ(
+      nlohmann::json::parse(testing::ReadText(dir / "r2/900001/llm_usage.json"))["cache_hits"],
+      views);
 }
 
 }  // namespace

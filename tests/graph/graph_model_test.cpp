@@ -51,6 +51,8 @@ SceneGraph Kitchen() {
                  Affordance::kTipPush));
   g.mutable_nodes()[0].feature = {0.5f, -0.25f};
   g.mutable_nodes()[0].label_votes = {{"refrigerator", 3}, {"cabinet", 1}};
+  g.mutable_nodes()[0].sources = {{"10587.143", 412, 80.5, 1210, 1395, 0.875},
+                                  {"10588.010", 0, 0, 33.25, 17, 1}};
   return g;
 }
 
@@ -80,6 +82,7 @@ TEST(GraphJson, RoundTripKeepsEverythingIncludingPoints) {
     EXPECT_EQ(a.points_m, b.points_m);  // doubles in the PLY: exact
     EXPECT_EQ(a.feature, b.feature);
     EXPECT_EQ(a.label_votes, b.label_votes);
+    EXPECT_EQ(a.sources, b.sources);
   }
   ASSERT_EQ(r.edges().size(), 3u);
   EXPECT_EQ(r.edges()[0].relation, "has_part");

@@ -5,50 +5,15 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "fungraph/graph/group_naming.h"
 #include "fungraph/graph/labels.h"
+#include "graph/vlm_test_util.h"
 
 namespace fungraph::graph {
 namespace {
 
-// Frames of a camera at `positions` (world = camera frame axes: looking along +z), 640 x 480.
-class TinySequence : public io::Sequence {
- public:
-  explicit TinySequence(std::vector<Eigen::Vector3d> positions) {
-    for (size_t i = 0; i < positions.size(); ++i) {
-      FrameInfo f;
-      f.frame_id = std::to_string(i);
-      f.intrinsics = {640, 480, 500, 500, 320, 240};
-      f.world_from_cam = Eigen::Translation3d(positions[i]) * Eigen::Isometry3d::Identity();
-      infos_.push_back(f);
-    }
-  }
-  std::string name() const override { return "tiny"; }
-  size_t size() const override { return infos_.size(); }
-  const FrameInfo& info(size_t i) const override { return infos_.at(i); }
-  Frame Load(size_t i) const override {
-    ++loads;
-    return {infos_.at(i), cv::Mat(480, 640, CV_8UC3, cv::Scalar(40, 40, 40)), cv::Mat()};
-  }
-  const std::vector<SkippedFrame>& skipped() const override { return skipped_; }
-  mutable int loads = 0;
-
- private:
-  std::vector<FrameInfo> infos_;
-  std::vector<SkippedFrame> skipped_;
-};
-
-class ScriptedChat : public llm::ChatClient {
- public:
-  explicit ScriptedChat(std::string reply) : reply_(std::move(reply)) {}
-  llm::ChatReply Complete(const llm::ChatRequest& request) override {
-    requests.push_back(request);
-    return {reply_};
-  }
-  std::vector<llm::ChatRequest> requests;
-
- private:
-  std::string reply_;
-};
+using testing::ScriptedChat;
+using testing::TinySequence;
 
 Eigen::AlignedBox3d Box(Eigen::Vector3d lo, Eigen::Vector3d hi) { return {lo, hi}; }
 
@@ -92,6 +57,24 @@ TEST(VlmNamer, PicksTheLargestUnclippedView) {
   EXPECT_FALSE(BestNamingView(seq, g.get("F2"), nullptr).has_value());
 }
 
+TEST(VlmNamer, PrefersTheFramesTheElementWasDetectedIn) {
+  SceneGraph g = Fridge();
+  // Detected in frame 0 (small) and frame 2 (larger box); the parent in frame 2 only. Projection
+  // alone would choose frame 1.
+  g.get("F1").sources = {{"0", 300, 200, 310, 220, 0.9}, {"2", 100.4, 50, 140, 90.5, 0.8}};
+  g.get("O1").sources = {{"2", 20, 10, 600, 470, 0.9}};
+  TinySequence seq({{0, 0, -1}, {0, 0, 0}, {0.2, 0, 2.3}});
+  const auto view = BestNamingView(seq, g.get("F1"), g.find("O1"));
+  ASSERT_TRUE(view.has_value());
+  EXPECT_EQ(view->frame_idx, 2u);
+  EXPECT_EQ(view->element_px, cv::Rect(100, 50, 40, 41));
+  ASSERT_TRUE(view->parent_px.has_value());
+  EXPECT_EQ(*view->parent_px, cv::Rect(20, 10, 580, 460));
+  // Sources of frames the sequence lacks are passed over: projection again.
+  g.get("F1").sources = {{"9", 0, 0, 300, 300, 0.9}};
+  EXPECT_EQ(BestNamingView(seq, g.get("F1"), g.find("O1"))->frame_idx, 1u);
+}
+
 TEST(VlmNamer, SendsTheDrawnViewAndUsesTheName) {
   const SceneGraph g = Fridge();
   TinySequence seq({{0, 0, -1}, {0, 0, 0}});
@@ -122,6 +105,63 @@ TEST(VlmNamer, SendsTheDrawnViewAndUsesTheName) {
     }
   EXPECT_GT(green, 50);
   EXPECT_GT(blue, 50);
+}
+
+// A refrigerator with two handles, detected with both in frame 1, with one in frame 0; a third
+// element (a dispenser button) was only ever detected in frame 2, where the fridge was not.
+SceneGraph FridgeWithSources() {
+  SceneGraph g = Fridge();
+  g.get("O1").sources = {{"0", 10, 10, 600, 470, 0.9}, {"1", 20, 10, 620, 470, 0.9}};
+  g.get("F1").sources = {{"0", 300, 200, 320, 300, 0.8}, {"1", 310, 200, 330, 300, 0.8}};
+  GraphNode upper = g.get("F1");
+  upper.id = "F3";
+  upper.sources = {{"1", 310, 50, 330, 150, 0.7}};
+  upper.bbox_m = Box({0.2, 0.3, 2.45}, {0.25, 0.6, 2.5});
+  g.AddNode(upper);
+  GraphNode button = g.get("F1");
+  button.id = "F4";
+  button.affordance = Affordance::kTipPush;
+  button.label = "tip_push";
+  button.sources = {{"2", 100, 100, 120, 120, 0.6}};
+  g.AddNode(button);
+  return g;
+}
+
+TEST(VlmNamer, GroupViewsCoverTheElementsDetectedWithTheirObject) {
+  const SceneGraph g = FridgeWithSources();
+  TinySequence seq({{0, 0, 0}, {0, 0, 0}, {0, 0, 0}});
+  const auto views = GroupNamingViews(seq, g, g.get("O1"));
+  ASSERT_EQ(views.size(), 1u);  // frame 1 shows both handles; F4 never appears with the fridge
+  EXPECT_EQ(views[0].frame_idx, 1u);
+  EXPECT_EQ(views[0].parent_px, cv::Rect(20, 10, 600, 460));
+  ASSERT_EQ(views[0].elements.size(), 2u);
+  EXPECT_EQ(views[0].elements[0].first, "F1");
+  EXPECT_EQ(views[0].elements[1], (std::pair<std::string, cv::Rect>{"F3", {310, 50, 20, 100}}));
+  EXPECT_EQ(
+      GroupNamesFromReply("{\"names\": {\"2\": \"Freezer Handle.\", \"3\": \"x\"}}", views[0]),
+      (std::map<std::string, std::string>{{"F3", "freezer handle"}}));
+}
+
+TEST(VlmNamer, ContextNamesEachGroupInOneRequest) {
+  const SceneGraph g = FridgeWithSources();
+  TinySequence seq({{0, 0, 0}, {0, 0, 0}, {0, 0, 0}});
+  // The group reply, then the replies for F2 (no sources, no view: not asked) and F4 (alone).
+  ScriptedChat chat(std::vector<std::string>{
+      "```json\n{\"1\": \"fridge handle\", \"2\": \"freezer handle\"}\n```",
+      "{\"name\": \"dispenser button\"}"});
+  const auto names = VlmElementNamer(chat, seq, true).Name(g);
+  ASSERT_EQ(chat.requests.size(), 2u);
+  const std::string& group_text = chat.requests[0].messages.back().text;
+  EXPECT_NE(group_text.find("blue box marks a refrigerator"), std::string::npos) << group_text;
+  EXPECT_NE(group_text.find("1 (hook_pull), 2 (hook_pull)"), std::string::npos) << group_text;
+  EXPECT_EQ(names.at("F1"), "fridge handle");
+  EXPECT_EQ(names.at("F3"), "freezer handle");
+  EXPECT_EQ(names.at("F4"), "dispenser button");  // named alone: never seen with the fridge
+  EXPECT_EQ(names.at("F2"), "light switch");      // no view: the rules
+  // Without context every element is asked alone.
+  ScriptedChat alone("{\"name\": \"handle\"}");
+  VlmElementNamer(alone, seq, false).Name(g);
+  EXPECT_EQ(alone.requests.size(), 3u);
 }
 
 TEST(VlmNamer, NoContextDrawsAndNamesOnlyTheElement) {

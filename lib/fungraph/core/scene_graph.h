@@ -17,6 +17,16 @@ namespace fungraph {
 
 enum class NodeKind { kObject, kElement };
 
+// One 2D detection merged into a node: the frame it came from (the sequence's frame id) and its
+// box in that frame's RGB pixels. The VLM steps (element names, the relation vote) show the model
+// the frames a node was really seen in (paper Sec. III-C: "we track the image sources").
+struct NodeSource {
+  std::string frame_id;
+  double x_min_px = 0, y_min_px = 0, x_max_px = 0, y_max_px = 0;
+  double score = 0;
+  bool operator==(const NodeSource&) const = default;
+};
+
 struct GraphNode {
   std::string id;  // "O<n>" or "F<n>"
   NodeKind kind = NodeKind::kObject;
@@ -24,18 +34,19 @@ struct GraphNode {
   std::optional<Affordance> affordance;  // elements only
   std::string parent_id;                 // elements: owning object id; empty = orphan
   Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
-  Eigen::AlignedBox3d bbox_m;            // axis-aligned, world frame
-  int num_detections = 0;                // segments merged into this node
-  double confidence = 0;                 // mean detection score
-  std::vector<Eigen::Vector3d> points_m; // world frame
-  std::vector<float> feature;            // running-mean semantic feature, may be empty
+  Eigen::AlignedBox3d bbox_m;              // axis-aligned, world frame
+  int num_detections = 0;                  // segments merged into this node
+  double confidence = 0;                   // mean detection score
+  std::vector<Eigen::Vector3d> points_m;   // world frame
+  std::vector<float> feature;              // running-mean semantic feature, may be empty
   std::map<std::string, int> label_votes;  // label -> count over merged detections
+  std::vector<NodeSource> sources;         // the merged detections, in build order
 };
 
 struct GraphEdge {
   std::string source_id;
   std::string target_id;
-  std::string relation;                  // "has_part", "on_top_of", "inside", "next_to", "above", "below"
+  std::string relation;  // "has_part", "on_top_of", "inside", "next_to", "above", "below"
   std::optional<Affordance> affordance;  // has_part only
   double confidence = 1.0;
 };
@@ -59,7 +70,6 @@ class SceneGraph {
   const std::vector<GraphNode>& nodes() const { return nodes_; }
   std::vector<GraphNode>& mutable_nodes() { return nodes_; }
   const std::vector<GraphEdge>& edges() const { return edges_; }
-  std::vector<GraphEdge>& mutable_edges() { return edges_; }
   // Element node ids whose parent is `object_id`, in node order.
   std::vector<std::string> ChildrenOf(const std::string& object_id) const;
   // Rebuilds the id index after mutable_nodes() was edited.

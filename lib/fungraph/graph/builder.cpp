@@ -138,6 +138,12 @@ FrameSegments ProcessFrame(const Frame& frame, const FrameDetections& detections
 // ---------------------------------------------------------------------------------------------
 // Nodes
 
+struct SceneGraphBuilder::DetectionRecord {
+  DetectionId id;
+  std::string vote;
+  NodeSource source;  // frame id, box and score, for GraphNode::sources
+};
+
 struct SceneGraphBuilder::Node {
   bool alive = true;
   bool is_object = true;
@@ -148,11 +154,7 @@ struct SceneGraphBuilder::Node {
   std::map<std::string, int> votes;  // objects: class labels; elements: affordance names
   // The distinct detections merged into the node, sorted by id (theta_num counts them; a
   // detection that reached the node twice, through two nodes that merged, counts once).
-  struct Record {
-    DetectionId id;
-    double score = 0;
-    std::string vote;
-  };
+  using Record = DetectionRecord;
   std::vector<Record> detections;
   double score_sum = 0;  // over `detections`
 
@@ -164,7 +166,7 @@ struct SceneGraphBuilder::Node {
     if (it != detections.end() && it->id == r.id) return false;
     detections.insert(it, r);
     ++votes[r.vote];
-    score_sum += r.score;
+    score_sum += r.source.score;
     return true;
   }
   mutable std::unique_ptr<PointGrid> grid;
@@ -205,12 +207,19 @@ static std::string VoteKey(const Segment& s) {
   return s.label;
 }
 
+SceneGraphBuilder::DetectionRecord SceneGraphBuilder::RecordOf(const Segment& s,
+                                                               DetectionId id) const {
+  const NodeSource source{adding_frame_id_, s.box_px.x_min, s.box_px.y_min,
+                          s.box_px.x_max,   s.box_px.y_max, s.score};
+  return {id, VoteKey(s), source};
+}
+
 SceneGraphBuilder::Node& SceneGraphBuilder::NewNode(const Segment& s, DetectionId id) {
   auto n = std::make_unique<Node>();
   n->is_object = s.kind == DetectionKind::kObject;
   n->points = s.points_m;
   n->feature = s.feature;
-  n->AddDetection({id, s.score, VoteKey(s)});
+  n->AddDetection(RecordOf(s, id));
   n->box_index = n->is_object ? &object_boxes_ : &element_boxes_;
   n->node_idx = static_cast<int>(nodes_.size());
   n->Touch();
@@ -220,7 +229,7 @@ SceneGraphBuilder::Node& SceneGraphBuilder::NewNode(const Segment& s, DetectionI
 
 void SceneGraphBuilder::MergeSegmentInto(Node& n, const Segment& s, DetectionId id) {
   const int before = n.num_detections();
-  if (n.AddDetection({id, s.score, VoteKey(s)})) UpdateRunningMean(n.feature, before, s.feature);
+  if (n.AddDetection(RecordOf(s, id))) UpdateRunningMean(n.feature, before, s.feature);
   if (n.is_object) {
     // Downsampling by construction: only points of new voxel-sized space are added.
     const double r = options_.lifting.object_voxel_m;
@@ -353,6 +362,7 @@ void SceneGraphBuilder::AddElementSegment(const Segment& s, DetectionId id, int 
 
 void SceneGraphBuilder::AddFrame(const FrameSegments& frame) {
   const int frame_number = frames_added_++;
+  adding_frame_id_ = frame.frame_id;
   auto id_of = [&](size_t i) {
     DetectionId id = frame.segments[i].detection_id;
     if (id.frame < 0) id.frame = frame_number;
@@ -534,6 +544,8 @@ SceneGraph SceneGraphBuilder::EmitNodes(const std::string& scene_id) {
       g.points_m = std::move(n.points);
       g.feature = std::move(n.feature);
       g.label_votes = n.votes;
+      g.sources.reserve(n.detections.size());
+      for (const Node::Record& r : n.detections) g.sources.push_back(r.source);
       graph.AddNode(std::move(g));
     }
   return graph;
@@ -547,11 +559,14 @@ void SceneGraphBuilder::NameElements(SceneGraph& graph, const ElementNamer* name
     if (g.kind == NodeKind::kElement && names.count(g.id)) g.label = names.at(g.id);
 }
 
-// has_part, then geometric relations, then the proposer's (when given and enabled).
+// has_part, then the spatial relations: the proposer's with relations.use_vlm (the paper's VLM
+// vote), else geometric ones.
 void SceneGraphBuilder::AddEdges(SceneGraph& graph, const RelationProposer* relations) const {
   for (auto& e : HasPartEdges(graph)) graph.AddEdge(std::move(e));
-  for (auto& e : GeometricRelations(graph, options_.relations)) graph.AddEdge(std::move(e));
-  if (!options_.relations.use_vlm) return;
+  if (!options_.relations.use_vlm) {
+    for (auto& e : GeometricRelations(graph, options_.relations)) graph.AddEdge(std::move(e));
+    return;
+  }
   if (!relations)  // an option that cannot act is an error, not a silent no-op
     ThrowConfig("relations.use_vlm", "no VLM relation proposer is configured", "true",
                 "set relations.use_vlm=false: relations come from geometry");

@@ -71,8 +71,8 @@ class SceneGraphBuilder {
   // Batch merge of nodes with each other: BatchMergeObjects, then BatchMergeElements.
   void BatchMerge();
   // The final stages: BatchMerge -> FilterRareNodes -> RemoveElementOutliers -> EmitNodes
-  // (majority labels) -> NameElements (`namer`; rules when null) -> AddEdges (has_part +
-  // geometry, plus `relations` when given).
+  // (majority labels) -> NameElements (`namer`; rules when null) -> AddEdges (has_part, then
+  // geometric relations, or with relations.use_vlm those of `relations`, which must be given).
   SceneGraph Finish(const std::string& scene_id, const ElementNamer* namer = nullptr,
                     const RelationProposer* relations = nullptr);
 
@@ -81,6 +81,9 @@ class SceneGraphBuilder {
 
  private:
   struct Node;
+  struct DetectionRecord;
+  // What a node keeps of one merged detection of the frame being added.
+  DetectionRecord RecordOf(const Segment& s, DetectionId id) const;
   Node& NewNode(const Segment& s, DetectionId id);
   void MergeSegmentInto(Node& n, const Segment& s, DetectionId id);
   void MergeNodeInto(Node& into, Node& from);
@@ -106,7 +109,8 @@ class SceneGraphBuilder {
   NodeBoxIndex object_boxes_, element_boxes_;  // boxes of the live nodes (Node::Touch)
   std::vector<int> near_nodes_;                // query scratch
   size_t frames_since_batch_ = 0;
-  int frames_added_ = 0;  // numbers frames whose segments carry no frame position
+  int frames_added_ = 0;         // numbers frames whose segments carry no frame position
+  std::string adding_frame_id_;  // frame_id of the frame AddFrame is merging
   BuildCounts counts_;
 };
 

@@ -5,11 +5,15 @@
 #include <cctype>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "fungraph/core/camera.h"
 #include "fungraph/core/error.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/core/logging.h"
+#include "fungraph/graph/group_naming.h"
+#include "fungraph/graph/source_views.h"
+#include "fungraph/llm/reply_json.h"
 
 namespace fungraph::graph {
 namespace {
@@ -145,9 +149,8 @@ std::map<std::string, std::string> ChatElementNamer::Name(const SceneGraph& grap
     request.messages = ElementNamingPrompt(graph, o.id);
     request.want_json = true;
     const std::string reply = client_.Complete(request).content;
-    const auto parsed = TryParseJson(reply);
-    if (!parsed || !parsed->is_object()) continue;  // unusable reply: keep the rule names
-    const nlohmann::json& answer = *parsed;
+    const nlohmann::json answer = llm::FirstJsonObject(reply);
+    if (!answer.is_object()) continue;  // unusable reply: keep the rule names
     for (const std::string& id : graph.ChildrenOf(o.id))
       if (answer.contains(id) && answer[id].is_string() && !answer[id].get<std::string>().empty())
         names[id] = answer[id].get<std::string>();
@@ -173,55 +176,47 @@ llm::ChatReply RuleChatClient::Complete(const llm::ChatRequest& request) {
 
 namespace {
 
-// The box's eight corners projected into `info`'s image, or nullopt when one lies behind the
-// camera; the pixel rectangle is not clipped.
-std::optional<cv::Rect2d> ProjectBox(const Eigen::AlignedBox3d& box, const FrameInfo& info) {
-  if (box.isEmpty()) return std::nullopt;
-  const Eigen::Isometry3d cam_from_world = info.world_from_cam.inverse();
-  double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d corner((i & 1) ? box.max().x() : box.min().x(),
-                                 (i & 2) ? box.max().y() : box.min().y(),
-                                 (i & 4) ? box.max().z() : box.min().z());
-    const Eigen::Vector3d p = cam_from_world * corner;
-    if (p.z() < 0.05) return std::nullopt;
-    const Eigen::Vector2d uv = ProjectToPixel(info.intrinsics, p);
-    u0 = std::min(u0, uv.x());
-    v0 = std::min(v0, uv.y());
-    u1 = std::max(u1, uv.x());
-    v1 = std::max(v1, uv.y());
-  }
-  return cv::Rect2d(u0, v0, u1 - u0, v1 - v0);
-}
-
-cv::Rect ClipToImage(const cv::Rect2d& r, const PinholeIntrinsics& k) {
-  const cv::Rect2d clipped = r & cv::Rect2d(0, 0, k.width, k.height);
-  return cv::Rect(static_cast<int>(std::floor(clipped.x)), static_cast<int>(std::floor(clipped.y)),
-                  static_cast<int>(std::ceil(clipped.width)),
-                  static_cast<int>(std::ceil(clipped.height)));
-}
-
 std::string ElementNameFromReply(const std::string& content) {
-  const auto j = TryParseJson(content);
-  std::optional<nlohmann::json> answer = j;
-  if (!answer || !answer->is_object()) {  // fenced or wrapped in prose: the first {...}
-    const size_t open = content.find('{'), close = content.rfind('}');
-    if (open == std::string::npos || close == std::string::npos || close < open) return "";
-    answer = TryParseJson(content.substr(open, close - open + 1));
-  }
-  if (!answer || !answer->is_object() || !answer->contains("name") ||
-      !(*answer)["name"].is_string())
-    return "";
-  std::string name = (*answer)["name"].get<std::string>();
-  name.erase(0, name.find_first_not_of(" \t\n"));
-  name.erase(name.find_last_not_of(" \t\n.") + 1);
-  return name.size() <= 60 ? Lower(name) : "";
+  const nlohmann::json answer = llm::FirstJsonObject(content);
+  if (!answer.is_object() || !answer.contains("name") || !answer["name"].is_string()) return "";
+  return CleanElementName(answer["name"].get<std::string>());
 }
 
 }  // namespace
 
-std::optional<NamingView> BestNamingView(const io::Sequence& sequence, const GraphNode& element,
-                                         const GraphNode* parent, double min_inside) {
+namespace {
+
+// The element's largest source box (first of equals) in a frame of `sequence`, with its parent's
+// source boxes of that frame, else the parent's 3D box projected there.
+std::optional<NamingView> BestSourceView(const io::Sequence& sequence, const GraphNode& element,
+                                         const GraphNode* parent) {
+  const std::map<std::string, size_t> frames = FrameIndexById(sequence);
+  std::optional<NamingView> best;
+  for (const NodeSource& s : element.sources) {
+    const auto f = frames.find(s.frame_id);
+    if (f == frames.end()) continue;
+    const FrameInfo& info = sequence.info(f->second);
+    const cv::Rect box = ClipToImage(SourceBoxPx(s), info.intrinsics);
+    const double area = static_cast<double>(box.area());
+    if (area < 4 || (best && area <= best->element_area_px2)) continue;
+    NamingView view;
+    view.frame_idx = f->second;
+    view.element_px = box;
+    view.element_area_px2 = area;
+    if (parent) {
+      if (const auto seen = SourceBoxInFrame(*parent, s.frame_id))
+        view.parent_px = ClipToImage(*seen, info.intrinsics);
+      else if (const auto p = ProjectBox(parent->bbox_m, info))
+        view.parent_px = ClipToImage(*p, info.intrinsics);
+    }
+    best = view;
+  }
+  return best;
+}
+
+// The frame where the element's 3D box projects largest, mostly inside the image.
+std::optional<NamingView> BestProjectedView(const io::Sequence& sequence, const GraphNode& element,
+                                            const GraphNode* parent, double min_inside) {
   std::optional<NamingView> best;
   for (size_t f = 0; f < sequence.size(); ++f) {
     const FrameInfo& info = sequence.info(f);
@@ -241,6 +236,14 @@ std::optional<NamingView> BestNamingView(const io::Sequence& sequence, const Gra
     best = view;
   }
   return best;
+}
+
+}  // namespace
+
+std::optional<NamingView> BestNamingView(const io::Sequence& sequence, const GraphNode& element,
+                                         const GraphNode* parent, double min_inside) {
+  if (auto view = BestSourceView(sequence, element, parent)) return view;
+  return BestProjectedView(sequence, element, parent, min_inside);
 }
 
 cv::Mat DrawNamingView(const cv::Mat& rgb, const NamingView& view, bool with_parent,
@@ -279,11 +282,54 @@ llm::ChatRequest VlmNamingRequest(const GraphNode& element, const GraphNode* par
   return request;
 }
 
+namespace {
+
+std::string EncodeJpeg(const cv::Mat& image) {
+  std::vector<uchar> jpeg;
+  cv::imencode(".jpg", image, jpeg, {cv::IMWRITE_JPEG_QUALITY, 90});
+  return std::string(jpeg.begin(), jpeg.end());
+}
+
+}  // namespace
+
+// "GPT-Context": one request per group view of each object with elements; the elements no group
+// view covers are named one at a time.
+size_t VlmElementNamer::NameGroups(const SceneGraph& graph,
+                                   std::map<std::string, std::string>& names,
+                                   std::set<std::string>& asked, size_t& unusable) const {
+  size_t named = 0;
+  for (const GraphNode& o : graph.nodes()) {
+    if (o.kind != NodeKind::kObject) continue;
+    for (const GroupNamingView& view : GroupNamingViews(sequence_, graph, o)) {
+      const Frame frame = sequence_.Load(view.frame_idx);
+      if (frame.rgb.empty()) continue;
+      const std::string reply =
+          client_
+              .Complete(VlmGroupNamingRequest(graph, view,
+                                              EncodeJpeg(DrawGroupNamingView(frame.rgb, view))))
+              .content;
+      const auto group_names = GroupNamesFromReply(reply, view);
+      for (const auto& [id, box] : view.elements) {
+        asked.insert(id);
+        if (const auto it = group_names.find(id); it != group_names.end()) {
+          names[id] = it->second;
+          ++named;
+        } else {
+          ++unusable;
+        }
+      }
+    }
+  }
+  return named;
+}
+
 std::map<std::string, std::string> VlmElementNamer::Name(const SceneGraph& graph) const {
   std::map<std::string, std::string> names = rules_.Name(graph);
-  size_t no_view = 0, unusable = 0, named = 0;
+  std::set<std::string> asked;
+  size_t no_view = 0, unusable = 0;
+  size_t named = with_parent_ ? NameGroups(graph, names, asked, unusable) : 0;
   for (const GraphNode& e : graph.nodes()) {
-    if (e.kind != NodeKind::kElement) continue;
+    if (e.kind != NodeKind::kElement || asked.count(e.id)) continue;
     const GraphNode* parent = e.parent_id.empty() ? nullptr : graph.find(e.parent_id);
     const auto view = BestNamingView(sequence_, e, parent);
     if (!view) {
@@ -295,14 +341,9 @@ std::map<std::string, std::string> VlmElementNamer::Name(const SceneGraph& graph
       ++no_view;
       continue;
     }
-    std::vector<uchar> jpeg;
-    cv::imencode(".jpg", DrawNamingView(frame.rgb, *view, with_parent_), jpeg,
-                 {cv::IMWRITE_JPEG_QUALITY, 90});
+    const std::string jpeg = EncodeJpeg(DrawNamingView(frame.rgb, *view, with_parent_));
     const std::string reply =
-        client_
-            .Complete(
-                VlmNamingRequest(e, parent, std::string(jpeg.begin(), jpeg.end()), with_parent_))
-            .content;
+        client_.Complete(VlmNamingRequest(e, parent, jpeg, with_parent_)).content;
     const std::string name = ElementNameFromReply(reply);
     if (name.empty()) {
       ++unusable;

@@ -4,9 +4,10 @@
 //   RuleElementNamer  - deterministic rule set, the default (no model needed).
 //   ChatElementNamer  - asks a chat model, text only, with the parent label and its elements;
 //                       answers that do not parse, or that name unknown ids, keep the rules.
-//   VlmElementNamer   - the paper's "GPT-Context" (and, without the parent box, "GPT"): per
-//                       element, the best view of the sequence with the element's box (and its
-//                       parent's) drawn, sent as an image to a VLM that names the element.
+//   VlmElementNamer   - the paper's "GPT-Context": per object, frames in which it and its
+//                       elements were detected, with its box and the elements' numbered boxes
+//                       drawn, sent to a VLM that names every element shown; without the parent
+//                       ("GPT-No-Context"), per element, its best view with only its box.
 // All model calls go through llm::ChatClient (llm/chat_client.h: https, retries, cache).
 // RuleChatClient is a deterministic offline client that answers the namer's prompt with the rule
 // set (tests and demos).
@@ -15,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -66,10 +68,12 @@ class ChatElementNamer : public ElementNamer {
   RuleElementNamer rules_;
 };
 
-// Where an element is best seen: the frame in which its 3D box projects largest with every
-// corner in front of the camera and at least `min_inside` of the projected box inside the image.
-// The graph does not record the frames a node was detected in, so the views are found by
-// projection (no occlusion test). Boxes are in pixels, clipped to the image.
+// Where an element is best seen: among the frames it was detected in (GraphNode::sources), the
+// one with its largest box, with the parent's box from the parent's detections in that frame
+// (else the parent's 3D box projected there). A graph without sources (written by an older
+// fungraph) falls back to projection: the frame in which the element's 3D box projects largest
+// with every corner in front of the camera and at least `min_inside` of the projected box inside
+// the image (no occlusion test). Boxes are in pixels, clipped to the image.
 struct NamingView {
   size_t frame_idx = 0;
   cv::Rect element_px;
@@ -99,11 +103,19 @@ class VlmElementNamer : public ElementNamer {
         with_parent_(with_parent),
         rules_(std::move(up_axis)) {}
   std::string name() const override { return with_parent_ ? "vlm" : "vlm-nocontext"; }
-  // Elements without a usable view, or whose reply has no {"name": "..."}, keep the rule name
-  // (counted in a warning).
+  // With the parent (the paper's "GPT-Context"): per object, one request per group view
+  // (group_naming.h) naming all the elements it shows; the elements no group view covers (no
+  // frame in which both were detected, orphans, graphs without sources) and, without the parent,
+  // every element: one request each with BestNamingView. Elements without a view or a usable
+  // reply keep the rule name (counted in a warning).
   std::map<std::string, std::string> Name(const SceneGraph& graph) const override;
 
  private:
+  // Names the elements of the objects' group views into `names`; `asked` gets every element a
+  // group request showed, `unusable` those its reply did not name. Returns the number named.
+  size_t NameGroups(const SceneGraph& graph, std::map<std::string, std::string>& names,
+                    std::set<std::string>& asked, size_t& unusable) const;
+
   llm::ChatClient& client_;
   const io::Sequence& sequence_;
   bool with_parent_;

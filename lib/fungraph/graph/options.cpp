@@ -128,7 +128,13 @@ const OptionTable<RelationOptions>& RelationOptions::Table() {
        Opt("inside_fraction", &O::inside_fraction, "", "inside: fraction of a's box within b's",
            InRange(0, 1)),
        Opt("use_vlm", &O::use_vlm, "",
-           "ask a VLM for relations; no proposer is wired yet, so true is a configuration error")});
+           "relations by a VLM vote over the frames the objects were seen in, instead of "
+           "geometry (fungraph-build: needs an llm endpoint; docs/llm.md)"),
+       Opt("vlm_max_frames", &O::vlm_max_frames, "",
+           "frames shown to the VLM, evenly spaced; 0 = every frame with two or more objects",
+           InRange(0, 1000000)),
+       Opt("vlm_min_votes", &O::vlm_min_votes, "",
+           "votes a pair's most common relation needs to become an edge", InRange(1, 1000000))});
   return t;
 }
 

@@ -103,7 +103,10 @@ struct RelationOptions {
   double next_to_distance_m = 0.3;     // next_to: horizontal gap between boxes at most this
   double min_footprint_overlap = 0.3;  // on_top_of/above/below: overlap of a's footprint
   double inside_fraction = 0.9;        // inside: fraction of a's box volume within b's
-  bool use_vlm = false;                // VLM relation vote; true without a proposer: kConfig
+  bool use_vlm = false;  // relations by a VLM vote over the source frames (vlm_relations.h)
+  int vlm_max_frames =
+      0;                  // frames shown to the VLM, evenly spaced; 0 = every frame with 2+ objects
+  int vlm_min_votes = 1;  // votes a pair's most common relation needs to become an edge
   static const OptionTable<RelationOptions>& Table();
 };
 

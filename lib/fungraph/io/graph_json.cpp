@@ -1,5 +1,6 @@
 #include "fungraph/io/graph_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -59,6 +60,48 @@ NodeKind ParseNodeKind(const std::string& name, const std::string& source) {
   ThrowBadInput(source, "unknown node kind", name, "expected 'object' or 'element'");
 }
 
+namespace {
+
+json SourcesJson(const std::vector<NodeSource>& sources) {
+  json out = json::array();
+  for (const NodeSource& s : sources)
+    out.push_back({{"frame_id", s.frame_id},
+                   {"box_px", {s.x_min_px, s.y_min_px, s.x_max_px, s.y_max_px}},
+                   {"score", s.score}});
+  return out;
+}
+
+// nodes[i].sources (optional: graphs written before it existed have none).
+std::vector<NodeSource> SourcesFromJson(const json& jn, const std::string& where,
+                                        const std::string& source) {
+  std::vector<NodeSource> out;
+  if (!jn.contains("sources")) return out;
+  const json& list = jn.at("sources");
+  if (!list.is_array()) Bad(source, where + ".sources: expected an array", list);
+  for (size_t k = 0; k < list.size(); ++k) {
+    const std::string at = where + ".sources[" + std::to_string(k) + "]";
+    const json& js = list[k];
+    if (!js.is_object()) Bad(source, at + ": expected an object", js);
+    NodeSource s;
+    s.frame_id = RequireJsonString(js, "frame_id", source, at);
+    const json& box = RequireJsonField(js, "box_px", source, at);
+    if (!box.is_array() || box.size() != 4 ||
+        !std::all_of(box.begin(), box.end(), [](const json& v) { return v.is_number(); }))
+      Bad(source, at + ".box_px: expected [x_min, y_min, x_max, y_max] in pixels", box);
+    s.x_min_px = box[0].get<double>();
+    s.y_min_px = box[1].get<double>();
+    s.x_max_px = box[2].get<double>();
+    s.y_max_px = box[3].get<double>();
+    const json& score = RequireJsonField(js, "score", source, at);
+    if (!score.is_number()) Bad(source, at + ".score: expected a number", score);
+    s.score = score.get<double>();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace
+
 json SceneGraphToJson(const SceneGraph& graph, const std::string& points_file) {
   json nodes = json::array();
   size_t offset = 0;
@@ -81,6 +124,7 @@ json SceneGraphToJson(const SceneGraph& graph, const std::string& points_file) {
     for (const auto& [label, count] : n.label_votes) votes[label] = count;
     node["label_votes"] = votes;
     node["feature"] = n.feature;
+    node["sources"] = SourcesJson(n.sources);
     offset += n.points_m.size();
     num_objects += n.kind == NodeKind::kObject;
     nodes.push_back(std::move(node));
@@ -197,6 +241,7 @@ GraphNode NodeFromJson(const json& jn, const std::string& where, const std::stri
       n.feature.push_back(v.get<float>());
     }
   }
+  n.sources = SourcesFromJson(jn, where, source);
   return n;
 }
 

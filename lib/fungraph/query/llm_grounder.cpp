@@ -8,6 +8,7 @@
 #include "fungraph/core/error.h"
 #include "fungraph/core/json_parse.h"
 #include "fungraph/io/graph_json.h"
+#include "fungraph/llm/reply_json.h"
 
 namespace fungraph::query {
 namespace {
@@ -36,37 +37,6 @@ constexpr const char* kSystemPromptObjects =
     "task needs several. Reply with only a JSON object: {\"node_ids\": [\"O1\"], "
     "\"explanation\": \"one sentence\", \"confidence\": 0.8}";
 
-// The first balanced {...} in `text` that parses as a JSON object, or null.
-nlohmann::json FirstJsonObject(const std::string& text) {
-  for (size_t start = text.find('{'); start != std::string::npos;
-       start = text.find('{', start + 1)) {
-    int depth = 0;
-    bool in_string = false, escape = false;
-    for (size_t i = start; i < text.size(); ++i) {
-      const char c = text[i];
-      if (in_string) {
-        if (escape)
-          escape = false;
-        else if (c == '\\')
-          escape = true;
-        else if (c == '"')
-          in_string = false;
-        continue;
-      }
-      if (c == '"')
-        in_string = true;
-      else if (c == '{')
-        ++depth;
-      else if (c == '}' && --depth == 0) {
-        const auto j = TryParseJson(text.substr(start, i - start + 1));
-        if (j && j->is_object()) return *j;
-        break;
-      }
-    }
-  }
-  return nullptr;
-}
-
 }  // namespace
 
 llm::ChatRequest BuildChatRequest(const SceneGraph& graph, const std::string& task,
@@ -89,7 +59,7 @@ LlmReply ParseGroundingReply(const std::string& content) {
   auto add = [&](const std::string& id) {
     if (seen.insert(id).second) reply.node_ids.push_back(id);
   };
-  const nlohmann::json answer = FirstJsonObject(content);
+  const nlohmann::json answer = llm::FirstJsonObject(content);
   if (answer.is_object() && answer.contains("node_ids") && answer["node_ids"].is_array()) {
     for (const auto& id : answer["node_ids"]) {
       if (id.is_string())
