@@ -28,6 +28,7 @@
 #include "fungraph/core/random.h"
 #include "fungraph/eval/scan_association.h"
 #include "fungraph/graph/point_ops.h"
+#include "point_grid_reference.h"
 
 namespace {
 
@@ -100,6 +101,28 @@ const Points& NodeV() {
   static const Points v = SurfacePoints(20'000, 4, {90.1, 0.05, 1}, {90.5, 0.45, 1.3});
   return v;
 }
+
+// A lifted segment: a 40 x 30 cm patch sampled like depth pixels (2.5 mm), row by row, as the
+// builder's segments and nodes hold their points; `shift_m` moves it along x.
+Points ImageOrderPatch(double shift_m, uint64_t seed) {
+  fungraph::Rng rng(seed);
+  Points out;
+  for (int row = 0; row < 120; ++row)
+    for (int col = 0; col < 160; ++col)
+      out.emplace_back(90 + shift_m + 0.0025 * col, 0.3 + rng.Uniform(-0.002, 0.002),
+                       1 + 0.0025 * row);
+  return out;
+}
+const Points& SegmentU() {
+  static const Points u = ImageOrderPatch(0, 5);
+  return u;
+}
+const Points& SegmentV() {
+  static const Points v = ImageOrderPatch(0.05, 6);
+  return v;
+}
+constexpr double kDbscanEpsM = 0.01;
+constexpr size_t kDbscanMinPoints = 10;
 
 // ScanIndex::Nearest's contract on PointGrid: the k nearest within the radius, ties by index.
 void NearestWithPointGrid(const PointGrid& grid, const Points& points, const Eigen::Vector3d& q,
@@ -192,6 +215,56 @@ void BM_GraphOverlap_ScanIndex(benchmark::State& state) {
   }
 }
 
+// --- graph's grid, now against before (point_grid_reference.h) -----------------------------------
+// Overlap of one image-order segment with another (merge tests), and the DBSCAN core test (every
+// point counts its neighbours up to min_points).
+
+void BM_GridOverlap(benchmark::State& state) {
+  const auto one = OneThread();
+  for (auto _ : state) {
+    const PointGrid grid(SegmentV(), kOverlapRadiusM);
+    benchmark::DoNotOptimize(fungraph::graph::Overlap(SegmentU(), grid, kOverlapRadiusM));
+  }
+}
+
+void BM_GridOverlap_Previous(benchmark::State& state) {
+  const auto one = OneThread();
+  for (auto _ : state) {
+    const fungraph::graph::reference::PointGrid grid(SegmentV(), kOverlapRadiusM);
+    size_t hits = 0;
+    for (const auto& p : SegmentU()) hits += grid.HasNeighbor(p, kOverlapRadiusM);
+    benchmark::DoNotOptimize(hits);
+  }
+}
+
+void BM_GridDbscanCore(benchmark::State& state) {
+  const auto one = OneThread();
+  for (auto _ : state) {
+    const PointGrid grid(SegmentU(), kDbscanEpsM);
+    PointGrid::Searcher near(grid);
+    size_t core = 0;
+    for (const auto& p : SegmentU())
+      core += near.CountNeighbors(p, kDbscanEpsM, kDbscanMinPoints) >= kDbscanMinPoints;
+    benchmark::DoNotOptimize(core);
+  }
+}
+
+void BM_GridDbscanCore_Previous(benchmark::State& state) {
+  const auto one = OneThread();
+  for (auto _ : state) {
+    const fungraph::graph::reference::PointGrid grid(SegmentU(), kDbscanEpsM);
+    size_t core = 0;
+    for (const auto& p : SegmentU())
+      core += grid.CountNeighbors(p, kDbscanEpsM, kDbscanMinPoints) >= kDbscanMinPoints;
+    benchmark::DoNotOptimize(core);
+  }
+}
+
+BENCHMARK(BM_GridOverlap)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridOverlap_Previous)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridDbscanCore)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridDbscanCore_Previous)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 BENCHMARK(BM_EvalBuild_ScanIndex)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_EvalBuild_PointGrid)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_EvalQuery_ScanIndex)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -221,6 +294,20 @@ void PrintAgreement() {
   }
   std::printf("  results that differ: eval %zu of %zu queries, graph %zu of %zu points\n", differ,
               Queries().size(), overlap_differ, NodeU().size());
+  // The grid against its previous implementation: every answer must be the same.
+  const PointGrid grid_now(SegmentV(), kOverlapRadiusM), core_now(SegmentU(), kDbscanEpsM);
+  const fungraph::graph::reference::PointGrid grid_before(SegmentV(), kOverlapRadiusM),
+      core_before(SegmentU(), kDbscanEpsM);
+  PointGrid::Searcher near(grid_now), near_core(core_now);
+  size_t grid_differ = 0;
+  for (const auto& p : SegmentU())
+    grid_differ +=
+        near.HasNeighbor(p, kOverlapRadiusM) != grid_before.HasNeighbor(p, kOverlapRadiusM) ||
+        near_core.CountNeighbors(p, kDbscanEpsM, kDbscanMinPoints) !=
+            core_before.CountNeighbors(p, kDbscanEpsM, kDbscanMinPoints);
+  std::printf("  grid answers that differ from before: %zu of %zu points\n", grid_differ,
+              SegmentU().size());
+  if (grid_differ) std::exit(1);
 }
 
 // Console output plus the ratios (other index / own index; <= 1.05 passes the 5 % bar).
@@ -241,6 +328,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
     Ratio("eval build (scan)", "BM_EvalBuild_ScanIndex", "BM_EvalBuild_PointGrid");
     Ratio("eval 8-NN queries", "BM_EvalQuery_ScanIndex", "BM_EvalQuery_PointGrid");
     Ratio("graph overlap", "BM_GraphOverlap_PointGrid", "BM_GraphOverlap_ScanIndex");
+    std::printf("PointGrid now against before (before / now; > 1 is faster):\n");
+    Speedup("segment overlap", "BM_GridOverlap", "BM_GridOverlap_Previous");
+    Speedup("DBSCAN core test", "BM_GridDbscanCore", "BM_GridDbscanCore_Previous");
     PrintAgreement();
   }
 
@@ -251,6 +341,12 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::printf("  %-18s own %-26s %9.3f ms, other %-26s %9.3f ms: ratio %.3f (%s)\n", job,
                 own.c_str(), o->second * 1e3, other.c_str(), c->second * 1e3, c->second / o->second,
                 c->second / o->second <= 1.05 ? "within 5 %" : "slower");
+  }
+  void Speedup(const char* job, const std::string& now, const std::string& before) const {
+    const auto n = seconds_.find(now), b = seconds_.find(before);
+    if (n == seconds_.end() || b == seconds_.end()) return;
+    std::printf("  %-18s now %9.3f ms, before %9.3f ms: %.2fx\n", job, n->second * 1e3,
+                b->second * 1e3, b->second / n->second);
   }
   std::map<std::string, double> seconds_;
 };

@@ -134,6 +134,16 @@ TEST(CocoRle, RandomMasksRoundTrip) {
             ((x >= x0 && x <= x1 && y >= y0 && y <= y1) != rng.Bernoulli(0.05)) ? 1 : 0;
     const std::string counts = EncodeCocoRle(mask, w, h);
     EXPECT_EQ(DecodeCocoRle(counts, w, h, "r"), mask) << counts;
+    // Painting the runs touches exactly the foreground, whatever the buffer held before.
+    const auto runs = CocoRleRuns(counts, w, h, "r");
+    std::vector<uint8_t> painted(mask.size(), 7);
+    PaintCocoRle(runs, w, h, 255, painted.data());
+    int64_t area = 0;
+    for (size_t i = 0; i < mask.size(); ++i) {
+      EXPECT_EQ(painted[i], mask[i] ? 255 : 7);
+      area += mask[i];
+    }
+    EXPECT_EQ(CocoRleArea(runs), area);
   }
 }
 

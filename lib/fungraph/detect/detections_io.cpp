@@ -105,16 +105,14 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
     if (!size.is_array() || size.size() != 2 || size[0] != height || size[1] != width)
       Bad(where, "mask size must be the image size [h, w]", size,
           "expected [" + std::to_string(height) + ", " + std::to_string(width) + "]");
-    const std::vector<uint8_t> pixels =
-        io::DecodeCocoRle(m.at("counts").get<std::string>(), width, height, where);
-    size_t count = 0;
-    for (uint8_t p : pixels) count += p != 0;
-    if (count == 0)
+    const std::vector<int64_t> runs =
+        io::CocoRleRuns(m.at("counts").get_ref<const std::string&>(), width, height, where);
+    if (io::CocoRleArea(runs) == 0)
       Bad(where, "mask is empty (covers no pixel)", m.at("counts"),
           "omit \"mask\" for a box-only detection");
     if (decode_masks) {
-      out.mask = cv::Mat(height, width, CV_8UC1);
-      for (size_t i = 0; i < pixels.size(); ++i) out.mask.data[i] = pixels[i] ? 255 : 0;
+      out.mask = cv::Mat::zeros(height, width, CV_8UC1);
+      io::PaintCocoRle(runs, width, height, 255, out.mask.data);
     }
   }
 

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <unordered_map>
 #include <vector>
@@ -17,6 +18,10 @@ using Points = std::vector<Eigen::Vector3d>;
 // Uniform grid over a point set for fixed-radius queries (cell size = query radius, so a query
 // visits the 27 cells around the point).
 class PointGrid {
+  struct Range {
+    uint32_t begin = 0, count = 0;
+  };
+
  public:
   PointGrid() = default;
   PointGrid(const Points& points, double cell_m);
@@ -27,27 +32,49 @@ class PointGrid {
   bool HasNeighbor(const Eigen::Vector3d& p, double radius_m) const;
   // Indices of indexed points within `radius_m` (<= cell_m) of `p`, ascending.
   void Neighbors(const Eigen::Vector3d& p, double radius_m, std::vector<uint32_t>& out) const;
-  // The same set in grid-visit order (deterministic, unsorted): for callers whose result does not
-  // depend on the order, such as DBSCAN's cluster expansion.
+  // The same set in grid-visit order (deterministic, unsorted; the query's cell first): for
+  // callers whose result does not depend on the order, such as DBSCAN's border labels.
   void NeighborsUnordered(const Eigen::Vector3d& p, double radius_m,
                           std::vector<uint32_t>& out) const;
   // Number of indexed points within `radius_m`, stopping early once `stop_at` is reached.
   size_t CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at) const;
 
- private:
-  struct Range {
-    uint32_t begin = 0, count = 0;
+  // The same queries for one thread, keeping the 27 cells around the last query's cell: the
+  // points of one segment come in image order, so consecutive queries mostly stay in a cell and
+  // skip the 27 hash lookups. Results and visit order are the grid's own.
+  class Searcher {
+   public:
+    explicit Searcher(const PointGrid& grid) : grid_(grid) {}
+    bool HasNeighbor(const Eigen::Vector3d& p, double radius_m);
+    void Neighbors(const Eigen::Vector3d& p, double radius_m, std::vector<uint32_t>& out);
+    void NeighborsUnordered(const Eigen::Vector3d& p, double radius_m, std::vector<uint32_t>& out);
+    size_t CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at);
+
+   private:
+    template <class Fn>
+    void ForEachNear(const Eigen::Vector3d& p, Fn&& fn);
+
+    const PointGrid& grid_;
+    bool cached_ = false;
+    Eigen::Array3i cell_ = Eigen::Array3i::Zero();
+    std::array<Range, 27> near_{};  // cell_ itself, then the 26 around it in (dx, dy, dz) order
   };
+
+ private:
   uint64_t Key(int64_t x, int64_t y, int64_t z) const;
   Eigen::Array3i CellOf(const Eigen::Vector3d& p) const;
-  template <class Fn>
-  void ForEachNear(const Eigen::Vector3d& p, Fn&& fn) const;
+  // The points of cell `key` (count 0 when the cell is empty).
+  Range Find(uint64_t key) const;
 
   const Points* points_ = nullptr;
   double cell_m_ = 1;
   Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
   std::vector<uint32_t> order_;  // point indices grouped by cell, ascending within a cell
-  std::unordered_map<uint64_t, Range> cells_;
+  // Occupied cells in an open-addressing table (linear probing, load <= 1/2): a lookup is a
+  // multiply, a shift and mostly one compare, against a node walk for std::unordered_map.
+  std::vector<uint64_t> slot_keys_;  // kEmptySlot where free
+  std::vector<Range> slot_ranges_;
+  int slot_shift_ = 64;
 };
 
 // Fraction of `u`'s points that lie within `radius_m` of some point of `v` (0 for an empty `u`).

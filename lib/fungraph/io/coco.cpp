@@ -1,5 +1,6 @@
 #include "fungraph/io/coco.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -244,8 +245,8 @@ std::string EncodeCocoRle(const std::vector<uint8_t>& mask_row_major, int width,
   return s;
 }
 
-std::vector<uint8_t> DecodeCocoRle(const std::string& counts_text, int width, int height,
-                                   const std::string& source) {
+std::vector<int64_t> CocoRleRuns(const std::string& counts_text, int width, int height,
+                                 const std::string& source) {
   if (width < 0 || height < 0)
     ThrowBadInput(source, "negative RLE size",
                   std::to_string(width) + "x" + std::to_string(height));
@@ -280,17 +281,40 @@ std::vector<uint8_t> DecodeCocoRle(const std::string& counts_text, int width, in
     ThrowBadInput(source, "COCO RLE runs do not cover the image",
                   std::to_string(sum) + " pixels for " + std::to_string(width) + "x" +
                       std::to_string(height));
-  std::vector<uint8_t> mask(static_cast<size_t>(total), 0);
-  int64_t pos = 0;
-  uint8_t value = 0;
-  for (int64_t c : counts) {
-    for (int64_t i = 0; i < c; ++i, ++pos) {
-      if (!value) continue;
-      const int64_t x = pos / height, y = pos % height;  // column-major
-      mask[static_cast<size_t>(y * width + x)] = 1;
+  return counts;
+}
+
+int64_t CocoRleArea(const std::vector<int64_t>& runs) {
+  int64_t area = 0;
+  for (size_t i = 1; i < runs.size(); i += 2) area += runs[i];
+  return area;
+}
+
+void PaintCocoRle(const std::vector<int64_t>& runs, int width, int height, uint8_t on,
+                  uint8_t* row_major) {
+  int64_t pos = 0;  // column-major pixel position
+  for (size_t i = 0; i < runs.size(); ++i) {
+    int64_t left = runs[i];
+    if (i % 2 == 0) {  // background: skipped whole
+      pos += left;
+      continue;
     }
-    value ^= 1;
+    while (left > 0) {  // foreground: one column piece at a time
+      const int64_t x = pos / height, y = pos % height;
+      const int64_t n = std::min<int64_t>(left, height - y);
+      uint8_t* px = row_major + y * width + x;
+      for (int64_t k = 0; k < n; ++k, px += width) *px = on;
+      pos += n;
+      left -= n;
+    }
   }
+}
+
+std::vector<uint8_t> DecodeCocoRle(const std::string& counts_text, int width, int height,
+                                   const std::string& source) {
+  const std::vector<int64_t> runs = CocoRleRuns(counts_text, width, height, source);
+  std::vector<uint8_t> mask(static_cast<size_t>(width) * static_cast<size_t>(height), 0);
+  PaintCocoRle(runs, width, height, 1, mask.data());
   return mask;
 }
 

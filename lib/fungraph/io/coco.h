@@ -66,5 +66,15 @@ void WriteCocoResults(const std::filesystem::path& path, const std::vector<CocoR
 std::string EncodeCocoRle(const std::vector<uint8_t>& mask_row_major, int width, int height);
 std::vector<uint8_t> DecodeCocoRle(const std::string& counts, int width, int height,
                                    const std::string& source);
+// The run lengths of a COCO compressed RLE string (zeros first, column-major), checked to cover
+// width x height exactly; errors as DecodeCocoRle.
+std::vector<int64_t> CocoRleRuns(const std::string& counts, int width, int height,
+                                 const std::string& source);
+// Pixels set by the odd (foreground) runs of `runs`.
+int64_t CocoRleArea(const std::vector<int64_t>& runs);
+// Writes `on` into the foreground pixels of `runs` in a row-major `width` x `height` buffer
+// (the others are left as they are); the cost grows with the foreground, not the image.
+void PaintCocoRle(const std::vector<int64_t>& runs, int width, int height, uint8_t on,
+                  uint8_t* row_major);
 
 }  // namespace fungraph::io
