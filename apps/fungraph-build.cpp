@@ -15,6 +15,7 @@
 #include "fungraph/graph/builder.h"
 #include "fungraph/graph/labels.h"
 #include "fungraph/graph/vlm_relations.h"
+#include "fungraph/graph/vocab_namer.h"
 #include "fungraph/io/output_dir.h"
 #include "fungraph/io/safe_paths.h"
 #include "llm_flags.h"
@@ -46,6 +47,22 @@ void CheckRecordedSelection(const detect::FileDetectionSource& file, const std::
     refuse("--max-frames", x.at("max_frames"), settings.max_frames);
 }
 
+// --namer vocab and --namer-vocabulary come together (one without the other is exit 2).
+std::optional<graph::VocabularyElementNamer> VocabularyNamer(const std::string& namer,
+                                                             const std::string& vocabulary_path,
+                                                             const std::string& up_axis) {
+  if (namer != "vocab") {
+    if (!vocabulary_path.empty())
+      throw Error(ErrorKind::kUsage, {}, "--namer-vocabulary is used only by --namer vocab",
+                  vocabulary_path, "add --namer vocab or drop the flag");
+    return std::nullopt;
+  }
+  if (vocabulary_path.empty())
+    throw Error(ErrorKind::kUsage, {}, "--namer vocab needs --namer-vocabulary FILE", "",
+                "scripts/detect_gpu.py --write-vocabulary writes one (docs/llm.md)");
+  return graph::VocabularyElementNamer(graph::ReadNamerVocabulary(vocabulary_path), up_axis);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,6 +79,7 @@ int main(int argc, char** argv) {
   std::string save_detections;
   size_t render = 0;
   std::string namer = "rules";
+  std::string namer_vocabulary;
   app::LlmFlags llm_flags;
   app.add_option("--scene", input.scene_dir, "SceneFun3D-layout visit folder ROOT/VISIT");
   app.add_option("--video", input.video_id, "video id inside the visit (default: the first)");
@@ -98,9 +116,13 @@ int main(int argc, char** argv) {
                  "--detector file --detections FILE); builds even when already built");
   app.add_option("--namer", namer,
                  "element names: rules (offline), vlm (a VLM sees the element and parent boxes on "
-                 "the best view) or vlm-nocontext (only the element box); docs/llm.md")
-      ->check(CLI::IsMember({"rules", "vlm", "vlm-nocontext"}))
+                 "the best view), vlm-nocontext (only the element box) or vocab (the closest name "
+                 "of --namer-vocabulary by feature); docs/llm.md")
+      ->check(CLI::IsMember({"rules", "vlm", "vlm-nocontext", "vocab"}))
       ->capture_default_str();
+  app.add_option("--namer-vocabulary", namer_vocabulary,
+                 "fungraph-namer-vocabulary JSON: names and their text embeddings in the "
+                 "detections' feature space (--namer vocab)");
   app::AddLlmFlags(app, llm_flags);
   app.add_flag("--overwrite", overwrite,
                "rebuild even when OUT/<scene_id> holds a finished build with the same config; "
@@ -116,6 +138,8 @@ int main(int argc, char** argv) {
     std::unique_ptr<llm::ChatClient> chat;
     if (vlm_namer_used || options.relations.use_vlm)
       chat = llm::MakeChatClient(config.Get(llm::LlmOptions::Table()));
+    const std::optional<graph::VocabularyElementNamer> vocab_namer =
+        VocabularyNamer(namer, namer_vocabulary, options.relations.up_axis);
     const auto segmenter_options = config.Get(detect::BoxSegmenterOptions::Table());
     graph::BuildInput in = graph::OpenBuildInput(input);
     const auto source = detect::MakeDetectionSource(detector, in.context, config);
@@ -125,6 +149,11 @@ int main(int argc, char** argv) {
     inputs["frame_stride"] = settings.frame_stride;
     inputs["max_frames"] = settings.max_frames;
     if (vlm_namer_used) inputs["namer"] = namer;
+    if (vocab_namer) {
+      inputs["namer"] = namer;
+      inputs["namer_vocabulary"] = {{"path", namer_vocabulary},
+                                    {"fingerprint", vocab_namer->fingerprint()}};
+    }
     if (const auto* oracle = dynamic_cast<const detect::OracleDetector*>(source.get());
         oracle && in.sequence->size() > 0) {
       // theta_area the oracle applies (frame size of the sequence's first frame).
@@ -168,6 +197,7 @@ int main(int argc, char** argv) {
       vlm_relations.emplace(*chat, *in.sequence, options.relations);
       settings.relations = &*vlm_relations;
     }
+    if (vocab_namer) settings.namer = &*vocab_namer;
     LogInfo("building ", in.scene_id, " from ", in.sequence->name(), " (", in.sequence->size(),
             " frames) with ", source->name());
     std::optional<detect::RecordingSource> recorder;

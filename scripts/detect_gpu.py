@@ -9,11 +9,16 @@ This is the GPU side of `fungraph-build --detector file`: it runs, per frame,
   * CLIP (open_clip) image embeddings of every detection's crop, for features;
 and writes one JSON line per frame after a header line.
 
+With --write-vocabulary OUT it instead writes the closed vocabulary of `fungraph-build --namer
+vocab` (the paper's CLIP row of Table V, docs/llm.md): functional-element names (--vocabulary
+FILE, one per line, or the default list below) with their CLIP text embeddings, from the same
+--clip model as the detections' crop features, so that both live in one feature space.
+
 It needs a GPU machine with `pip install ultralytics open_clip_torch pycocotools` and the model
 weights; NONE of that is available on the fungraph build machines, so this script is not run by
-the test suite. The test suite only byte-compiles it and runs `--self-test`, which exercises the
-file writer (pure Python, no third-party packages) and checks that fungraph's C++ reader accepts
-its output.
+the test suite. The test suite only byte-compiles it and runs `--self-test` and
+`--self-test-vocabulary`, which exercise the file writers (pure Python, no third-party packages)
+and check that fungraph's C++ readers accept their output.
 
 Frame ids must be the ones fungraph's readers give the frames:
   SceneFun3D video  <video>/hires_wide/<video>_<ts>.jpg  -> "<ts>" (e.g. "3081.960")
@@ -25,6 +30,8 @@ Example:
       --rtdetr runs/rtdetr-fungraph/best.pt --yolo-world yolov8x-worldv2.pt \\
       --sam sam2.1_b.pt --clip ViT-H-14:laion2b_s32b_b79k \\
       --object-classes configs/object_classes.txt --out 42445198.detections.jsonl
+  python3 scripts/detect_gpu.py --write-vocabulary element_vocabulary.json \\
+      --clip ViT-H-14:laion2b_s32b_b79k
 """
 
 import argparse
@@ -35,6 +42,21 @@ import sys
 
 FORMAT = "fungraph-detections"
 VERSION = 1
+VOCABULARY_FORMAT = "fungraph-namer-vocabulary"
+VOCABULARY_VERSION = 1
+
+# The default closed vocabulary of functional elements (SceneFun3D's interactive parts in
+# indoor scenes), for --write-vocabulary.
+DEFAULT_ELEMENT_VOCABULARY = [
+    "cabinet door handle", "cabinet drawer handle", "cabinet door knob", "cabinet drawer knob",
+    "door handle", "door knob", "refrigerator handle", "freezer handle", "oven door handle",
+    "dishwasher handle", "microwave door handle", "window handle", "wardrobe handle",
+    "stove knob", "oven knob", "washing machine knob", "thermostat knob", "radiator valve",
+    "faucet handle", "shower handle", "light switch", "wall switch", "lamp switch",
+    "power button", "microwave button", "elevator button", "remote control button",
+    "keyboard key", "touchscreen", "flush button", "toilet flush lever", "power socket",
+    "power plug", "trash bin pedal", "blind cord", "curtain cord",
+]
 
 
 # ----------------------------------------------------------------------------- file format
@@ -106,6 +128,37 @@ class DetectionsWriter:
     def close(self):
         self.f.close()
         os.replace(self.tmp, self.path)
+
+
+def write_vocabulary(path, names, embeddings):
+    """Writes a fungraph-namer-vocabulary file atomically (temporary file, then rename): the
+    names and one embedding each, all of one length, finite and not all zero."""
+    names = [str(n).strip() for n in names]
+    embeddings = [[float(v) for v in e] for e in embeddings]
+    if not names or len(names) != len(embeddings):
+        raise ValueError("need one embedding per name (%d names, %d embeddings)"
+                         % (len(names), len(embeddings)))
+    if any(not n for n in names) or len(set(names)) != len(names):
+        raise ValueError("names must be non-empty and distinct")
+    dim = len(embeddings[0])
+    for name, e in zip(names, embeddings):
+        if len(e) != dim or dim == 0:
+            raise ValueError("embedding of %r has length %d, expected %d" % (name, len(e), dim))
+        if any(v != v or v in (float("inf"), float("-inf")) for v in e) or not any(e):
+            raise ValueError("embedding of %r is not a finite, non-zero vector" % name)
+    doc = {"format": VOCABULARY_FORMAT, "version": VOCABULARY_VERSION, "names": names,
+           "embeddings": embeddings}
+    tmp = "%s.tmp-%d" % (path, os.getpid())
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(doc, f, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def read_names(path):
+    """Names, one per line; blank lines and lines starting with '#' are skipped."""
+    with open(path, encoding="utf-8") as f:
+        return [line.strip() for line in f if line.strip() and not line.startswith("#")]
 
 
 # ----------------------------------------------------------------------------- frames
@@ -191,6 +244,23 @@ def run_models(args):
     writer.close()
 
 
+def clip_text_vocabulary(args):
+    """The names' CLIP text embeddings ("a photo of a <name>"), L2-normalised as the crops'."""
+    import torch
+    import open_clip
+
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    names = read_names(args.vocabulary) if args.vocabulary else DEFAULT_ELEMENT_VOCABULARY
+    arch, pretrained = args.clip.split(":", 1)
+    model, _, _ = open_clip.create_model_and_transforms(arch, pretrained=pretrained, device=device)
+    model.eval()
+    tokenizer = open_clip.get_tokenizer(arch)
+    with torch.no_grad():
+        emb = model.encode_text(tokenizer(["a photo of a " + n for n in names]).to(device)).float()
+        emb = emb / emb.norm(dim=-1, keepdim=True)
+    write_vocabulary(args.write_vocabulary, names, emb.cpu().tolist())
+
+
 # ----------------------------------------------------------------------------- self test
 def self_test(path):
     """Writes a small file with the pure-Python writer only (no models, no third-party packages);
@@ -204,6 +274,15 @@ def self_test(path):
     ])
     writer.frame("3082.060", 4, 3, [])
     writer.close()
+
+
+def self_test_vocabulary(path):
+    """Writes the default vocabulary with deterministic stand-in embeddings (no model): a one-hot
+    vector per name, so name i is the closest to a feature along axis i.
+    tests/graph/vocab_namer_test.cpp reads it back with fungraph's C++ reader."""
+    n = len(DEFAULT_ELEMENT_VOCABULARY)
+    write_vocabulary(path, DEFAULT_ELEMENT_VOCABULARY,
+                     [[1.0 if k == i else 0.0 for k in range(n)] for i in range(n)])
 
 
 def main(argv=None):
@@ -221,9 +300,22 @@ def main(argv=None):
     p.add_argument("--min-score", type=float, default=0.1)
     p.add_argument("--out", help="detections file to write (.jsonl)")
     p.add_argument("--self-test", metavar="OUT", help="write a small file without models")
+    p.add_argument("--write-vocabulary", metavar="OUT",
+                   help="write the element names' CLIP text embeddings (fungraph-build --namer "
+                        "vocab) instead of detections")
+    p.add_argument("--vocabulary", help="names for --write-vocabulary, one per line "
+                                        "(default: the built-in functional-element list)")
+    p.add_argument("--self-test-vocabulary", metavar="OUT",
+                   help="write the default vocabulary with stand-in embeddings, without models")
     args = p.parse_args(argv)
     if args.self_test:
         self_test(args.self_test)
+        return 0
+    if args.self_test_vocabulary:
+        self_test_vocabulary(args.self_test_vocabulary)
+        return 0
+    if args.write_vocabulary:
+        clip_text_vocabulary(args)
         return 0
     if not (args.video_dir or args.rgbd_folder) or not args.out or not args.object_classes:
         p.error("need --video-dir or --rgbd-folder, --object-classes and --out")
