@@ -6,10 +6,12 @@
 
 #include "app_common.h"
 #include "fungraph/bench/golden.h"
+#include "fungraph/bench/naming_sheet.h"
 #include "fungraph/bench/runner.h"
 #include "fungraph/bench/sweep.h"
 #include "fungraph/bench/tables.h"
 #include "fungraph/core/logging.h"
+#include "fungraph/graph/build_io.h"
 #include "fungraph/io/files.h"
 
 namespace fs = std::filesystem;
@@ -224,6 +226,94 @@ int Check(SuiteFlags check_flags, const std::string& golden, bool update,
   return fb::kExitCheckFailed;
 }
 
+struct NamingSheetFlags {
+  fungraph::graph::BuildInputSpec input;
+  std::vector<std::string> graphs;
+  size_t n = 50;
+  uint64_t seed = 1;
+  std::string out;
+  bool overwrite = false;
+};
+
+// fungraph-bench naming-sheet: the Table V rating material (docs/llm.md).
+void NamingSheet(const NamingSheetFlags& f) {
+  std::vector<std::pair<std::string, fs::path>> named;
+  for (const auto& g : f.graphs) named.push_back(fb::ParseNamerGraphFlag(g));
+  const auto graphs = fb::ReadNamerGraphs(named);
+  const auto in = fungraph::graph::OpenBuildInput(f.input);
+  const auto lock = fungraph::app::LockOutput(f.out, argc_, argv_);
+  fungraph::io::CreateOutputFolder(f.out);
+  const fs::path ratings = fs::path(f.out) / "ratings.csv";
+  // A filled rating sheet is hours of work: never replaced by accident.
+  if (!f.overwrite && fs::exists(ratings))
+    throw fungraph::Error(fungraph::ErrorKind::kOutput, ratings.string(),
+                          "a rating sheet already exists", "", "use --overwrite to replace it");
+  const fb::NamingSheet sheet = fb::SampleNamingSheet(*in.sequence, graphs, f.n, f.seed);
+  if (sheet.elements.empty())
+    throw fungraph::Error(fungraph::ErrorKind::kBadInput, graphs.front().path.string(),
+                          "no element of the graph is seen inside a frame of the sequence",
+                          in.sequence->name(),
+                          "give the --scene (and --video) the graphs were built from");
+  if (sheet.without_view > 0)
+    fungraph::LogWarn(sheet.without_view,
+                      " sampled element(s) skipped: their box lies in no frame of the sequence");
+  for (const auto& p : fb::WriteNamingSheet(*in.sequence, sheet, f.seed, f.out))
+    fungraph::LogInfo("wrote ", p.string());
+  std::cout << sheet.elements.size() << " elements x " << sheet.namers.size() << " namers; rate "
+            << ratings.string()
+            << " (correct|partial|wrong), then: fungraph-bench naming-score --ratings "
+            << ratings.string() << "\n";
+}
+
+// Table V: per namer, rows handle / knob / button / other / total with N and C / P / W.
+fb::Table NamingTable(const std::map<std::string, fb::NamerScore>& scores) {
+  using K = fb::TableColumn::Kind;
+  fb::Table t;
+  t.id = "V";
+  t.name = "table5_naming";
+  t.caption = "Element names rated correct (C), partially correct (P) or wrong (W), in %";
+  t.columns = {{"group", "Element", "", K::kText},
+               {"n", "N", "N", K::kCount},
+               {"correct", "C", "C", K::kPercent},
+               {"partial", "P", "P", K::kPercent},
+               {"wrong", "W", "W", K::kPercent}};
+  auto row = [](const std::string& group, const fb::RatingCounts& c) {
+    const double n = static_cast<double>(c.n());
+    return std::vector<json>{group, c.n(), c.correct / n, c.partial / n, c.wrong / n};
+  };
+  for (const auto& [namer, s] : scores) {
+    for (const auto& g : fb::ElementGroups())
+      if (s.groups.count(g)) t.rows.push_back({namer, row(g, s.groups.at(g))});
+    t.rows.push_back({namer, row("total", s.total)});
+  }
+  return t;
+}
+
+// fungraph-bench naming-score: prints Table V from a filled rating sheet.
+void NamingScore(const std::string& ratings_path, const std::string& out) {
+  const auto rows = fb::ReadRatingsCsv(ratings_path);
+  if (rows.empty()) fungraph::ThrowBadInput(ratings_path, "the rating sheet has no rows");
+  const auto scores = fb::ScoreRatings(rows);
+  const fb::Table t = NamingTable(scores);
+  std::cout << fb::TableMarkdown(t) << "\n";
+  if (out.empty()) return;
+  json counts;
+  for (const auto& [namer, s] : scores) {
+    auto c = [](const fb::RatingCounts& x) {
+      return json{{"n", x.n()}, {"correct", x.correct}, {"partial", x.partial}, {"wrong", x.wrong}};
+    };
+    counts[namer]["total"] = c(s.total);
+    for (const auto& [g, x] : s.groups) counts[namer]["groups"][g] = c(x);
+  }
+  const auto lock = fungraph::app::LockOutput(out, argc_, argv_);
+  fungraph::io::WriteJsonAtomically(out, {{"format", "fungraph-naming-score"},
+                                          {"version", 1},
+                                          {"ratings", ratings_path},
+                                          {"counts", counts},
+                                          {"table", fb::TableJson(t)}});
+  fungraph::LogInfo("wrote ", out);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -265,6 +355,36 @@ int main(int argc, char** argv) {
   AddSuiteFlags(check, check_flags, false);
   check->add_option("--golden", golden, "golden metrics (tests/golden/*.json)")->required();
   check->add_flag("--update", update, "rewrite the golden file with the current metrics");
+
+  NamingSheetFlags sheet_flags;
+  auto* naming_sheet = app.add_subcommand(
+      "naming-sheet",
+      "Table V: sample elements of builds that differ only in --namer; contact sheets and a "
+      "blinded CSV rating sheet");
+  naming_sheet->add_option("--scene", sheet_flags.input.scene_dir,
+                           "SceneFun3D visit folder the graphs were built from");
+  naming_sheet->add_option("--video", sheet_flags.input.video_id,
+                           "video id inside the visit (default: the first)");
+  naming_sheet->add_option("--stream", sheet_flags.input.stream, "hires or lowres frames")
+      ->capture_default_str();
+  naming_sheet->add_option("--rgbd-folder", sheet_flags.input.rgbd_folder,
+                           "posed RGB-D folder the graphs were built from (instead of --scene)");
+  naming_sheet->add_option("--graph", sheet_flags.graphs, "NAME=PATH/graph.json (repeatable)")
+      ->required();
+  naming_sheet->add_option("--n", sheet_flags.n, "elements to sample")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  naming_sheet->add_option("--seed", sheet_flags.seed, "sampling and row-order seed")
+      ->capture_default_str();
+  naming_sheet->add_option("--out", sheet_flags.out, "output folder")->required();
+  naming_sheet->add_flag("--overwrite", sheet_flags.overwrite,
+                         "replace an existing ratings.csv (and the sheets)");
+
+  std::string ratings_path, score_out;
+  auto* naming_score = app.add_subcommand(
+      "naming-score", "Table V: Correct / Partial / Wrong per namer from a filled rating sheet");
+  naming_score->add_option("--ratings", ratings_path, "the filled DIR/ratings.csv")->required();
+  naming_score->add_option("--out", score_out, "also write the table and counts as JSON");
 
   int check_code = 0;
   const int rc = fungraph::app::Run(app, argc, argv, [&] {
@@ -309,6 +429,10 @@ int main(int argc, char** argv) {
       Sweep(sweep_flags, grid, base_variant, metric, no_plot, common, argv[0]);
     } else if (check->parsed()) {
       check_code = Check(check_flags, golden, update, common);
+    } else if (naming_sheet->parsed()) {
+      NamingSheet(sheet_flags);
+    } else if (naming_score->parsed()) {
+      NamingScore(ratings_path, score_out);
     }
   });
   return rc != 0 ? rc : check_code;
