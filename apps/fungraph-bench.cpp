@@ -429,10 +429,15 @@ int main(int argc, char** argv) {
       Sweep(sweep_flags, grid, base_variant, metric, no_plot, common, argv[0]);
     } else if (check->parsed()) {
       check_code = Check(check_flags, golden, update, common);
-    } else if (naming_sheet->parsed()) {
-      NamingSheet(sheet_flags);
-    } else if (naming_score->parsed()) {
-      NamingScore(ratings_path, score_out);
+    } else if (naming_sheet->parsed() || naming_score->parsed()) {
+      // No silent no-op: the rating tools read no options.
+      if (!common.sets.empty())
+        throw fungraph::Error(fungraph::ErrorKind::kUsage, {},
+                              "naming-sheet and naming-score take no --set", common.sets.front());
+      if (naming_sheet->parsed())
+        NamingSheet(sheet_flags);
+      else
+        NamingScore(ratings_path, score_out);
     }
   });
   return rc != 0 ? rc : check_code;

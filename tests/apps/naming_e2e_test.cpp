@@ -194,6 +194,10 @@ TEST_F(NamingPath, SheetThenScore) {
   EXPECT_EQ(RunTool(Bin() + "fungraph-bench naming-score --ratings " + Path("bad.csv"), err), 3);
   EXPECT_NE(testing::ReadText(err).find(Path("bad.csv") + ":"), std::string::npos);
   EXPECT_NE(testing::ReadText(err).find("'maybe'"), std::string::npos);
+  // The rating tools read no options: --set is refused, not ignored.
+  EXPECT_EQ(RunTool(Bin() + "fungraph-bench naming-score --ratings " + Path("filled.csv") +
+                    " --set query.min_confidence=0.1"),
+            2);
 }
 
 TEST_F(NamingPath, SheetRefusesGraphsThatAreNotBuildsOfOneScene) {
