@@ -254,6 +254,8 @@ void NamingSheet(const NamingSheetFlags& f) {
                           "no element of the graph is seen inside a frame of the sequence",
                           in.sequence->name(),
                           "give the --scene (and --video) the graphs were built from");
+  if (sheet.elements.size() < f.n)
+    fungraph::LogWarn("only ", sheet.elements.size(), " elements with a view (--n ", f.n, ")");
   if (sheet.without_view > 0)
     fungraph::LogWarn(sheet.without_view,
                       " sampled element(s) skipped: their box lies in no frame of the sequence");

@@ -315,6 +315,8 @@ def main(argv=None):
         self_test_vocabulary(args.self_test_vocabulary)
         return 0
     if args.write_vocabulary:
+        if ":" not in (args.clip or ""):
+            p.error("--write-vocabulary needs --clip ARCH:WEIGHTS, the model of the features")
         clip_text_vocabulary(args)
         return 0
     if not (args.video_dir or args.rgbd_folder) or not args.out or not args.object_classes:

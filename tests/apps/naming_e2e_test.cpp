@@ -87,10 +87,15 @@ class NamingPath : public ::testing::Test {
   }
 
   static testing::TempDir* dir_;
+
+  void VocabularyNamerNamesElementsFromTheirFeatures();
+  void VocabularyFlagsAndFilesAreCheckedWithTheDocumentedCodes();
+  void SheetThenScore();
+  void SheetRefusesGraphsThatAreNotBuildsOfOneScene();
 };
 testing::TempDir* NamingPath::dir_ = nullptr;
 
-TEST_F(NamingPath, VocabularyNamerNamesElementsFromTheirFeatures) {
+void NamingPath::VocabularyNamerNamesElementsFromTheirFeatures() {
   const SceneGraph rules = io::ReadSceneGraph(*dir_ / "rules/900001/graph.json");
   const SceneGraph vocab = io::ReadSceneGraph(*dir_ / "vocab/900001/graph.json");
   const auto r = Elements(rules), v = Elements(vocab);
@@ -115,7 +120,7 @@ TEST_F(NamingPath, VocabularyNamerNamesElementsFromTheirFeatures) {
   EXPECT_EQ(used["inputs"]["namer_vocabulary"]["fingerprint"].get<std::string>().size(), 16u);
 }
 
-TEST_F(NamingPath, VocabularyFlagsAndFilesAreCheckedWithTheDocumentedCodes) {
+void NamingPath::VocabularyFlagsAndFilesAreCheckedWithTheDocumentedCodes() {
   const fs::path err = *dir_ / "err.txt";
   EXPECT_EQ(RunTool(FileBuild() + " --out " + Path("x1") + " --namer vocab", err), 2);
   EXPECT_NE(testing::ReadText(err).find("--namer-vocabulary"), std::string::npos);
@@ -145,7 +150,7 @@ TEST_F(NamingPath, VocabularyFlagsAndFilesAreCheckedWithTheDocumentedCodes) {
             4);
 }
 
-TEST_F(NamingPath, SheetThenScore) {
+void NamingPath::SheetThenScore() {
   ASSERT_EQ(RunTool(Sheet("sheet")), 0);
   for (const char* f :
        {"sheet_rules.png", "sheet_vocab.png", "sheet.png", "sheet.json", "ratings.csv"})
@@ -200,7 +205,7 @@ TEST_F(NamingPath, SheetThenScore) {
             2);
 }
 
-TEST_F(NamingPath, SheetRefusesGraphsThatAreNotBuildsOfOneScene) {
+void NamingPath::SheetRefusesGraphsThatAreNotBuildsOfOneScene() {
   SceneGraph fewer = io::ReadSceneGraph(*dir_ / "vocab/900001/graph.json");
   fewer.RemoveNode(Elements(fewer).begin()->first);
   io::WriteSceneGraph(*dir_ / "fewer", fewer);
@@ -220,6 +225,27 @@ TEST_F(NamingPath, SheetRefusesGraphsThatAreNotBuildsOfOneScene) {
                         " --graph " + Path("rules/900001/graph.json") + " --out " + Path("s4"),
                     err),
             2);
+}
+
+// One test: ctest runs every test in its own process, and each would synthesise and build the
+// scene again.
+TEST_F(NamingPath, VocabBuildsSheetAndScore) {
+  {
+    SCOPED_TRACE("vocabulary namer");
+    VocabularyNamerNamesElementsFromTheirFeatures();
+  }
+  {
+    SCOPED_TRACE("vocabulary flags and files");
+    VocabularyFlagsAndFilesAreCheckedWithTheDocumentedCodes();
+  }
+  {
+    SCOPED_TRACE("sheet then score");
+    SheetThenScore();
+  }
+  {
+    SCOPED_TRACE("graphs of other scenes");
+    SheetRefusesGraphsThatAreNotBuildsOfOneScene();
+  }
 }
 
 }  // namespace

@@ -53,25 +53,20 @@ std::string FitText(std::string text, int width, double scale) {
 constexpr int kCaptionPx = 26;
 constexpr double kTextScale = 0.45;
 
-// One tile: the crop scaled into tile_px x tile_px (aspect kept, grey border), caption below.
-cv::Mat Tile(const cv::Mat& drawn, const graph::NamingView& view, const std::string& caption,
-             int tile_px) {
-  cv::Mat tile(tile_px + kCaptionPx, tile_px, CV_8UC3, cv::Scalar(40, 40, 40));
+// The crop scaled into tile_px x tile_px (aspect kept, grey border).
+cv::Mat CropTile(const cv::Mat& drawn, const graph::NamingView& view, int tile_px) {
+  cv::Mat tile(tile_px, tile_px, CV_8UC3, cv::Scalar(40, 40, 40));
   const cv::Mat crop = drawn(CropAround(view, drawn.size()));
-  if (!crop.empty()) {
-    const double scale = std::min(static_cast<double>(tile_px) / crop.cols,
-                                  static_cast<double>(tile_px) / crop.rows);
-    cv::Mat scaled;
-    cv::resize(crop, scaled,
-               cv::Size(std::max(1, static_cast<int>(crop.cols * scale)),
-                        std::max(1, static_cast<int>(crop.rows * scale))),
-               0, 0, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
-    scaled.copyTo(tile(cv::Rect((tile_px - scaled.cols) / 2, (tile_px - scaled.rows) / 2,
-                                scaled.cols, scaled.rows)));
-  }
-  tile(cv::Rect(0, tile_px, tile_px, kCaptionPx)).setTo(cv::Scalar(0, 0, 0));
-  cv::putText(tile, FitText(caption, tile_px - 8, kTextScale), cv::Point(4, tile_px + 18),
-              cv::FONT_HERSHEY_SIMPLEX, kTextScale, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  if (crop.empty()) return tile;
+  const double scale =
+      std::min(static_cast<double>(tile_px) / crop.cols, static_cast<double>(tile_px) / crop.rows);
+  cv::Mat scaled;
+  cv::resize(crop, scaled,
+             cv::Size(std::max(1, static_cast<int>(crop.cols * scale)),
+                      std::max(1, static_cast<int>(crop.rows * scale))),
+             0, 0, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+  scaled.copyTo(tile(cv::Rect((tile_px - scaled.cols) / 2, (tile_px - scaled.rows) / 2, scaled.cols,
+                              scaled.rows)));
   return tile;
 }
 
@@ -270,24 +265,40 @@ std::vector<RatingRow> ReadRatingsCsv(const fs::path& path) {
   return ParseRatingsCsv(io::ReadTextFile(path), path.string());
 }
 
-cv::Mat ContactSheet(const io::Sequence& sequence, const NamingSheet& sheet,
-                     const std::string& namer, int tile_px) {
-  const size_t n = sheet.elements.size();
+std::vector<cv::Mat> SheetCrops(const io::Sequence& sequence, const NamingSheet& sheet,
+                                int tile_px) {
+  std::vector<cv::Mat> crops;
+  for (const SheetElement& e : sheet.elements) {
+    const Frame frame = sequence.Load(e.view.frame_idx);
+    const int full_size = std::max(frame.rgb.cols, frame.rgb.rows);  // no scaling: boxes stay
+    crops.push_back(
+        CropTile(graph::DrawNamingView(frame.rgb, e.view, true, full_size), e.view, tile_px));
+  }
+  return crops;
+}
+
+cv::Mat ContactSheet(const std::vector<cv::Mat>& crops, const NamingSheet& sheet,
+                     const std::string& namer) {
+  const size_t n = std::min(crops.size(), sheet.elements.size());
+  const int tile_px = crops.empty() ? 1 : crops.front().cols;
   const int cols = static_cast<int>(std::clamp<size_t>(n, 1, 5));
   const int rows = static_cast<int>((std::max<size_t>(n, 1) + cols - 1) / cols);
   const int tile_h = tile_px + kCaptionPx;
   cv::Mat grid(rows * tile_h, cols * tile_px, CV_8UC3, cv::Scalar(0, 0, 0));
   for (size_t i = 0; i < n; ++i) {
     const SheetElement& e = sheet.elements[i];
-    const Frame frame = sequence.Load(e.view.frame_idx);
-    const int full_size = std::max(frame.rgb.cols, frame.rgb.rows);  // no scaling: boxes stay
-    const cv::Mat drawn = graph::DrawNamingView(frame.rgb, e.view, true, full_size);
+    const int x = static_cast<int>(i % cols) * tile_px, y = static_cast<int>(i / cols) * tile_h;
+    crops[i].copyTo(grid(cv::Rect(x, y, tile_px, tile_px)));
     const std::string caption = namer.empty() ? e.id : e.id + "  " + sheet.names.at(namer).at(e.id);
-    Tile(drawn, e.view, caption, tile_px)
-        .copyTo(grid(cv::Rect(static_cast<int>(i % cols) * tile_px,
-                              static_cast<int>(i / cols) * tile_h, tile_px, tile_h)));
+    cv::putText(grid, FitText(caption, tile_px - 8, kTextScale), cv::Point(x + 4, y + tile_px + 18),
+                cv::FONT_HERSHEY_SIMPLEX, kTextScale, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
   return grid;
+}
+
+cv::Mat ContactSheet(const io::Sequence& sequence, const NamingSheet& sheet,
+                     const std::string& namer, int tile_px) {
+  return ContactSheet(SheetCrops(sequence, sheet, tile_px), sheet, namer);
 }
 
 nlohmann::json NamingSheetJson(const io::Sequence& sequence, const NamingSheet& sheet,
@@ -317,14 +328,15 @@ nlohmann::json NamingSheetJson(const io::Sequence& sequence, const NamingSheet& 
 std::vector<fs::path> WriteNamingSheet(const io::Sequence& sequence, const NamingSheet& sheet,
                                        uint64_t seed, const fs::path& dir) {
   std::vector<fs::path> paths;
+  const std::vector<cv::Mat> crops = SheetCrops(sequence, sheet);  // each frame read once
   for (const std::string& namer : sheet.namers) {
     io::ValidateFileNameId(namer, "namer name", "--graph");
     paths.push_back(dir / ("sheet_" + namer + ".png"));
     io::RequireInsideOutput(dir, paths.back());
-    io::WriteColorImage(paths.back(), ContactSheet(sequence, sheet, namer));
+    io::WriteColorImage(paths.back(), ContactSheet(crops, sheet, namer));
   }
   paths.push_back(dir / "sheet.png");
-  io::WriteColorImage(paths.back(), ContactSheet(sequence, sheet, ""));
+  io::WriteColorImage(paths.back(), ContactSheet(crops, sheet, ""));
   paths.push_back(dir / "sheet.json");
   io::WriteJsonAtomically(paths.back(), NamingSheetJson(sequence, sheet, seed));
   paths.push_back(dir / "ratings.csv");

@@ -77,12 +77,18 @@ std::vector<RatingRow> ParseRatingsCsv(const std::string& text, const std::strin
                                        bool require_ratings = true);
 std::vector<RatingRow> ReadRatingsCsv(const std::filesystem::path& path);
 
-// A grid of the elements' crops (the element box in green, the parent's in blue, context
-// around), each captioned with the element id and, when `namer` is not empty, its name.
+// Per element of the sheet, its view with the element's box in green and the parent's in blue,
+// cropped around both with a margin and scaled into tile_px x tile_px.
+std::vector<cv::Mat> SheetCrops(const io::Sequence& sequence, const NamingSheet& sheet,
+                                int tile_px = 320);
+// A grid of the crops, 5 per row, each captioned with the element id and, when `namer` is not
+// empty, that namer's name.
+cv::Mat ContactSheet(const std::vector<cv::Mat>& crops, const NamingSheet& sheet,
+                     const std::string& namer);
 cv::Mat ContactSheet(const io::Sequence& sequence, const NamingSheet& sheet,
                      const std::string& namer, int tile_px = 320);
-// What was sampled: per element its frame, the drawn boxes (pixel edges x0, y0, x1, y1) and the
-// names.
+// What was sampled: per element its frame, the drawn boxes ([x, y, x + width, y + height] in
+// cv::Rect pixel indices) and the names.
 nlohmann::json NamingSheetJson(const io::Sequence& sequence, const NamingSheet& sheet,
                                uint64_t seed);
 // Writes DIR/sheet_<namer>.png per namer, DIR/sheet.png (ids only: what raters see beside the
