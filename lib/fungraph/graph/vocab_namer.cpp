@@ -140,15 +140,14 @@ std::map<std::string, std::string> VocabularyElementNamer::Name(const SceneGraph
   std::set<size_t> lengths_found;
   for (const GraphNode& e : graph.nodes()) {
     if (e.kind != NodeKind::kElement) continue;
-    if (e.feature.empty()) {
-      ++without_feature;
+    if (!e.feature.empty()) lengths_found.insert(e.feature.size());
+    if (!e.feature.empty() && e.feature.size() != vocabulary_.dim()) {
+      ++other_length;
       continue;
     }
-    lengths_found.insert(e.feature.size());
     const auto best = ClosestName(e.feature);
-    if (!best) {
-      other_length += e.feature.size() != vocabulary_.dim();
-      without_feature += e.feature.size() == vocabulary_.dim();  // an all-zero mean
+    if (!best) {  // no feature, or an all-zero mean
+      ++without_feature;
       continue;
     }
     names[e.id] = vocabulary_.names[*best];
