@@ -104,7 +104,10 @@ TEST(NamingSheet, ShuffleIsAPermutationFixedByTheSeed) {
   std::vector<std::string> sorted = a;
   std::sort(sorted.begin(), sorted.end(), ElementIdLess);
   std::vector<std::string> expected;
-  for (int i = 1; i <= 21; ++i) expected.push_back(std::to_string(i).insert(0, "F"));
+  for (const auto& n : g.nodes())
+    if (n.kind == NodeKind::kElement) expected.push_back(n.id);  // F1 .. F21, added in order
+  ASSERT_EQ(expected.size(), 21u);
+  EXPECT_EQ(expected[9], "F10");
   EXPECT_EQ(sorted, expected);
 }
 
