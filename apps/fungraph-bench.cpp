@@ -236,7 +236,7 @@ struct NamingSheetFlags {
 };
 
 // fungraph-bench naming-sheet: the Table V rating material (docs/llm.md).
-void NamingSheet(const NamingSheetFlags& f) {
+void RunNamingSheet(const NamingSheetFlags& f) {
   std::vector<std::pair<std::string, fs::path>> named;
   for (const auto& g : f.graphs) named.push_back(fb::ParseNamerGraphFlag(g));
   const auto graphs = fb::ReadNamerGraphs(named);
@@ -292,7 +292,7 @@ fb::Table NamingTable(const std::map<std::string, fb::NamerScore>& scores) {
 }
 
 // fungraph-bench naming-score: prints Table V from a filled rating sheet.
-void NamingScore(const std::string& ratings_path, const std::string& out) {
+void RunNamingScore(const std::string& ratings_path, const std::string& out) {
   const auto rows = fb::ReadRatingsCsv(ratings_path);
   if (rows.empty()) fungraph::ThrowBadInput(ratings_path, "the rating sheet has no rows");
   const auto scores = fb::ScoreRatings(rows);
@@ -437,9 +437,9 @@ int main(int argc, char** argv) {
         throw fungraph::Error(fungraph::ErrorKind::kUsage, {},
                               "naming-sheet and naming-score take no --set", common.sets.front());
       if (naming_sheet->parsed())
-        NamingSheet(sheet_flags);
+        RunNamingSheet(sheet_flags);
       else
-        NamingScore(ratings_path, score_out);
+        RunNamingScore(ratings_path, score_out);
     }
   });
   return rc != 0 ? rc : check_code;
