@@ -116,27 +116,37 @@ void FillFactor(const ShadeScratch& s, int n, float* out, Factor factor) {
   for (int i = 0; i < n; ++i) out[i] = factor(s.px[i], s.py[i], s.pz[i]);
 }
 
-// Shades pixels [x0, x1) of one row, all on one triangle: pattern brightness x albedo, lit by
-// Lambert + distance falloff from the ceiling light and an ambient term, a Blinn-Phong
-// highlight on metal and glass, lens vignetting and sensor noise.
-void ShadeRun(const ShadeFrame& f, const ShadeRow& row, int x0, int x1, ShadeScratch& s) {
-  const int32_t tri = row.tri[x0];
-  const RenderScene& scene = *f.scene;
-  const Material& m = scene.materials[scene.material_idx[tri]];
-  const int n_px = x1 - x0;
-  const float* z = row.z + x0;
+// One run of pixels [x0, x0 + n) of a row, all on one triangle.
+struct ShadeRunPixels {
+  int x0, n;
+  int32_t tri;
+};
+
+// The room-frame point seen at each pixel of the run, from its depth along the pixel's ray.
+void BackProjectRun(const ShadeFrame& f, const ShadeRow& row, const ShadeRunPixels& run,
+                    ShadeScratch& s) {
+  const float* z = row.z + run.x0;
   float *px = s.px.data(), *py = s.py.data(), *pz = s.pz.data();
   const float cx = f.cam_pos.x(), cy = f.cam_pos.y(), cz = f.cam_pos.z();
-  for (int i = 0; i < n_px; ++i) {
-    const float xf = static_cast<float>(x0 + i);
+  for (int i = 0; i < run.n; ++i) {
+    const float xf = static_cast<float>(run.x0 + i);
     px[i] = cx + z[i] * (row.origin.x() + xf * f.step.x());
     py[i] = cy + z[i] * (row.origin.y() + xf * f.step.y());
     pz[i] = cz + z[i] * (row.origin.z() + xf * f.step.z());
   }
-  // A plane's points are all on one side of it as seen from the camera: flip the normal once.
-  Eigen::Vector3f n = scene.normals[tri];
-  if (n.dot(f.cam_pos - Eigen::Vector3f(px[0], py[0], pz[0])) < 0) n = -n;
+}
 
+// The triangle's normal, turned towards the camera. A plane's points are all on one side of it
+// as seen from the camera, so the run's first point decides for all.
+Eigen::Vector3f NormalTowardsCamera(const ShadeFrame& f, const ShadeRunPixels& run,
+                                    const ShadeScratch& s) {
+  Eigen::Vector3f n = f.scene->normals[run.tri];
+  if (n.dot(f.cam_pos - Eigen::Vector3f(s.px[0], s.py[0], s.pz[0])) < 0) n = -n;
+  return n;
+}
+
+// The material's pattern brightness at each point (s.factor).
+void FillPatternFactor(const Material& m, const Eigen::Vector3f& n, int n_px, ShadeScratch& s) {
   float* k = s.factor.data();
   const float sc = m.pattern_scale_m;
   switch (m.pattern) {
@@ -170,51 +180,98 @@ void ShadeRun(const ShadeFrame& f, const ShadeRow& row, int x0, int x1, ShadeScr
                  [&](float x, float y, float zz) { return FabricFactor(x, y, zz, sc); });
       break;
   }
+}
 
-  const float lx = scene.light_room.x(), ly = scene.light_room.y(), lz = scene.light_room.z();
+// Diffuse light at each point (s.light): an ambient term plus Lambert with distance falloff from
+// the ceiling light, dimmed by lens vignetting towards the image corners.
+void FillDiffuseLight(const ShadeFrame& f, const ShadeRow& row, const ShadeRunPixels& run,
+                      const Eigen::Vector3f& n, ShadeScratch& s) {
+  const Eigen::Vector3f& light_room = f.scene->light_room;
+  const float lx = light_room.x(), ly = light_room.y(), lz = light_room.z();
   const float nx = n.x(), ny = n.y(), nz = n.z();
+  const float *px = s.px.data(), *py = s.py.data(), *pz = s.pz.data();
   float* light = s.light.data();
-  for (int i = 0; i < n_px; ++i) {
+  for (int i = 0; i < run.n; ++i) {
     const float tx = lx - px[i], ty = ly - py[i], tz = lz - pz[i];
     const float dist2 = std::max(0.05f, tx * tx + ty * ty + tz * tz);
     const float lambert = std::max(0.0f, (nx * tx + ny * ty + nz * tz) / std::sqrt(dist2));
-    const float dx = static_cast<float>(x0 + i) - f.half_w;
+    const float dx = static_cast<float>(run.x0 + i) - f.half_w;
     light[i] = (0.38f + 0.85f * lambert * std::min(1.0f, 2.5f / dist2)) *
                (1.0f - 0.22f * (dx * dx + row.dy2) * f.inv_diag2);  // lens vignetting
   }
+}
+
+// A Blinn-Phong highlight (s.specular) on metal and glass; zero on every other material.
+void FillSpecular(const ShadeFrame& f, const Material& m, const Eigen::Vector3f& n, int n_px,
+                  ShadeScratch& s) {
   float* specular = s.specular.data();
-  const bool shiny = m.pattern == Pattern::kMetal || m.pattern == Pattern::kGlass;
-  if (shiny) {
-    for (int i = 0; i < n_px; ++i) {
-      const float tx = lx - px[i], ty = ly - py[i], tz = lz - pz[i];
-      const float vx = cx - px[i], vy = cy - py[i], vz = cz - pz[i];
-      const float il = 1.0f / std::sqrt(tx * tx + ty * ty + tz * tz);
-      const float iv = 1.0f / std::sqrt(vx * vx + vy * vy + vz * vz);
-      const float hx = tx * il + vx * iv, hy = ty * il + vy * iv, hz = tz * il + vz * iv;
-      const float c =
-          std::max(0.0f, (nx * hx + ny * hy + nz * hz) / std::sqrt(hx * hx + hy * hy + hz * hz));
-      const float c2 = c * c, c4 = c2 * c2, c8 = c4 * c4, c16 = c8 * c8, c32 = c16 * c16;
-      specular[i] = 0.6f * c8 * c32;  // c^40
-    }
+  if (m.pattern != Pattern::kMetal && m.pattern != Pattern::kGlass) {
+    std::fill(specular, specular + n_px, 0.0f);
+    return;
   }
-  const float noise_scale = f.request->sensor_noise / 147.0f;
-  const uint32_t pixel0 = static_cast<uint32_t>(static_cast<size_t>(row.y) * f.width + x0);
-  const float albedo[3] = {m.albedo_rgb[2], m.albedo_rgb[1], m.albedo_rgb[0]};  // BGR
-  float* noise = s.noise.data();
+  const Eigen::Vector3f& light_room = f.scene->light_room;
+  const float lx = light_room.x(), ly = light_room.y(), lz = light_room.z();
+  const float cx = f.cam_pos.x(), cy = f.cam_pos.y(), cz = f.cam_pos.z();
+  const float nx = n.x(), ny = n.y(), nz = n.z();
+  const float *px = s.px.data(), *py = s.py.data(), *pz = s.pz.data();
   for (int i = 0; i < n_px; ++i) {
+    const float tx = lx - px[i], ty = ly - py[i], tz = lz - pz[i];
+    const float vx = cx - px[i], vy = cy - py[i], vz = cz - pz[i];
+    const float il = 1.0f / std::sqrt(tx * tx + ty * ty + tz * tz);
+    const float iv = 1.0f / std::sqrt(vx * vx + vy * vy + vz * vz);
+    const float hx = tx * il + vx * iv, hy = ty * il + vy * iv, hz = tz * il + vz * iv;
+    const float c =
+        std::max(0.0f, (nx * hx + ny * hy + nz * hz) / std::sqrt(hx * hx + hy * hy + hz * hz));
+    const float c2 = c * c, c4 = c2 * c2, c8 = c4 * c4, c16 = c8 * c8, c32 = c16 * c16;
+    specular[i] = 0.6f * c8 * c32;  // c^40
+  }
+}
+
+// Sensor noise (s.noise) in 8-bit levels: the sum of two uniform bytes of the pixel's hash,
+// centred, so each pixel's noise depends on the seed and its index only (not on threads).
+void FillSensorNoise(const ShadeFrame& f, const ShadeRow& row, const ShadeRunPixels& run,
+                     ShadeScratch& s) {
+  const float noise_scale = f.request->sensor_noise / 147.0f;
+  const uint32_t pixel0 = static_cast<uint32_t>(static_cast<size_t>(row.y) * f.width + run.x0);
+  float* noise = s.noise.data();
+  for (int i = 0; i < run.n; ++i) {
     const uint32_t h = PixelHash(f.request->noise_seed, pixel0 + static_cast<uint32_t>(i));
     noise[i] = noise_scale * static_cast<float>(static_cast<int>(h & 0xff) +
                                                 static_cast<int>((h >> 8) & 0xff) - 255);
   }
-  if (!shiny) std::fill(specular, specular + n_px, 0.0f);
-  uint8_t* out = row.bgr + 3 * x0;
-  for (int i = 0; i < n_px; ++i) {
+}
+
+// The run's BGR bytes: pattern x albedo (saturating at white) x diffuse light, plus highlight
+// and noise, rounded and clamped to 8 bits.
+void WriteRunColours(const Material& m, const ShadeRow& row, const ShadeRunPixels& run,
+                     const ShadeScratch& s) {
+  const float albedo[3] = {m.albedo_rgb[2], m.albedo_rgb[1], m.albedo_rgb[0]};  // BGR
+  const float *k = s.factor.data(), *light = s.light.data();
+  const float *specular = s.specular.data(), *noise = s.noise.data();
+  uint8_t* out = row.bgr + 3 * run.x0;
+  for (int i = 0; i < run.n; ++i) {
     for (int c = 0; c < 3; ++c) {
       const float value =
           255.0f * (std::min(1.0f, albedo[c] * k[i]) * light[i] + specular[i]) + noise[i];
       out[3 * i + c] = static_cast<uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
     }
   }
+}
+
+// Shades pixels [x0, x1) of one row, all on one triangle: pattern brightness x albedo, lit by
+// Lambert + distance falloff from the ceiling light and an ambient term, a Blinn-Phong
+// highlight on metal and glass, lens vignetting and sensor noise. Each stage fills one array of
+// the scratch for the whole run.
+void ShadeRun(const ShadeFrame& f, const ShadeRow& row, int x0, int x1, ShadeScratch& s) {
+  const ShadeRunPixels run{x0, x1 - x0, row.tri[x0]};
+  const Material& m = f.scene->materials[f.scene->material_idx[run.tri]];
+  BackProjectRun(f, row, run, s);
+  const Eigen::Vector3f n = NormalTowardsCamera(f, run, s);
+  FillPatternFactor(m, n, run.n, s);
+  FillDiffuseLight(f, row, run, n, s);
+  FillSpecular(f, m, n, run.n, s);
+  FillSensorNoise(f, row, run, s);
+  WriteRunColours(m, row, run, s);
 }
 
 }  // namespace
