@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -120,102 +121,148 @@ bool EdgeStates(const SceneGraph& graph, const std::string& a, const std::string
   return false;
 }
 
+// Graph nodes whose label matches a reference noun, with how well they match.
+using NamedNodes = std::vector<std::pair<const GraphNode*, double>>;
+
+// The nodes a noun of a reference names, never the candidate itself, its parent or its parent's
+// other parts. Objects first ("next to the door" is the door, not every door knob); elements
+// only when no object carries the name ("next to the socket").
+NamedNodes NodesNamedBy(const ReferenceContext& ctx, const NounRef& noun, const GraphNode& element,
+                        const GraphNode* parent) {
+  NamedNodes nodes;
+  for (const NodeKind kind : {NodeKind::kObject, NodeKind::kElement}) {
+    for (const auto& n : ctx.graph.nodes()) {
+      if (n.kind != kind) continue;
+      if (n.id == element.id || (parent && n.id == parent->id)) continue;
+      if (parent && n.kind == NodeKind::kElement && n.parent_id == parent->id) continue;
+      const double m = LabelMatch(noun, n.label);
+      if (m >= 0.6) nodes.push_back({&n, m});
+    }
+    if (!nodes.empty()) break;
+  }
+  return nodes;
+}
+
+// The nodes each noun of `ref` names, or nothing when some noun names no node.
+std::optional<std::vector<NamedNodes>> ResolveNouns(const ReferenceContext& ctx,
+                                                    const SpatialReference& ref,
+                                                    const GraphNode& element,
+                                                    const GraphNode* parent) {
+  std::vector<NamedNodes> resolved;
+  for (const auto& noun : ref.nouns) {
+    NamedNodes nodes = NodesNamedBy(ctx, noun, element, parent);
+    if (nodes.empty()) return std::nullopt;
+    resolved.push_back(std::move(nodes));
+  }
+  return resolved;
+}
+
+// The candidate as the relations see it: the element for near / between / left / right, its
+// body (the parent object, or the element without one) for on / supports / above / below.
+struct ReferenceCandidate {
+  const GraphNode& element;
+  const GraphNode& body;
+  Eigen::AlignedBox3d element_box;
+  Eigen::AlignedBox3d body_box;
+};
+
+bool Higher(const GraphNode& a, const GraphNode& b, const Eigen::Vector3d& up) {
+  return a.center_m.dot(up) > b.center_m.dot(up);
+}
+
+double HorizontalOffset(const GraphNode& a, const GraphNode& b, const Eigen::Vector3d& up) {
+  return HorizontalPart(a.center_m - b.center_m, up).norm();
+}
+
+// Left / right of `r` as seen from its front (an object's front, or the room's middle for an
+// element), times closeness.
+double SideScore(const ReferenceContext& ctx, const ReferenceCandidate& c, const GraphNode& r,
+                 const Eigen::AlignedBox3d& rbox, Relation relation) {
+  const Eigen::Vector3d& up = ctx.up;
+  const Eigen::Vector3d front = r.kind == NodeKind::kObject
+                                    ? ObjectFront(ctx.graph, r.id, up)
+                                    : FrontToward(r.center_m, ctx.scene_centroid, up);
+  const Eigen::Vector3d right = (-front).cross(up).normalized();
+  const double side = (c.element.center_m - r.center_m).dot(right);
+  return Sigmoid01(relation == Relation::kRightOf ? side > 0 : side < 0) *
+         std::exp(-BoxDistance(c.element_box, rbox) / ctx.options.reference_distance_scale_m);
+}
+
+// How well the geometry of the candidate and one reference node fits `relation`, in [0, 1].
+double GeometryScore(const ReferenceContext& ctx, const ReferenceCandidate& c, const GraphNode& r,
+                     Relation relation) {
+  const double s = ctx.options.reference_distance_scale_m;
+  const Eigen::Vector3d& up = ctx.up;
+  const Eigen::AlignedBox3d rbox = BoxOf(r);
+  switch (relation) {
+    case Relation::kNear:
+    case Relation::kBetween:
+      return std::exp(-BoxDistance(c.element_box, rbox) / s);
+    // Vertical relations: the right side (1 or 0.1) times horizontal closeness of the centres
+    // ("the cabinet under the sink" is the one centred under it, not its neighbour).
+    case Relation::kAbove:
+      return Sigmoid01(Higher(c.body, r, up)) * std::exp(-HorizontalOffset(c.body, r, up) / s);
+    case Relation::kBelow:
+      return Sigmoid01(Higher(r, c.body, up)) * std::exp(-HorizontalOffset(c.body, r, up) / s);
+    case Relation::kOn:
+      return Sigmoid01(Higher(c.body, r, up)) *
+             std::exp(-(HorizontalOffset(c.body, r, up) + BoxDistance(c.body_box, rbox)) / s);
+    case Relation::kSupports:
+      return Sigmoid01(Higher(r, c.body, up)) *
+             std::exp(-(HorizontalOffset(c.body, r, up) + BoxDistance(c.body_box, rbox)) / s);
+    case Relation::kLeftOf:
+    case Relation::kRightOf:
+      return SideScore(ctx, c, r, rbox, relation);
+  }
+  return 0;
+}
+
+// The relation's score against one reference node: its geometry, or 1 when a graph edge states
+// the relation of the candidate's body or element to the node.
+double SingleReferenceScore(const ReferenceContext& ctx, const ReferenceCandidate& c,
+                            const GraphNode& r, Relation relation) {
+  const bool edge = EdgeStates(ctx.graph, c.body.id, r.id, relation) ||
+                    EdgeStates(ctx.graph, c.element.id, r.id, relation);
+  const double g = GeometryScore(ctx, c, r, relation);
+  return edge ? std::max(g, 1.0) : g;
+}
+
+// "Between a and b": the best pair of distinct nodes, by how little the candidate lengthens the
+// way from one to the other, weighted by how well both match their nouns.
+double BetweenScore(const ReferenceContext& ctx, const ReferenceCandidate& c,
+                    const NamedNodes& first, const NamedNodes& second) {
+  const double s = ctx.options.reference_distance_scale_m;
+  double best = 0;
+  for (const auto& [a, ma] : first)
+    for (const auto& [b, mb] : second) {
+      if (a == b) continue;
+      const double excess = BoxDistance(c.element_box, BoxOf(*a)) +
+                            BoxDistance(c.element_box, BoxOf(*b)) -
+                            BoxDistance(BoxOf(*a), BoxOf(*b));
+      best = std::max(best, ma * mb * std::exp(-std::max(0.0, excess) / s));
+    }
+  return best;
+}
+
 // Score in [0, 1] of one spatial relation between a candidate (element + parent) and the best
 // matching reference node(s). Returns -1 when no graph node names the reference.
 double ReferenceScore(const ReferenceContext& ctx, const GraphNode& element,
                       const GraphNode* parent, const SpatialReference& ref) {
-  const double s = ctx.options.reference_distance_scale_m;
-  // Nodes naming each noun, with how well they match.
-  std::vector<std::vector<std::pair<const GraphNode*, double>>> resolved;
-  for (const auto& noun : ref.nouns) {
-    std::vector<std::pair<const GraphNode*, double>> nodes;
-    // Objects first ("next to the door" is the door, not every door knob); elements only when
-    // no object carries the name ("next to the socket").
-    for (const NodeKind kind : {NodeKind::kObject, NodeKind::kElement}) {
-      for (const auto& n : ctx.graph.nodes()) {
-        if (n.kind != kind) continue;
-        if (n.id == element.id || (parent && n.id == parent->id)) continue;
-        if (parent && n.kind == NodeKind::kElement && n.parent_id == parent->id) continue;
-        const double m = LabelMatch(noun, n.label);
-        if (m >= 0.6) nodes.push_back({&n, m});
-      }
-      if (!nodes.empty()) break;
-    }
-    if (nodes.empty()) return -1;
-    resolved.push_back(std::move(nodes));
-  }
-  const GraphNode& body = parent ? *parent : element;  // for on / supports / above / below
-  const Eigen::AlignedBox3d element_box = BoxOf(element);
-  const Eigen::AlignedBox3d body_box = BoxOf(body);
-  const Eigen::Vector3d& up = ctx.up;
-
-  auto single = [&](const GraphNode& r) -> double {
-    const Eigen::AlignedBox3d rbox = BoxOf(r);
-    const bool edge = EdgeStates(ctx.graph, body.id, r.id, ref.relation) ||
-                      EdgeStates(ctx.graph, element.id, r.id, ref.relation);
-    double g = 0;
-    switch (ref.relation) {
-      case Relation::kNear:
-      case Relation::kBetween:
-        g = std::exp(-BoxDistance(element_box, rbox) / s);
-        break;
-      // Vertical relations: the right side (1 or 0.1) times horizontal closeness of the centres
-      // ("the cabinet under the sink" is the one centred under it, not its neighbour).
-      case Relation::kAbove:
-        g = Sigmoid01(body.center_m.dot(up) > r.center_m.dot(up)) *
-            std::exp(-HorizontalPart(body.center_m - r.center_m, up).norm() / s);
-        break;
-      case Relation::kBelow:
-        g = Sigmoid01(body.center_m.dot(up) < r.center_m.dot(up)) *
-            std::exp(-HorizontalPart(body.center_m - r.center_m, up).norm() / s);
-        break;
-      case Relation::kOn:
-        g = Sigmoid01(body.center_m.dot(up) > r.center_m.dot(up)) *
-            std::exp(-(HorizontalPart(body.center_m - r.center_m, up).norm() +
-                       BoxDistance(body_box, rbox)) /
-                     s);
-        break;
-      case Relation::kSupports:
-        g = Sigmoid01(body.center_m.dot(up) < r.center_m.dot(up)) *
-            std::exp(-(HorizontalPart(body.center_m - r.center_m, up).norm() +
-                       BoxDistance(body_box, rbox)) /
-                     s);
-        break;
-      case Relation::kLeftOf:
-      case Relation::kRightOf: {
-        const Eigen::Vector3d front = r.kind == NodeKind::kObject
-                                          ? ObjectFront(ctx.graph, r.id, up)
-                                          : FrontToward(r.center_m, ctx.scene_centroid, up);
-        const Eigen::Vector3d right = (-front).cross(up).normalized();
-        const double side = (element.center_m - r.center_m).dot(right);
-        g = Sigmoid01(ref.relation == Relation::kRightOf ? side > 0 : side < 0) *
-            std::exp(-BoxDistance(element_box, rbox) / s);
-        break;
-      }
-    }
-    return edge ? std::max(g, 1.0) : g;
-  };
-
-  if (ref.relation == Relation::kBetween && resolved.size() == 2) {
-    double best = 0;
-    for (const auto& [a, ma] : resolved[0])
-      for (const auto& [b, mb] : resolved[1]) {
-        if (a == b) continue;
-        const double excess = BoxDistance(element_box, BoxOf(*a)) +
-                              BoxDistance(element_box, BoxOf(*b)) -
-                              BoxDistance(BoxOf(*a), BoxOf(*b));
-        best = std::max(best, ma * mb * std::exp(-std::max(0.0, excess) / s));
-      }
-    return best;
-  }
+  const std::optional<std::vector<NamedNodes>> resolved = ResolveNouns(ctx, ref, element, parent);
+  if (!resolved) return -1;
+  const GraphNode& body = parent ? *parent : element;
+  const ReferenceCandidate c{element, body, BoxOf(element), BoxOf(body)};
+  if (ref.relation == Relation::kBetween && resolved->size() == 2)
+    return BetweenScore(ctx, c, (*resolved)[0], (*resolved)[1]);
   // Several nouns ("with the vase and the picture on top"): mean of each noun's best node.
   double sum = 0;
-  for (const auto& nodes : resolved) {
+  for (const auto& nodes : *resolved) {
     double best = 0;
-    for (const auto& [n, m] : nodes) best = std::max(best, m * single(*n));
+    for (const auto& [n, m] : nodes)
+      best = std::max(best, m * SingleReferenceScore(ctx, c, *n, ref.relation));
     sum += best;
   }
-  return sum / static_cast<double>(resolved.size());
+  return sum / static_cast<double>(resolved->size());
 }
 
 // Mean ReferenceScore over the task's references that some graph node names (0 without any).
