@@ -92,6 +92,78 @@ struct Header {
   int face_element = -1;
 };
 
+// One line of a PLY header, for its error messages.
+struct HeaderLine {
+  const std::string& source;
+  const std::string& text;
+  size_t line_no;
+  [[noreturn]] void Bad(const std::string& what) const {
+    ThrowBadInput(source, "bad PLY header line " + std::to_string(line_no) + ": " + what,
+                  detail::Shorten(detail::Trim(text)));
+  }
+};
+
+// 'format <ascii|binary_little_endian|binary_big_endian> 1.0'.
+void ParseFormatLine(const std::vector<std::string_view>& tokens, const HeaderLine& line,
+                     Header& h) {
+  if (tokens.size() < 2) line.Bad("missing format name");
+  h.format_name = std::string(tokens[1]);
+  if (tokens[1] == "ascii")
+    h.encoding = Encoding::kAscii;
+  else if (tokens[1] == "binary_little_endian")
+    h.encoding = Encoding::kBinaryLe;
+  else if (tokens[1] == "binary_big_endian")
+    h.encoding = Encoding::kBinaryBe;
+  else
+    line.Bad("unknown format (expected ascii, binary_little_endian or binary_big_endian)");
+  // Version 1.0 is the only PLY version there is; anything else is not a file we understand.
+  if (tokens.size() != 3 || tokens[2] != "1.0")
+    line.Bad("unknown PLY format version (expected 1.0)");
+}
+
+// 'element <name> <count>'; the first 'vertex' and 'face' elements are the ones read.
+void ParseElementLine(const std::vector<std::string_view>& tokens, const HeaderLine& line,
+                      Header& h) {
+  if (tokens.size() != 3) line.Bad("expected 'element <name> <count>'");
+  const auto count = detail::ParseInt(tokens[2]);
+  if (!count || *count < 0) line.Bad("element count is not a non-negative integer");
+  // Bounds the byte arithmetic below (count * row size) far below overflow.
+  if (*count > (int64_t{1} << 40)) line.Bad("element count is absurd (more than 2^40 rows)");
+  Element e;
+  e.name = std::string(tokens[1]);
+  e.count = static_cast<size_t>(*count);
+  if (e.name == "vertex" && h.vertex_element < 0)
+    h.vertex_element = static_cast<int>(h.elements.size());
+  if (e.name == "face" && h.face_element < 0) h.face_element = static_cast<int>(h.elements.size());
+  h.elements.push_back(std::move(e));
+}
+
+// 'property <type> <name>' or 'property list <count type> <item type> <name>', of the last
+// element.
+void ParsePropertyLine(const std::vector<std::string_view>& tokens, const HeaderLine& line,
+                       Header& h) {
+  if (h.elements.empty()) line.Bad("property before any element");
+  Property p;
+  if (tokens.size() >= 2 && tokens[1] == "list") {
+    if (tokens.size() != 5) line.Bad("expected 'property list <count type> <item type> <name>'");
+    const auto ct = ParseType(tokens[2]);
+    const auto it = ParseType(tokens[3]);
+    if (!ct || !it) line.Bad("unknown property type");
+    if (*ct == Type::kFloat32 || *ct == Type::kFloat64) line.Bad("list count type must be integer");
+    p.is_list = true;
+    p.count_type = *ct;
+    p.type = *it;
+    p.name = std::string(tokens[4]);
+  } else {
+    if (tokens.size() != 3) line.Bad("expected 'property <type> <name>'");
+    const auto t = ParseType(tokens[1]);
+    if (!t) line.Bad("unknown property type");
+    p.type = *t;
+    p.name = std::string(tokens[2]);
+  }
+  h.elements.back().properties.push_back(std::move(p));
+}
+
 Header ParseHeader(std::istream& in, const std::string& source) {
   Header h;
   std::string line;
@@ -107,67 +179,21 @@ Header ParseHeader(std::istream& in, const std::string& source) {
     ++line_no;
     const auto tokens = detail::SplitWhitespace(line);
     if (tokens.empty()) continue;
-    const auto bad = [&](const std::string& what) {
-      ThrowBadInput(source, "bad PLY header line " + std::to_string(line_no) + ": " + what,
-                    detail::Shorten(detail::Trim(line)));
-    };
+    const HeaderLine header_line{source, line, line_no};
     const std::string_view key = tokens[0];
     if (key == "end_header") break;
     if (key == "comment" || key == "obj_info") continue;
     // Names of elements and properties reach error messages, which reach JSON reports.
     RequireUtf8(line, source, "PLY header line " + std::to_string(line_no));
     if (key == "format") {
-      if (tokens.size() < 2) bad("missing format name");
-      h.format_name = std::string(tokens[1]);
-      if (tokens[1] == "ascii")
-        h.encoding = Encoding::kAscii;
-      else if (tokens[1] == "binary_little_endian")
-        h.encoding = Encoding::kBinaryLe;
-      else if (tokens[1] == "binary_big_endian")
-        h.encoding = Encoding::kBinaryBe;
-      else
-        bad("unknown format (expected ascii, binary_little_endian or binary_big_endian)");
-      // Version 1.0 is the only PLY version there is; anything else is not a file we understand.
-      if (tokens.size() != 3 || tokens[2] != "1.0")
-        bad("unknown PLY format version (expected 1.0)");
+      ParseFormatLine(tokens, header_line, h);
       have_format = true;
     } else if (key == "element") {
-      if (tokens.size() != 3) bad("expected 'element <name> <count>'");
-      const auto count = detail::ParseInt(tokens[2]);
-      if (!count || *count < 0) bad("element count is not a non-negative integer");
-      // Bounds the byte arithmetic below (count * row size) far below overflow.
-      if (*count > (int64_t{1} << 40)) bad("element count is absurd (more than 2^40 rows)");
-      Element e;
-      e.name = std::string(tokens[1]);
-      e.count = static_cast<size_t>(*count);
-      if (e.name == "vertex" && h.vertex_element < 0)
-        h.vertex_element = static_cast<int>(h.elements.size());
-      if (e.name == "face" && h.face_element < 0)
-        h.face_element = static_cast<int>(h.elements.size());
-      h.elements.push_back(std::move(e));
+      ParseElementLine(tokens, header_line, h);
     } else if (key == "property") {
-      if (h.elements.empty()) bad("property before any element");
-      Property p;
-      if (tokens.size() >= 2 && tokens[1] == "list") {
-        if (tokens.size() != 5) bad("expected 'property list <count type> <item type> <name>'");
-        const auto ct = ParseType(tokens[2]);
-        const auto it = ParseType(tokens[3]);
-        if (!ct || !it) bad("unknown property type");
-        if (*ct == Type::kFloat32 || *ct == Type::kFloat64) bad("list count type must be integer");
-        p.is_list = true;
-        p.count_type = *ct;
-        p.type = *it;
-        p.name = std::string(tokens[4]);
-      } else {
-        if (tokens.size() != 3) bad("expected 'property <type> <name>'");
-        const auto t = ParseType(tokens[1]);
-        if (!t) bad("unknown property type");
-        p.type = *t;
-        p.name = std::string(tokens[2]);
-      }
-      h.elements.back().properties.push_back(std::move(p));
+      ParsePropertyLine(tokens, header_line, h);
     } else {
-      bad("unknown keyword");
+      header_line.Bad("unknown keyword");
     }
   }
   if (!have_format) ThrowBadInput(source, "PLY header has no 'format' line");
@@ -321,6 +347,20 @@ size_t ListCount(double count_d, const std::string& source, const std::string& w
   return static_cast<size_t>(count_d);
 }
 
+// What a vertex row holds of the layout's properties (0 for those it lacks).
+struct VertexValues {
+  double xyz[3] = {0, 0, 0};
+  uint8_t rgb[3] = {0, 0, 0};
+  void Take(const VertexLayout& layout, int k, double value, Type type) {
+    if (k == layout.x) xyz[0] = value;
+    if (k == layout.y) xyz[1] = value;
+    if (k == layout.z) xyz[2] = value;
+    if (k == layout.r) rgb[0] = ToColor(value, type);
+    if (k == layout.g) rgb[1] = ToColor(value, type);
+    if (k == layout.b) rgb[2] = ToColor(value, type);
+  }
+};
+
 // Binary walker over elements with list properties (slow path; fixed-stride data never uses it).
 struct BinaryCursor {
   const char* p;
@@ -463,6 +503,35 @@ void ForEachVertexChunk(std::istream& in, const Element& vertex, const std::stri
   }
 }
 
+// Slow path: vertex rows with list properties (skipped), decoded row by row.
+void DecodeVertexRowsWithLists(BinaryCursor& cursor, const Element& vertex,
+                               const VertexLayout& layout, const std::string& what,
+                               PointCloud& cloud) {
+  cloud.positions.resize(vertex.count);
+  if (layout.r >= 0) cloud.colors_rgb.resize(vertex.count);
+  for (size_t i = 0; i < vertex.count; ++i) {
+    VertexValues values;
+    for (size_t k = 0; k < vertex.properties.size(); ++k) {
+      const Property& prop = vertex.properties[k];
+      if (prop.is_list) {
+        cursor.Need(TypeSize(prop.count_type), what);
+        const size_t count =
+            ListCount(LoadAsDouble(cursor.p, prop.count_type, cursor.swap), cursor.source, what);
+        cursor.p += TypeSize(prop.count_type);
+        cursor.Need(count * TypeSize(prop.type), what);
+        cursor.p += count * TypeSize(prop.type);
+        continue;
+      }
+      cursor.Need(TypeSize(prop.type), what);
+      values.Take(layout, static_cast<int>(k), LoadAsDouble(cursor.p, prop.type, cursor.swap),
+                  prop.type);
+      cursor.p += TypeSize(prop.type);
+    }
+    cloud.positions[i] = {values.xyz[0], values.xyz[1], values.xyz[2]};
+    if (layout.r >= 0) cloud.colors_rgb[i] = {values.rgb[0], values.rgb[1], values.rgb[2]};
+  }
+}
+
 struct PlyData {
   PointCloud cloud;
   std::vector<Eigen::Vector3i> triangles;
@@ -498,37 +567,7 @@ PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source,
         DecodeVertexBlock(cursor.p, element, layout, swap, out.cloud, 0, element.count);
         cursor.p += element.count * element.fixed_stride();
       } else {
-        // Vertex rows with list properties: decode row by row.
-        out.cloud.positions.resize(element.count);
-        if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
-        for (size_t i = 0; i < element.count; ++i) {
-          double values[3] = {0, 0, 0};
-          uint8_t rgb[3] = {0, 0, 0};
-          for (size_t k = 0; k < element.properties.size(); ++k) {
-            const Property& prop = element.properties[k];
-            if (prop.is_list) {
-              cursor.Need(TypeSize(prop.count_type), vertex_what);
-              const size_t count =
-                  ListCount(LoadAsDouble(cursor.p, prop.count_type, swap), source, vertex_what);
-              cursor.p += TypeSize(prop.count_type);
-              cursor.Need(count * TypeSize(prop.type), vertex_what);
-              cursor.p += count * TypeSize(prop.type);
-              continue;
-            }
-            cursor.Need(TypeSize(prop.type), vertex_what);
-            const double value = LoadAsDouble(cursor.p, prop.type, swap);
-            const int ki = static_cast<int>(k);
-            if (ki == layout.x) values[0] = value;
-            if (ki == layout.y) values[1] = value;
-            if (ki == layout.z) values[2] = value;
-            if (ki == layout.r) rgb[0] = ToColor(value, prop.type);
-            if (ki == layout.g) rgb[1] = ToColor(value, prop.type);
-            if (ki == layout.b) rgb[2] = ToColor(value, prop.type);
-            cursor.p += TypeSize(prop.type);
-          }
-          out.cloud.positions[i] = {values[0], values[1], values[2]};
-          if (layout.r >= 0) out.cloud.colors_rgb[i] = {rgb[0], rgb[1], rgb[2]};
-        }
+        DecodeVertexRowsWithLists(cursor, element, layout, vertex_what, out.cloud);
       }
       if (!want_faces || h.face_element < static_cast<int>(e)) break;
       continue;
@@ -546,93 +585,114 @@ PlyData ReadBinary(std::istream& in, const Header& h, const std::string& source,
   return out;
 }
 
-// ASCII: whitespace-separated tokens; rows need not match lines exactly.
+// The whitespace-separated tokens of an ASCII body; rows need not match lines exactly.
+class AsciiTokens {
+ public:
+  AsciiTokens(const std::vector<char>& text, const std::string& source)
+      : p_(text.data()), end_(text.data() + text.size()), source_(source) {}
+
+  std::string_view Next(const std::string& what) {
+    while (p_ < end_ && detail::IsSpace(*p_)) {
+      if (*p_ == '\n') ++line_no_;
+      ++p_;
+    }
+    if (p_ >= end_)
+      ThrowBadInput(source_, "PLY file is truncated while reading " + what, "",
+                    "data ends at data line " + std::to_string(line_no_ + 1));
+    const char* start = p_;
+    while (p_ < end_ && !detail::IsSpace(*p_)) ++p_;
+    return std::string_view(start, static_cast<size_t>(p_ - start));
+  }
+
+  double Number(const std::string& what) {
+    const auto token = Next(what);
+    const auto v = detail::ParseDouble(token);
+    if (!v)
+      ThrowBadInput(source_,
+                    "not a number in " + what + " (data line " + std::to_string(line_no_ + 1) + ")",
+                    detail::Shorten(token));
+    return *v;
+  }
+
+  size_t bytes_left() const { return static_cast<size_t>(end_ - p_); }
+
+ private:
+  const char* p_;
+  const char* end_;
+  const std::string& source_;
+  size_t line_no_ = 0;  // counted from the end of the header
+};
+
+// Every value takes at least one character and one separator: a count the rest of the file
+// cannot hold is a truncated (or lying) header, reported before any allocation.
+void CheckAsciiRowsFit(const Element& element, size_t bytes_left, const std::string& source) {
+  const size_t max_rows = (bytes_left + 1) / (2 * std::max<size_t>(1, element.properties.size()));
+  if (!element.properties.empty() && element.count > max_rows)
+    ThrowBadInput(source,
+                  "PLY file is truncated: header promises " + std::to_string(element.count) +
+                      " rows of element '" + element.name + "'",
+                  std::to_string(bytes_left) + " bytes left",
+                  "at most " + std::to_string(max_rows) + " rows fit");
+}
+
+// One list property's count and items; `polygon` (when given) receives [count, items...].
+void ReadAsciiList(AsciiTokens& tokens, const std::string& what, const std::string& source,
+                   std::vector<int64_t>* polygon) {
+  const size_t count = ListCount(tokens.Number(what), source, what);
+  if (polygon) polygon->push_back(static_cast<int64_t>(count));
+  for (size_t c = 0; c < count; ++c) {
+    const double item = tokens.Number(what);
+    // Out-of-range values become -1 so AppendTriangles reports them (no UB cast).
+    if (polygon) polygon->push_back(std::abs(item) < 9e18 ? static_cast<int64_t>(item) : -1);
+  }
+}
+
+// The rows of one element: vertex rows fill `out.cloud`, face rows (their first list) add
+// triangles, any other element's values are read and dropped.
+void ReadAsciiElement(AsciiTokens& tokens, const Element& element, const VertexLayout& layout,
+                      bool is_vertex, bool is_face, const std::string& source, PlyData& out) {
+  CheckAsciiRowsFit(element, tokens.bytes_left(), source);
+  if (is_vertex) {
+    out.cloud.positions.resize(element.count);
+    if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
+  }
+  const std::string what = "element '" + element.name + "'";
+  std::vector<int64_t> polygon;
+  for (size_t i = 0; i < element.count; ++i) {
+    VertexValues values;
+    bool list_taken = false;
+    polygon.clear();
+    for (size_t k = 0; k < element.properties.size(); ++k) {
+      const Property& prop = element.properties[k];
+      if (prop.is_list) {
+        const bool take = is_face && !list_taken;
+        ReadAsciiList(tokens, what, source, take ? &polygon : nullptr);
+        list_taken = list_taken || take;
+        continue;
+      }
+      const double value = tokens.Number(what);
+      if (is_vertex) values.Take(layout, static_cast<int>(k), value, prop.type);
+    }
+    if (is_vertex) {
+      out.cloud.positions[i] = {values.xyz[0], values.xyz[1], values.xyz[2]};
+      if (layout.r >= 0) out.cloud.colors_rgb[i] = {values.rgb[0], values.rgb[1], values.rgb[2]};
+    }
+    if (is_face && !polygon.empty())
+      AppendTriangles(polygon, out.cloud.size(), source, out.triangles);
+  }
+}
+
 PlyData ReadAscii(std::istream& in, const Header& h, const std::string& source, bool want_faces) {
   const VertexLayout layout = FindVertexLayout(h, source);
   if (want_faces && h.face_element >= 0 && h.face_element < h.vertex_element)
     ThrowBadInput(source, "PLY 'face' element before 'vertex' is not supported");
   const auto text = ReadRest(in);
-  const char* p = text.data();
-  const char* end = text.data() + text.size();
-  size_t line_no = 0;  // counted from the end of the header
-  const auto next_token = [&](const std::string& what) -> std::string_view {
-    while (p < end && detail::IsSpace(*p)) {
-      if (*p == '\n') ++line_no;
-      ++p;
-    }
-    if (p >= end)
-      ThrowBadInput(source, "PLY file is truncated while reading " + what, "",
-                    "data ends at data line " + std::to_string(line_no + 1));
-    const char* start = p;
-    while (p < end && !detail::IsSpace(*p)) ++p;
-    return std::string_view(start, static_cast<size_t>(p - start));
-  };
-  const auto number = [&](const std::string& what) {
-    const auto token = next_token(what);
-    const auto v = detail::ParseDouble(token);
-    if (!v)
-      ThrowBadInput(source,
-                    "not a number in " + what + " (data line " + std::to_string(line_no + 1) + ")",
-                    detail::Shorten(token));
-    return *v;
-  };
+  AsciiTokens tokens(text, source);
   PlyData out;
   for (size_t e = 0; e < h.elements.size(); ++e) {
-    const Element& element = h.elements[e];
     const bool is_vertex = static_cast<int>(e) == h.vertex_element;
     const bool is_face = want_faces && static_cast<int>(e) == h.face_element;
-    // Every value takes at least one character and one separator: a count the rest of the file
-    // cannot hold is a truncated (or lying) header, reported before any allocation.
-    const size_t max_rows =
-        (static_cast<size_t>(end - p) + 1) / (2 * std::max<size_t>(1, element.properties.size()));
-    if (!element.properties.empty() && element.count > max_rows)
-      ThrowBadInput(source,
-                    "PLY file is truncated: header promises " + std::to_string(element.count) +
-                        " rows of element '" + element.name + "'",
-                    std::to_string(end - p) + " bytes left",
-                    "at most " + std::to_string(max_rows) + " rows fit");
-    if (is_vertex) {
-      out.cloud.positions.resize(element.count);
-      if (layout.r >= 0) out.cloud.colors_rgb.resize(element.count);
-    }
-    const std::string what = "element '" + element.name + "'";
-    std::vector<int64_t> polygon;
-    for (size_t i = 0; i < element.count; ++i) {
-      double values[3] = {0, 0, 0};
-      uint8_t rgb[3] = {0, 0, 0};
-      bool list_taken = false;
-      polygon.clear();
-      for (size_t k = 0; k < element.properties.size(); ++k) {
-        const Property& prop = element.properties[k];
-        if (prop.is_list) {
-          const size_t count = ListCount(number(what), source, what);
-          const bool take = is_face && !list_taken;
-          if (take) polygon.push_back(static_cast<int64_t>(count));
-          for (size_t c = 0; c < count; ++c) {
-            const double item = number(what);
-            // Out-of-range values become -1 so AppendTriangles reports them (no UB cast).
-            if (take) polygon.push_back(std::abs(item) < 9e18 ? static_cast<int64_t>(item) : -1);
-          }
-          list_taken = list_taken || take;
-          continue;
-        }
-        const double value = number(what);
-        if (!is_vertex) continue;
-        const int ki = static_cast<int>(k);
-        if (ki == layout.x) values[0] = value;
-        if (ki == layout.y) values[1] = value;
-        if (ki == layout.z) values[2] = value;
-        if (ki == layout.r) rgb[0] = ToColor(value, prop.type);
-        if (ki == layout.g) rgb[1] = ToColor(value, prop.type);
-        if (ki == layout.b) rgb[2] = ToColor(value, prop.type);
-      }
-      if (is_vertex) {
-        out.cloud.positions[i] = {values[0], values[1], values[2]};
-        if (layout.r >= 0) out.cloud.colors_rgb[i] = {rgb[0], rgb[1], rgb[2]};
-      }
-      if (is_face && !polygon.empty())
-        AppendTriangles(polygon, out.cloud.size(), source, out.triangles);
-    }
+    ReadAsciiElement(tokens, h.elements[e], layout, is_vertex, is_face, source, out);
     // Nothing after the vertex (or face) element is needed.
     if (is_vertex && (!want_faces || h.face_element < static_cast<int>(e))) break;
     if (is_face && h.vertex_element < static_cast<int>(e)) break;
