@@ -49,8 +49,7 @@ set_tests_properties(bench_regression PROPERTIES LABELS bench TIMEOUT 1200 COST 
 # (scene layouts, the query lexicon) and, until they are split into named stages (issue 14), the
 # functions of the second list. tests/core/function_lengths_test.cpp tests the checker itself.
 set(FUNGRAPH_LONG_TABLES BuildKitchen BuildOffice Concepts)
-set(FUNGRAPH_LONG_TO_SPLIT DetectionFromJson DbscanLabels SceneRunner::Run
-    ParseTables)
+set(FUNGRAPH_LONG_TO_SPLIT DbscanLabels SceneRunner::Run ParseTables)
 list(JOIN FUNGRAPH_LONG_TABLES "," long_tables)
 list(JOIN FUNGRAPH_LONG_TO_SPLIT "," long_to_split)
 find_program(FUNGRAPH_PYTHON3 NAMES python3)

@@ -1,5 +1,6 @@
 #include "fungraph/detect/detections_io.h"
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -36,18 +37,16 @@ int PositiveInt(const json& v, const std::string& where, const std::string& what
   return static_cast<int>(v.get<int64_t>());
 }
 
-Detection DetectionFromJson(const json& d, int width, int height, const std::string& where,
-                            bool decode_masks) {
-  if (!d.is_object()) Bad(where, "a detection must be a JSON object", d);
-  Detection out;
+DetectionKind KindFromJson(const json& d, const std::string& where) {
   const json& kind = RequireJsonField(d, "kind", where, "");
-  if (kind == "object")
-    out.kind = DetectionKind::kObject;
-  else if (kind == "element")
-    out.kind = DetectionKind::kElement;
-  else
-    Bad(where, "unknown detection kind", kind, "expected \"object\" or \"element\"");
+  if (kind == "object") return DetectionKind::kObject;
+  if (kind == "element") return DetectionKind::kElement;
+  Bad(where, "unknown detection kind", kind, "expected \"object\" or \"element\"");
+}
 
+// "label", and "affordance" when given; an element without one takes the affordance its label
+// names ("hook_pull" as label means that affordance).
+void LabelFromJson(const json& d, const std::string& where, Detection& out) {
   const json& label = RequireJsonField(d, "label", where, "");
   if (!label.is_string() || label.get<std::string>().empty())
     Bad(where, "label must be a non-empty string", label);
@@ -57,16 +56,17 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
     if (!a.is_string()) Bad(where, "affordance must be a string", a);
     out.affordance = ParseAffordance(a.get<std::string>(), where);
   } else if (out.kind == DetectionKind::kElement) {
-    out.affordance = FindAffordance(out.label);  // "hook_pull" as label means that affordance
+    out.affordance = FindAffordance(out.label);
   }
+}
 
-  out.score = FiniteNumber(RequireJsonField(d, "score", where, ""), where, "score");
-  if (out.score < 0 || out.score > 1) Bad(where, "score must be in [0, 1]", d.at("score"));
-
+// "box" [x_min, y_min, x_max, y_max] in pixel edges, checked against the image.
+std::array<double, 4> FileBoxFromJson(const json& d, int width, int height,
+                                      const std::string& where) {
   const json& box = RequireJsonField(d, "box", where, "");
   if (!box.is_array() || box.size() != 4)
     Bad(where, "box must be [x_min, y_min, x_max, y_max]", box);
-  double b[4];
+  std::array<double, 4> b;
   for (int i = 0; i < 4; ++i) b[i] = FiniteNumber(box[i], where, "box coordinate");
   if (!(b[0] < b[2]) || !(b[1] < b[3]))
     Bad(where, "box must have x_min < x_max and y_min < y_max", box);
@@ -76,55 +76,82 @@ Detection DetectionFromJson(const json& d, int width, int height, const std::str
       b[3] > height + kTolerancePx)
     Bad(where, "box lies outside the image", box,
         "expected inside [0, " + std::to_string(width) + "] x [0, " + std::to_string(height) + "]");
-  // File boxes use pixel edges (pixel c covers [c, c + 1), as COCO and ultralytics); in memory
-  // pixel centres sit at integers (docs/conventions.md): shift by -0.5.
-  out.box_px = {std::max(0.0, b[0]) - 0.5, std::max(0.0, b[1]) - 0.5,
-                std::min<double>(width, b[2]) - 0.5, std::min<double>(height, b[3]) - 0.5};
-  // "box_px" (optional, written by fungraph when box - 0.5 does not give the in-memory box back
-  // exactly in binary floating point): the exact in-memory box. It must agree with "box".
-  if (d.contains("box_px") && !d.at("box_px").is_null()) {
-    const json& exact = d.at("box_px");
-    if (!exact.is_array() || exact.size() != 4)
-      Bad(where, "box_px must be [x_min, y_min, x_max, y_max]", exact);
-    double e[4];
-    for (int i = 0; i < 4; ++i) {
-      e[i] = FiniteNumber(exact[i], where, "box_px coordinate");
-      if (!(std::abs(e[i] + 0.5 - b[i]) <= 1e-6))
-        Bad(where, "box_px must equal box - 0.5", exact, "box is " + BriefJson(box));
-    }
-    out.box_px = {std::max(-0.5, e[0]), std::max(-0.5, e[1]), std::min(width - 0.5, e[2]),
-                  std::min(height - 0.5, e[3])};
-  }
+  return b;
+}
 
-  if (d.contains("mask") && !d.at("mask").is_null()) {
-    const json& m = d.at("mask");
-    if (!m.is_object() || !m.contains("size") || !m.contains("counts") ||
-        !m.at("counts").is_string())
-      Bad(where, "mask must be {\"size\": [h, w], \"counts\": \"<COCO RLE>\"}", m);
-    const json& size = m.at("size");
-    if (!size.is_array() || size.size() != 2 || size[0] != height || size[1] != width)
-      Bad(where, "mask size must be the image size [h, w]", size,
-          "expected [" + std::to_string(height) + ", " + std::to_string(width) + "]");
-    const std::vector<uint8_t> pixels =
-        io::DecodeCocoRle(m.at("counts").get<std::string>(), width, height, where);
-    size_t count = 0;
-    for (uint8_t p : pixels) count += p != 0;
-    if (count == 0)
-      Bad(where, "mask is empty (covers no pixel)", m.at("counts"),
-          "omit \"mask\" for a box-only detection");
-    if (decode_masks) {
-      out.mask = cv::Mat(height, width, CV_8UC1);
-      for (size_t i = 0; i < pixels.size(); ++i) out.mask.data[i] = pixels[i] ? 255 : 0;
-    }
+// The in-memory box (pixel centres at integers). File boxes use pixel edges (pixel c covers
+// [c, c + 1), as COCO and ultralytics); in memory pixel centres sit at integers
+// (docs/conventions.md): shift by -0.5. "box_px" (optional, written by fungraph when box - 0.5
+// does not give the in-memory box back exactly in binary floating point) is the exact in-memory
+// box; it must agree with "box".
+Box2d MemoryBoxFromJson(const json& d, const std::array<double, 4>& b, int width, int height,
+                        const std::string& where) {
+  if (!d.contains("box_px") || d.at("box_px").is_null())
+    return {std::max(0.0, b[0]) - 0.5, std::max(0.0, b[1]) - 0.5,
+            std::min<double>(width, b[2]) - 0.5, std::min<double>(height, b[3]) - 0.5};
+  const json& exact = d.at("box_px");
+  if (!exact.is_array() || exact.size() != 4)
+    Bad(where, "box_px must be [x_min, y_min, x_max, y_max]", exact);
+  double e[4];
+  for (int i = 0; i < 4; ++i) {
+    e[i] = FiniteNumber(exact[i], where, "box_px coordinate");
+    if (!(std::abs(e[i] + 0.5 - b[i]) <= 1e-6))
+      Bad(where, "box_px must equal box - 0.5", exact, "box is " + BriefJson(d.at("box")));
   }
+  return {std::max(-0.5, e[0]), std::max(-0.5, e[1]), std::min(width - 0.5, e[2]),
+          std::min(height - 0.5, e[3])};
+}
 
-  if (d.contains("feature") && !d.at("feature").is_null()) {
-    const json& f = d.at("feature");
-    if (!f.is_array()) Bad(where, "feature must be an array of numbers", f);
-    out.feature.reserve(f.size());
-    for (const json& v : f)
-      out.feature.push_back(static_cast<float>(FiniteNumber(v, where, "feature value")));
-  }
+// "mask" {"size": [h, w], "counts": COCO RLE}, checked (image size, not empty) even when the
+// masks are not decoded; an empty Mat without "mask" or when `decode` is false.
+cv::Mat MaskFromJson(const json& d, int width, int height, const std::string& where, bool decode) {
+  if (!d.contains("mask") || d.at("mask").is_null()) return {};
+  const json& m = d.at("mask");
+  if (!m.is_object() || !m.contains("size") || !m.contains("counts") || !m.at("counts").is_string())
+    Bad(where, "mask must be {\"size\": [h, w], \"counts\": \"<COCO RLE>\"}", m);
+  const json& size = m.at("size");
+  if (!size.is_array() || size.size() != 2 || size[0] != height || size[1] != width)
+    Bad(where, "mask size must be the image size [h, w]", size,
+        "expected [" + std::to_string(height) + ", " + std::to_string(width) + "]");
+  const std::vector<uint8_t> pixels =
+      io::DecodeCocoRle(m.at("counts").get<std::string>(), width, height, where);
+  size_t count = 0;
+  for (uint8_t p : pixels) count += p != 0;
+  if (count == 0)
+    Bad(where, "mask is empty (covers no pixel)", m.at("counts"),
+        "omit \"mask\" for a box-only detection");
+  if (!decode) return {};
+  cv::Mat mask(height, width, CV_8UC1);
+  for (size_t i = 0; i < pixels.size(); ++i) mask.data[i] = pixels[i] ? 255 : 0;
+  return mask;
+}
+
+// "feature" (optional): the detection's embedding.
+std::vector<float> FeatureFromJson(const json& d, const std::string& where) {
+  std::vector<float> feature;
+  if (!d.contains("feature") || d.at("feature").is_null()) return feature;
+  const json& f = d.at("feature");
+  if (!f.is_array()) Bad(where, "feature must be an array of numbers", f);
+  feature.reserve(f.size());
+  for (const json& v : f)
+    feature.push_back(static_cast<float>(FiniteNumber(v, where, "feature value")));
+  return feature;
+}
+
+// One detection of a frame. Fields are checked in a fixed order (kind, label, affordance, score,
+// box, box_px, mask, feature): the first problem of a detection is the one reported.
+Detection DetectionFromJson(const json& d, int width, int height, const std::string& where,
+                            bool decode_masks) {
+  if (!d.is_object()) Bad(where, "a detection must be a JSON object", d);
+  Detection out;
+  out.kind = KindFromJson(d, where);
+  LabelFromJson(d, where, out);
+  out.score = FiniteNumber(RequireJsonField(d, "score", where, ""), where, "score");
+  if (out.score < 0 || out.score > 1) Bad(where, "score must be in [0, 1]", d.at("score"));
+  const std::array<double, 4> file_box = FileBoxFromJson(d, width, height, where);
+  out.box_px = MemoryBoxFromJson(d, file_box, width, height, where);
+  out.mask = MaskFromJson(d, width, height, where, decode_masks);
+  out.feature = FeatureFromJson(d, where);
   return out;
 }
 
