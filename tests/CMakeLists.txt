@@ -46,8 +46,9 @@ add_test(NAME bench_regression
 set_tests_properties(bench_regression PROPERTIES LABELS bench TIMEOUT 1200 COST 1000)
 
 # The 80-line rule of docs/conventions.md: no function in lib/ is longer, except data tables
-# (scene layouts, the query lexicon) and, until they are split into named stages (issue 14), the
-# functions of the second list. tests/core/function_lengths_test.cpp tests the checker itself.
+# (scene layouts, the query lexicon) and, until they are split into named stages (issue 14; graph/
+# and bench/ are being changed on other branches), the functions of the second list.
+# tests/core/function_lengths_test.cpp tests the checker itself.
 set(FUNGRAPH_LONG_TABLES BuildKitchen BuildOffice Concepts)
 set(FUNGRAPH_LONG_TO_SPLIT DbscanLabels SceneRunner::Run ParseTables)
 list(JOIN FUNGRAPH_LONG_TABLES "," long_tables)
