@@ -123,7 +123,8 @@ def find_functions(code):
             head = code[head_start:i]
             kind = _classify(head)
             if kind == "init-in-head":
-                i = _matching_brace(code, i) + 1  # part of the head: `b_{x}` in `: a_(x), b_{x}`
+                # Part of the head: `b_{x}` in `: a_(x), b_{x} {`, `t_([] { ... }())`.
+                i = _matching_brace(code, i) + 1
                 continue
             close = _matching_brace(code, i)
             if kind in ("namespace", "class"):
@@ -198,6 +199,8 @@ def _classify(head):
         return "data" if word == "enum" else "class"
     if paren < 0 or code.endswith("="):
         return "data"
+    if code.count("(") > code.count(")"):
+        return "init-in-head"  # inside parentheses: a lambda or braces in an argument
     if _in_initializer_list(code) and _IDENTIFIER_END.search(code):
         return "init-in-head"
     return "function"

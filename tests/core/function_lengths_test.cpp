@@ -121,6 +121,16 @@ TEST_F(FunctionLengths, MembersAreMeasuredOneByOne) {
   EXPECT_EQ(r.out, path + ":3 Box::Box 6\n" + path + ":9 Box::Get 7\n" + path + ":20 Box::Box 6\n");
 }
 
+TEST_F(FunctionLengths, ALambdaInAnInitializerListBelongsToTheConstructor) {
+  // Box::Box spans lines 1 (its name) to 10 (its closing brace): the lambda that initialises t_
+  // is neither a function of its own nor the end of the constructor's head.
+  const std::string path =
+      Write("a.cpp", "Box::Box(int a)\n    : a_(a), t_([&] {\n" + Statements(3) +
+                         "        return 1;\n      }()) {\n" + Statements(2) + "}\n");
+  const CheckerRun r = RunChecker("--max-lines 3 " + Quoted(path));
+  EXPECT_EQ(r.out, path + ":1 Box::Box 10\n");
+}
+
 TEST_F(FunctionLengths, DataIsNoFunction) {
   const std::string path =
       Write("a.cpp", "namespace {\nconst int kTable[] = {\n" + Statements(10, "  1,\n") +
