@@ -4,7 +4,8 @@
 This is the GPU side of `fungraph-build --detector file`: it runs, per frame,
   * YOLO-World (open vocabulary, ultralytics) for objects, prompted with --object-classes;
   * a fine-tuned RT-DETR (ultralytics) for functional elements, whose class names are the
-    SceneFun3D affordances (rotate, key_press, ...; see fungraph-dataset for the training set);
+    SceneFun3D affordances (rotate, key_press, ...; see fungraph-dataset for the training set),
+    on full frames or, with --sahi, by SAHI sliced inference (an ST model, as the paper);
   * SAM2 (ultralytics) prompted with every detection's box, for masks;
   * CLIP (open_clip) image embeddings of every detection's crop, for features;
 and writes one JSON line per frame after a header line.
@@ -14,7 +15,7 @@ vocab` (the paper's CLIP row of Table V, docs/llm.md): functional-element names 
 FILE, one per line, or the default list below) with their CLIP text embeddings, from the same
 --clip model as the detections' crop features, so that both live in one feature space.
 
-It needs a GPU machine with `pip install ultralytics open_clip_torch pycocotools` and the model
+It needs a GPU machine with `pip install ultralytics open_clip_torch pycocotools sahi` and the model
 weights; NONE of that is available on the fungraph build machines, so this script is not run by
 the test suite. The test suite only byte-compiles it and runs `--self-test` and
 `--self-test-vocabulary`, which exercise the file writers (pure Python, no third-party packages)
@@ -30,6 +31,7 @@ Example:
       --rtdetr runs/rtdetr-fungraph/best.pt --yolo-world yolov8x-worldv2.pt \\
       --sam sam2.1_b.pt --clip ViT-H-14:laion2b_s32b_b79k \\
       --object-classes configs/object_classes.txt --out 42445198.detections.jsonl
+  (add --sahi --slice 640 --slice-overlap 0.2 for a model trained on the ST slices)
   python3 scripts/detect_gpu.py --write-vocabulary element_vocabulary.json \\
       --clip ViT-H-14:laion2b_s32b_b79k
 """
@@ -197,6 +199,13 @@ def run_models(args):
         object_classes = [line.strip() for line in f if line.strip()]
     objects.set_classes(object_classes)
     elements = RTDETR(args.rtdetr) if args.rtdetr else None
+    sliced = None
+    if elements is not None and args.sahi:
+        # The paper's ST model runs with SAHI sliced inference (the sahi package).
+        from sahi import AutoDetectionModel
+        sliced = AutoDetectionModel.from_pretrained(
+            model_type="ultralytics", model_path=args.rtdetr, confidence_threshold=args.min_score,
+            device=device)
     sam = SAM(args.sam) if args.sam else None
     clip = None
     if args.clip:
@@ -214,6 +223,9 @@ def run_models(args):
         found = []  # (kind, label, score, xyxy)
         for kind, model in (("object", objects), ("element", elements)):
             if model is None:
+                continue
+            if kind == "element" and sliced is not None:
+                found += sahi_elements(path, sliced, args)
                 continue
             result = model.predict(path, conf=args.min_score, verbose=False, device=device)[0]
             names = result.names
@@ -242,6 +254,18 @@ def run_models(args):
                                             feature=feature))
         writer.frame(frame_id, width, height, records)
     writer.close()
+
+
+def sahi_elements(path, sliced, args):
+    """Element detections of one frame by SAHI: the slices of --slice px with --slice-overlap,
+    plus the full frame, merged by SAHI's postprocess; (kind, label, score, xyxy) tuples."""
+    from sahi.predict import get_sliced_prediction
+    pred = get_sliced_prediction(
+        path, sliced, slice_height=args.slice, slice_width=args.slice,
+        overlap_height_ratio=args.slice_overlap, overlap_width_ratio=args.slice_overlap,
+        perform_standard_pred=True, verbose=0)
+    return [("element", p.category.name, p.score.value, p.bbox.to_xyxy())
+            for p in pred.object_prediction_list]
 
 
 def clip_text_vocabulary(args):
@@ -298,6 +322,11 @@ def main(argv=None):
     p.add_argument("--sam", default="sam2.1_b.pt", help="SAM2 weights ('' for box-only)")
     p.add_argument("--clip", default="ViT-H-14:laion2b_s32b_b79k", help="open_clip arch:weights")
     p.add_argument("--min-score", type=float, default=0.1)
+    p.add_argument("--sahi", action="store_true",
+                   help="elements by SAHI sliced inference (an ST model, as the paper)")
+    p.add_argument("--slice", type=int, default=640, help="SAHI slice size in px (paper: 640)")
+    p.add_argument("--slice-overlap", type=float, default=0.2,
+                   help="SAHI slice overlap ratio (paper: 0.2)")
     p.add_argument("--out", help="detections file to write (.jsonl)")
     p.add_argument("--self-test", metavar="OUT", help="write a small file without models")
     p.add_argument("--write-vocabulary", metavar="OUT",

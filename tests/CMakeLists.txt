@@ -46,18 +46,15 @@ add_test(NAME bench_regression
 set_tests_properties(bench_regression PROPERTIES LABELS bench TIMEOUT 1200 COST 1000)
 
 # The 80-line rule of docs/conventions.md: no function in lib/ is longer, except data tables
-# (scene layouts, the query lexicon) and, until they are split into named stages (issue 14; graph/
-# and bench/ are being changed on other branches), the functions of the second list.
+# (scene layouts, the query lexicon).
 # tests/core/function_lengths_test.cpp tests the checker itself.
 set(FUNGRAPH_LONG_TABLES BuildKitchen BuildOffice Concepts)
-set(FUNGRAPH_LONG_TO_SPLIT SceneRunner::Run ParseTables)
 list(JOIN FUNGRAPH_LONG_TABLES "," long_tables)
-list(JOIN FUNGRAPH_LONG_TO_SPLIT "," long_to_split)
 find_program(FUNGRAPH_PYTHON3 NAMES python3)
 if(FUNGRAPH_PYTHON3)
   add_test(NAME function_lengths
            COMMAND ${FUNGRAPH_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py
-                   --max-lines 80 --allow "${long_tables},${long_to_split}"
+                   --max-lines 80 --allow "${long_tables}"
                    ${PROJECT_SOURCE_DIR}/lib)
   set_tests_properties(function_lengths PROPERTIES LABELS lint
                        ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

@@ -148,6 +148,9 @@ class SceneRunner {
   // with the scene, so memory stays bounded by the scenes in flight.
   using LiftMemos = std::map<std::string, std::unique_ptr<graph::LiftMemo>>;
 
+  // The stages of one scene under one variant: BuildStage (detections, then the graph) ->
+  // Task1Stage (the submission of the graph's elements) -> QueryStages (answers, Task 2), each
+  // cached under the hash of its inputs.
   RunRecord Run(const SceneSpec& scene, const SceneInput& input, const VariantSpec& variant,
                 LiftMemos& memos) {
     RunRecord r;
@@ -157,7 +160,17 @@ class SceneRunner {
     const DetectorSpec& detector = DetectorOf(scene, variant);
     const Config detect_config = VariantConfig(variant, options_.sets, detector.set);
     const Config config = VariantConfig(variant, options_.sets);
+    const fs::path build_dir = BuildStage(r, scene, input, detector, detect_config, config, memos);
+    r.task1_dir = Task1Stage(r, scene, input, build_dir, config);
+    if (variant.queries) QueryStages(r, scene, input, build_dir, config);
+    return r;
+  }
 
+ private:
+  // Keys of the detect and build stages into `r`; the build's folder (made on a miss).
+  fs::path BuildStage(RunRecord& r, const SceneSpec& scene, const SceneInput& input,
+                      const DetectorSpec& detector, const Config& detect_config,
+                      const Config& config, LiftMemos& memos) {
     const json frames = {{"video", scene.video_id},
                          {"stream", scene.stream},
                          {"frame_stride", suite_.frame_stride},
@@ -192,22 +205,28 @@ class SceneRunner {
     r.cache["build"] = built ? "hit" : "miss";
     r.graph_json = build_dir / scene.id / io::kGraphJsonName;
     r.graph_counts = GraphCounts(build_dir / scene.id);
+    return build_dir;
+  }
 
-    const json association = GroupUsed(config, eval::ScanAssociationOptions::Table());
-    r.task1_dir = Stage(r, "task1",
-                        {{"code", CodeId()},
-                         {"build", build_key},
-                         {"scene", input.key},
-                         {"options", association}},
-                        [&](const fs::path& tmp) {
-                          Export(scene, input, build_dir, {}, config, tmp / "submission");
-                        }) /
-                  "submission";
+  fs::path Task1Stage(RunRecord& r, const SceneSpec& scene, const SceneInput& input,
+                      const fs::path& build_dir, const Config& config) {
+    return Stage(r, "task1",
+                 {{"code", CodeId()},
+                  {"build", r.keys.at("build")},
+                  {"scene", input.key},
+                  {"options", GroupUsed(config, eval::ScanAssociationOptions::Table())}},
+                 [&](const fs::path& tmp) {
+                   Export(scene, input, build_dir, {}, config, tmp / "submission");
+                 }) /
+           "submission";
+  }
 
-    if (!variant.queries) return r;
+  // The scene's task answers, then their Task 2 submission, into `r`.
+  void QueryStages(RunRecord& r, const SceneSpec& scene, const SceneInput& input,
+                   const fs::path& build_dir, const Config& config) {
     r.answers_json = Stage(r, "query",
                            {{"code", CodeId()},
-                            {"build", build_key},
+                            {"build", r.keys.at("build")},
                             {"scene", input.key},
                             {"options", GroupUsed(config, query::QueryOptions::Table())}},
                            [&](const fs::path& tmp) {
@@ -224,15 +243,13 @@ class SceneRunner {
               {{"code", CodeId()},
                {"query", r.keys["query"]},
                {"scene", input.key},
-               {"options", association}},
+               {"options", GroupUsed(config, eval::ScanAssociationOptions::Table())}},
               [&](const fs::path& tmp) {
                 Export(scene, input, build_dir, r.answers_json, config, tmp / "submission");
               }) /
         "submission";
-    return r;
   }
 
- private:
   // What the detections of a scene are made of: a file named by the suite (its bytes), or the
   // detector, its option groups and model files over the scene's selected frames.
   static json DetectInputs(const DetectorSpec& detector, const SceneInput& input,

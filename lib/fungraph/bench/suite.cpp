@@ -351,6 +351,88 @@ std::string ListPath(const nlohmann::json& j, const std::string& path, const std
   return j.contains(one) ? path + "/" + one : path + "/" + one + "s/" + std::to_string(i);
 }
 
+// A table's variant exists and, where the table needs answers, runs the query stage.
+void NeedVariant(const Suite& s, const std::string& name, const std::string& path, bool queries,
+                 Problems& p) {
+  const VariantSpec* v = FindVariant(s, name);
+  if (!v)
+    p.Add(path, "no variant named \"" + name + "\"");
+  else if (queries && !v->queries)
+    p.Add(path, "needs the query stage, which variant " + name + " does not run (queries: false)");
+}
+
+// Table I: COCO results files scored against their ground truth.
+void ParseTable1(const nlohmann::json& t1, const fs::path& suite_path,
+                 const SuiteLoadOptions& options, Suite& s, Problems& p) {
+  CheckKeys(t1, "/tables/I", {"entries"}, p);
+  const auto entries = t1.value("entries", nlohmann::json::array());
+  if (!entries.is_array() || entries.empty())
+    p.Add("/tables/I/entries", "expected a non-empty list of {model, dataset, gt, results}");
+  for (size_t i = 0; entries.is_array() && i < entries.size(); ++i) {
+    const std::string path = "/tables/I/entries/" + std::to_string(i);
+    if (!IsObject(entries[i], path, p)) continue;
+    CheckKeys(entries[i], path, {"model", "dataset", "gt", "results"}, p);
+    CocoEntry e;
+    e.model = GetString(entries[i], "model", path, p);
+    e.dataset = GetString(entries[i], "dataset", path, p, "-");
+    e.gt = SuitePath(suite_path, GetString(entries[i], "gt", path, p));
+    e.results = SuitePath(suite_path, GetString(entries[i], "results", path, p));
+    if (e.model.empty()) p.Add(path + "/model", "required");
+    for (const auto& [key, file] : {std::pair{"gt", e.gt}, {"results", e.results}})
+      if (file.empty())
+        p.Add(path + "/" + key, "required");
+      else if (options.check_inputs_exist && !fs::is_regular_file(file))
+        p.Add(path + "/" + key, "no such file: " + file.string());
+    s.tables.table1.push_back(std::move(e));
+  }
+}
+
+// Table II: the variants whose Task 1 scores are compared.
+void ParseTable2(const nlohmann::json& t2, Suite& s, Problems& p) {
+  CheckKeys(t2, "/tables/II", {"variant", "variants"}, p);
+  s.tables.table2_variants = OneOrMany(t2, "variant", "variants", "/tables/II", p);
+  for (size_t i = 0; i < s.tables.table2_variants.size(); ++i)
+    NeedVariant(s, s.tables.table2_variants[i], ListPath(t2, "/tables/II", "variant", i), false, p);
+}
+
+// Table III: one option's values over a variant; each value becomes a derived variant.
+void ParseTable3(const nlohmann::json& t3, const SuiteLoadOptions& options, Suite& s, Problems& p) {
+  CheckKeys(t3, "/tables/III", {"variant", "key", "values"}, p);
+  s.tables.table3_variant = GetString(t3, "variant", "/tables/III", p);
+  s.tables.table3_key =
+      GetString(t3, "key", "/tables/III", p, "detection_filter.min_element_confidence");
+  NeedVariant(s, s.tables.table3_variant, "/tables/III/variant", false, p);
+  const auto values = t3.value("values", nlohmann::json::array());
+  if (!values.is_array() || values.empty())
+    p.Add("/tables/III/values", "expected a non-empty list of numbers");
+  for (size_t i = 0; values.is_array() && i < values.size(); ++i) {
+    if (!values[i].is_number() || !std::isfinite(values[i].get<double>()))
+      p.Add("/tables/III/values/" + std::to_string(i), "expected a number");
+    else
+      s.tables.table3_values.push_back(values[i].get<double>());
+  }
+  if (const VariantSpec* base = FindVariant(s, s.tables.table3_variant)) {
+    const VariantSpec copy = *base;  // push_back below may move *base
+    for (double v : s.tables.table3_values) {
+      VariantSpec d = DeriveVariant(copy, s.tables.table3_key, v);
+      if (FindVariant(s, d.name)) continue;
+      for (const auto& problem : VariantOptionProblems(d, options.sets))
+        p.Add("/tables/III", problem);
+      s.variants.push_back(std::move(d));
+    }
+  }
+}
+
+// Table IV: the baseline's and the methods' Task 2 scores (they must answer queries).
+void ParseTable4(const nlohmann::json& t4, Suite& s, Problems& p) {
+  CheckKeys(t4, "/tables/IV", {"baseline", "method", "methods"}, p);
+  s.tables.table4_baseline = GetString(t4, "baseline", "/tables/IV", p);
+  s.tables.table4_methods = OneOrMany(t4, "method", "methods", "/tables/IV", p);
+  NeedVariant(s, s.tables.table4_baseline, "/tables/IV/baseline", true, p);
+  for (size_t i = 0; i < s.tables.table4_methods.size(); ++i)
+    NeedVariant(s, s.tables.table4_methods[i], ListPath(t4, "/tables/IV", "method", i), true, p);
+}
+
 void ParseTables(const nlohmann::json& j, const fs::path& suite_path,
                  const SuiteLoadOptions& options, Suite& s, Problems& p) {
   if (!j.contains("tables")) {
@@ -360,80 +442,12 @@ void ParseTables(const nlohmann::json& j, const fs::path& suite_path,
   const auto& t = j.at("tables");
   if (!IsObject(t, "/tables", p)) return;
   CheckKeys(t, "/tables", {"I", "II", "III", "IV"}, p);
-  auto need_variant = [&](const std::string& name, const std::string& path, bool queries) {
-    const VariantSpec* v = FindVariant(s, name);
-    if (!v)
-      p.Add(path, "no variant named \"" + name + "\"");
-    else if (queries && !v->queries)
-      p.Add(path,
-            "needs the query stage, which variant " + name + " does not run (queries: false)");
-  };
-  if (t.contains("I") && IsObject(t.at("I"), "/tables/I", p)) {
-    CheckKeys(t.at("I"), "/tables/I", {"entries"}, p);
-    const auto entries = t.at("I").value("entries", nlohmann::json::array());
-    if (!entries.is_array() || entries.empty())
-      p.Add("/tables/I/entries", "expected a non-empty list of {model, dataset, gt, results}");
-    for (size_t i = 0; entries.is_array() && i < entries.size(); ++i) {
-      const std::string path = "/tables/I/entries/" + std::to_string(i);
-      if (!IsObject(entries[i], path, p)) continue;
-      CheckKeys(entries[i], path, {"model", "dataset", "gt", "results"}, p);
-      CocoEntry e;
-      e.model = GetString(entries[i], "model", path, p);
-      e.dataset = GetString(entries[i], "dataset", path, p, "-");
-      e.gt = SuitePath(suite_path, GetString(entries[i], "gt", path, p));
-      e.results = SuitePath(suite_path, GetString(entries[i], "results", path, p));
-      if (e.model.empty()) p.Add(path + "/model", "required");
-      for (const auto& [key, file] : {std::pair{"gt", e.gt}, {"results", e.results}})
-        if (file.empty())
-          p.Add(path + "/" + key, "required");
-        else if (options.check_inputs_exist && !fs::is_regular_file(file))
-          p.Add(path + "/" + key, "no such file: " + file.string());
-      s.tables.table1.push_back(std::move(e));
-    }
-  }
-  if (t.contains("II") && IsObject(t.at("II"), "/tables/II", p)) {
-    CheckKeys(t.at("II"), "/tables/II", {"variant", "variants"}, p);
-    s.tables.table2_variants = OneOrMany(t.at("II"), "variant", "variants", "/tables/II", p);
-    for (size_t i = 0; i < s.tables.table2_variants.size(); ++i)
-      need_variant(s.tables.table2_variants[i], ListPath(t.at("II"), "/tables/II", "variant", i),
-                   false);
-  }
-  if (t.contains("III") && IsObject(t.at("III"), "/tables/III", p)) {
-    const auto& t3 = t.at("III");
-    CheckKeys(t3, "/tables/III", {"variant", "key", "values"}, p);
-    s.tables.table3_variant = GetString(t3, "variant", "/tables/III", p);
-    s.tables.table3_key =
-        GetString(t3, "key", "/tables/III", p, "detection_filter.min_element_confidence");
-    need_variant(s.tables.table3_variant, "/tables/III/variant", false);
-    const auto values = t3.value("values", nlohmann::json::array());
-    if (!values.is_array() || values.empty())
-      p.Add("/tables/III/values", "expected a non-empty list of numbers");
-    for (size_t i = 0; values.is_array() && i < values.size(); ++i) {
-      if (!values[i].is_number() || !std::isfinite(values[i].get<double>()))
-        p.Add("/tables/III/values/" + std::to_string(i), "expected a number");
-      else
-        s.tables.table3_values.push_back(values[i].get<double>());
-    }
-    if (const VariantSpec* base = FindVariant(s, s.tables.table3_variant)) {
-      const VariantSpec copy = *base;  // push_back below may move *base
-      for (double v : s.tables.table3_values) {
-        VariantSpec d = DeriveVariant(copy, s.tables.table3_key, v);
-        if (FindVariant(s, d.name)) continue;
-        for (const auto& problem : VariantOptionProblems(d, options.sets))
-          p.Add("/tables/III", problem);
-        s.variants.push_back(std::move(d));
-      }
-    }
-  }
-  if (t.contains("IV") && IsObject(t.at("IV"), "/tables/IV", p)) {
-    CheckKeys(t.at("IV"), "/tables/IV", {"baseline", "method", "methods"}, p);
-    s.tables.table4_baseline = GetString(t.at("IV"), "baseline", "/tables/IV", p);
-    s.tables.table4_methods = OneOrMany(t.at("IV"), "method", "methods", "/tables/IV", p);
-    need_variant(s.tables.table4_baseline, "/tables/IV/baseline", true);
-    for (size_t i = 0; i < s.tables.table4_methods.size(); ++i)
-      need_variant(s.tables.table4_methods[i], ListPath(t.at("IV"), "/tables/IV", "method", i),
-                   true);
-  }
+  if (t.contains("I") && IsObject(t.at("I"), "/tables/I", p))
+    ParseTable1(t.at("I"), suite_path, options, s, p);
+  if (t.contains("II") && IsObject(t.at("II"), "/tables/II", p)) ParseTable2(t.at("II"), s, p);
+  if (t.contains("III") && IsObject(t.at("III"), "/tables/III", p))
+    ParseTable3(t.at("III"), options, s, p);
+  if (t.contains("IV") && IsObject(t.at("IV"), "/tables/IV", p)) ParseTable4(t.at("IV"), s, p);
 }
 
 }  // namespace

@@ -98,12 +98,7 @@ cv::Mat DrawGroupNamingView(const cv::Mat& rgb, const GroupNamingView& view, int
     cv::putText(out, number, origin, cv::FONT_HERSHEY_SIMPLEX, font_scale, cv::Scalar(0, 0, 0),
                 thickness);
   }
-  const int side = std::max(out.cols, out.rows);
-  if (side > max_side_px) {
-    const double scale = static_cast<double>(max_side_px) / side;
-    cv::resize(out, out, cv::Size(), scale, scale, cv::INTER_AREA);
-  }
-  return out;
+  return FitLongerSide(std::move(out), max_side_px);
 }
 
 llm::ChatRequest VlmGroupNamingRequest(const SceneGraph& graph, const GroupNamingView& view,

@@ -253,12 +253,7 @@ cv::Mat DrawNamingView(const cv::Mat& rgb, const NamingView& view, bool with_par
   if (with_parent && view.parent_px)
     cv::rectangle(out, *view.parent_px, cv::Scalar(255, 80, 0), thickness);  // blue (BGR)
   cv::rectangle(out, view.element_px, cv::Scalar(0, 220, 0), thickness);     // green
-  const int side = std::max(out.cols, out.rows);
-  if (side > max_side_px) {
-    const double scale = static_cast<double>(max_side_px) / side;
-    cv::resize(out, out, cv::Size(), scale, scale, cv::INTER_AREA);
-  }
-  return out;
+  return FitLongerSide(std::move(out), max_side_px);
 }
 
 llm::ChatRequest VlmNamingRequest(const GraphNode& element, const GraphNode* parent,

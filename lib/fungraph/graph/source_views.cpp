@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "fungraph/core/camera.h"
 
@@ -52,6 +53,15 @@ cv::Rect ClipToImage(const cv::Rect2d& box_px, const PinholeIntrinsics& intrinsi
   return cv::Rect(static_cast<int>(std::floor(clipped.x)), static_cast<int>(std::floor(clipped.y)),
                   static_cast<int>(std::ceil(clipped.width)),
                   static_cast<int>(std::ceil(clipped.height)));
+}
+
+cv::Mat FitLongerSide(cv::Mat image, int max_side_px) {
+  const int side = std::max(image.cols, image.rows);
+  if (side > max_side_px) {
+    const double scale = static_cast<double>(max_side_px) / side;
+    cv::resize(image, image, cv::Size(), scale, scale, cv::INTER_AREA);
+  }
+  return image;
 }
 
 }  // namespace fungraph::graph

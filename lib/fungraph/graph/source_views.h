@@ -4,6 +4,7 @@
 // ids of the sequence), or, for graphs without sources, its 3D box projected into a frame.
 
 #include <map>
+#include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 #include <optional>
 #include <string>
@@ -30,5 +31,9 @@ std::optional<cv::Rect2d> ProjectBox(const Eigen::AlignedBox3d& box_m, const Fra
 
 // `box_px` clipped to the image of `intrinsics`, in whole pixels.
 cv::Rect ClipToImage(const cv::Rect2d& box_px, const PinholeIntrinsics& intrinsics);
+
+// `image` scaled down (area interpolation) so its longer side is at most `max_side_px`: the
+// size the VLM steps send.
+cv::Mat FitLongerSide(cv::Mat image, int max_side_px);
 
 }  // namespace fungraph::graph

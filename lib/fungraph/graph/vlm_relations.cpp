@@ -105,12 +105,7 @@ cv::Mat DrawRelationView(const cv::Mat& rgb, const RelationView& view, int max_s
     cv::putText(out, number, cv::Point(box.x + thickness, box.y + text.height + thickness),
                 cv::FONT_HERSHEY_SIMPLEX, font_scale, cv::Scalar(255, 255, 255), thickness);
   }
-  const int side = std::max(out.cols, out.rows);
-  if (side > max_side_px) {
-    const double scale = static_cast<double>(max_side_px) / side;
-    cv::resize(out, out, cv::Size(), scale, scale, cv::INTER_AREA);
-  }
-  return out;
+  return FitLongerSide(std::move(out), max_side_px);
 }
 
 llm::ChatRequest VlmRelationRequest(const SceneGraph& graph, const RelationView& view,
