@@ -140,6 +140,19 @@ TEST(GraphJson, BadInputNamesFileAndValue) {
   j = good;
   j["nodes"][0]["center"] = {1e300, 2, 3};
   ExpectBadInput(j, "1e+300");
+  // Sources: optional (older graphs have none), checked when present.
+  j = good;
+  j["nodes"][0].erase("sources");
+  EXPECT_TRUE(io::SceneGraphFromJson(j, "old.json").nodes()[0].sources.empty());
+  j = good;
+  j["nodes"][0]["sources"][1]["box_px"] = {1, 2, 3};
+  ExpectBadInput(j, "nodes[0].sources[1].box_px");
+  j = good;
+  j["nodes"][0]["sources"][0].erase("frame_id");
+  ExpectBadInput(j, "frame_id");
+  j = good;
+  j["nodes"][0]["sources"] = "frame 3";
+  ExpectBadInput(j, "expected an array");
 }
 
 TEST(GraphJson, ExcludeUnknownRelationsAndWrongNodeKindsAreBadInput) {
