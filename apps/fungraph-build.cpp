@@ -60,7 +60,7 @@ std::optional<graph::VocabularyElementNamer> VocabularyNamer(const std::string& 
   if (vocabulary_path.empty())
     throw Error(ErrorKind::kUsage, {}, "--namer vocab needs --namer-vocabulary FILE", "",
                 "scripts/detect_gpu.py --write-vocabulary writes one (docs/llm.md)");
-  return graph::VocabularyElementNamer(graph::ReadNamerVocabulary(vocabulary_path), up_axis);
+  return graph::VocabularyElementNamer(io::ReadNamerVocabulary(vocabulary_path), up_axis);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@ add_library(fungraph_fuzz_parsers STATIC
   ${lib}/io/file_lists.cpp
   ${lib}/io/files.cpp
   ${lib}/io/graph_json.cpp
+  ${lib}/io/namer_vocabulary.cpp
   ${lib}/io/npy.cpp
   ${lib}/io/output_dir.cpp
   ${lib}/io/ply.cpp
@@ -39,7 +40,7 @@ target_link_libraries(fungraph_fuzz_parsers PUBLIC Eigen3::Eigen TBB::tbb opencv
 
 set(FUNGRAPH_FUZZ_TARGETS
     ply json_annotations json_descriptions json_motions json_3dod json_coco json_detections
-    json_graph json_grounding json_config traj pincam npy submission rle task)
+    json_graph json_grounding json_config json_vocabulary traj pincam npy submission rle task)
 # An object library, so every target links LLVMFuzzerInitialize (nothing references it).
 add_library(fungraph_fuzz_common OBJECT fuzz_common.cpp)
 target_compile_options(fungraph_fuzz_common PRIVATE -fsanitize=fuzzer-no-link)

@@ -40,8 +40,8 @@ const std::map<std::string, std::string>& VocabularyNames() {
   return names;
 }
 
-graph::NamerVocabulary OracleVocabulary(int dim) {
-  graph::NamerVocabulary v;
+io::NamerVocabulary OracleVocabulary(int dim) {
+  io::NamerVocabulary v;
   for (const auto& [affordance, name] : VocabularyNames()) {
     v.names.push_back(name);
     v.embeddings.push_back(detect::LabelEmbedding(affordance, dim));
@@ -66,7 +66,7 @@ class NamingPath : public ::testing::Test {
     ASSERT_EQ(RunTool(Build() + " --detector oracle --out " + Path("rules") +
                       " --save-detections " + Path("det.jsonl")),
               0);
-    graph::WriteNamerVocabulary(*dir_ / "vocab.json", OracleVocabulary(64));
+    io::WriteNamerVocabulary(*dir_ / "vocab.json", OracleVocabulary(64));
     ASSERT_EQ(RunTool(FileBuild() + " --out " + Path("vocab") +
                       " --namer vocab --namer-vocabulary " + Path("vocab.json")),
               0);
@@ -128,7 +128,7 @@ void NamingPath::VocabularyFlagsAndFilesAreCheckedWithTheDocumentedCodes() {
       RunTool(FileBuild() + " --out " + Path("x2") + " --namer-vocabulary " + Path("vocab.json"),
               err),
       2);
-  graph::WriteNamerVocabulary(*dir_ / "vocab3.json", OracleVocabulary(3));
+  io::WriteNamerVocabulary(*dir_ / "vocab3.json", OracleVocabulary(3));
   EXPECT_EQ(RunTool(FileBuild() + " --out " + Path("x3") + " --namer vocab --namer-vocabulary " +
                         Path("vocab3.json"),
                     err),

@@ -1,6 +1,6 @@
 // The closed-vocabulary namer (the paper's CLIP row of Table V) on synthetic features: the
 // closest name by cosine, the fallbacks to the rules, the vocabulary file's checks, and the file
-// scripts/detect_gpu.py writes read back by the C++ reader.
+// scripts/detect_gpu.py writes read back by the C++ reader (io/namer_vocabulary.h).
 
 #include "fungraph/graph/vocab_namer.h"
 
@@ -14,6 +14,11 @@
 namespace fungraph::graph {
 namespace {
 
+using io::NamerVocabulary;
+using io::NamerVocabularyFromJson;
+using io::NamerVocabularyToJson;
+using io::ReadNamerVocabulary;
+using io::WriteNamerVocabulary;
 using nlohmann::json;
 
 NamerVocabulary ThreeNames() {

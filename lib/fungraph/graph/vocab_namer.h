@@ -4,11 +4,7 @@
 // with the node's feature (GraphNode::feature, the running mean of its detections' features), so
 // the embeddings must live in the detector's feature space (CLIP text embeddings for CLIP crop
 // features: scripts/detect_gpu.py --write-vocabulary writes them).
-//
-// The vocabulary file (docs/llm.md):
-//   {"format": "fungraph-namer-vocabulary", "version": 1,
-//    "names": ["cabinet handle", ...], "embeddings": [[0.01, ...], ...]}
-// one embedding per name, all of one length, finite and not all zero.
+// The vocabulary file is read by io/namer_vocabulary.h.
 
 #include <filesystem>
 #include <map>
@@ -18,32 +14,15 @@
 #include <vector>
 
 #include "fungraph/graph/labels.h"
+#include "fungraph/io/namer_vocabulary.h"
 
 namespace fungraph::graph {
 
-inline constexpr const char* kNamerVocabularyFormat = "fungraph-namer-vocabulary";
-inline constexpr int kNamerVocabularyVersion = 1;
-
-struct NamerVocabulary {
-  std::string source;  // the file it was read from (for errors)
-  std::vector<std::string> names;
-  std::vector<std::vector<float>> embeddings;  // one per name, all of dim()
-  size_t dim() const { return embeddings.empty() ? 0 : embeddings.front().size(); }
-};
-
-// Throws kBadInput naming `source`, the place and the value for a wrong header, a missing or
-// mistyped field, no names, a name count that differs from the embedding count, an empty or
-// duplicate name, embeddings of different lengths, a non-finite or all-zero embedding.
-NamerVocabulary NamerVocabularyFromJson(const nlohmann::json& j, const std::string& source);
-// Also kMissingInput when the file is absent, kBadInput when it is not JSON.
-NamerVocabulary ReadNamerVocabulary(const std::filesystem::path& path);
-nlohmann::json NamerVocabularyToJson(const NamerVocabulary& vocabulary);
-void WriteNamerVocabulary(const std::filesystem::path& path, const NamerVocabulary& vocabulary);
-
 class VocabularyElementNamer : public ElementNamer {
  public:
-  // Throws as NamerVocabularyFromJson for a vocabulary not built by it (no names, mixed lengths).
-  explicit VocabularyElementNamer(NamerVocabulary vocabulary, std::string up_axis = "z");
+  // Throws as io::NamerVocabularyFromJson for a vocabulary not built by it (no names, mixed
+  // lengths).
+  explicit VocabularyElementNamer(io::NamerVocabulary vocabulary, std::string up_axis = "z");
   std::string name() const override { return "vocab"; }
   // Elements without a feature, or whose feature's length is not the vocabulary's, keep their
   // rule names (counted in a warning). When elements carry features but none of the vocabulary's
@@ -58,7 +37,7 @@ class VocabularyElementNamer : public ElementNamer {
   const std::string& fingerprint() const { return fingerprint_; }
 
  private:
-  NamerVocabulary vocabulary_;  // embeddings scaled to unit length
+  io::NamerVocabulary vocabulary_;  // embeddings scaled to unit length
   RuleElementNamer rules_;
   std::string fingerprint_;
 };
