@@ -10,12 +10,6 @@
 namespace fungraph::graph {
 namespace {
 
-double Norm(const std::vector<float>& v) {
-  double sum = 0;
-  for (float x : v) sum += static_cast<double>(x) * x;
-  return std::sqrt(sum);
-}
-
 std::string Fnv1aHex(const std::string& text) {
   uint64_t h = 0xcbf29ce484222325ull;
   for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ull;
@@ -40,7 +34,7 @@ VocabularyElementNamer::VocabularyElementNamer(io::NamerVocabulary vocabulary, s
 
 std::optional<size_t> VocabularyElementNamer::ClosestName(const std::vector<float>& feature) const {
   if (feature.size() != vocabulary_.dim()) return std::nullopt;
-  const double norm = Norm(feature);
+  const double norm = io::EmbeddingNorm(feature);
   if (!(norm > 0) || !std::isfinite(norm)) return std::nullopt;
   std::optional<size_t> best;
   double best_dot = 0;

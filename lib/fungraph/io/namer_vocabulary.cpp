@@ -8,13 +8,14 @@
 #include "fungraph/io/files.h"
 
 namespace fungraph::io {
-namespace {
 
-double Norm(const std::vector<float>& v) {
+double EmbeddingNorm(const std::vector<float>& v) {
   double sum = 0;
   for (float x : v) sum += static_cast<double>(x) * x;
   return std::sqrt(sum);
 }
+
+namespace {
 
 std::vector<float> EmbeddingFromJson(const nlohmann::json& j, const std::string& source,
                                      const std::string& where) {
@@ -27,7 +28,7 @@ std::vector<float> EmbeddingFromJson(const nlohmann::json& j, const std::string&
       ThrowBadInput(source, where + ": expected finite numbers", x.dump());
     v.push_back(x.get<float>());
   }
-  if (Norm(v) == 0) ThrowBadInput(source, where + ": the embedding is all zero", j.dump());
+  if (EmbeddingNorm(v) == 0) ThrowBadInput(source, where + ": the embedding is all zero", j.dump());
   return v;
 }
 
@@ -52,7 +53,7 @@ void NormaliseNamerVocabulary(NamerVocabulary& v) {
       ThrowBadInput(v.source, ewhere + ": every embedding must have the same length",
                     std::to_string(e.size()),
                     "length " + std::to_string(v.dim()) + " as the first");
-    const double norm = Norm(e);
+    const double norm = EmbeddingNorm(e);
     if (!std::isfinite(norm) || norm == 0)
       ThrowBadInput(v.source, ewhere + ": not a finite, non-zero vector");
     for (float& x : e) x = static_cast<float>(x / norm);

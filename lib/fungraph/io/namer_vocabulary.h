@@ -34,4 +34,7 @@ NamerVocabulary ReadNamerVocabulary(const std::filesystem::path& path);
 nlohmann::json NamerVocabularyToJson(const NamerVocabulary& vocabulary);
 void WriteNamerVocabulary(const std::filesystem::path& path, const NamerVocabulary& vocabulary);
 
+// Euclidean length of an embedding (or a feature), accumulated in double.
+double EmbeddingNorm(const std::vector<float>& v);
+
 }  // namespace fungraph::io
