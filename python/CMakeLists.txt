@@ -29,9 +29,12 @@ if(numpy_missing)
 endif()
 
 # A shared module can only hold position-independent code: the libraries it links are compiled
-# with -fPIC (same results; the executables link the same objects).
+# with -fPIC (same results; the executables link the same objects). -fPIC alone lets any exported
+# function be interposed at load time, so GCC would not inline a function into its own file's
+# callers (PointGrid::Find into the grid queries: 10-20 % of a build); nothing here is interposed.
 foreach(module core io dataset detect graph query eval)
   set_target_properties(fungraph_${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(fungraph_${module} PRIVATE -fno-semantic-interposition)
 endforeach()
 
 set(package_dir ${PROJECT_BINARY_DIR}/python/fungraph)
