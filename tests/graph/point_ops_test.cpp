@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <random>
 
 #include "fungraph/core/random.h"
 
@@ -101,6 +105,41 @@ TEST(PointOps, DbscanMatchesTheTextbookAlgorithmOnRandomClouds) {
   }
 }
 
+// Depth-image-like surfaces: cells of eps / sqrt(3) hold up to hundreds of points, so most core
+// points come from the dense-cell rule and the rest from neighbour counts; holes and stray
+// points make borders and noise.
+TEST(PointOps, DbscanMatchesTheTextbookAlgorithmOnDenseSurfaces) {
+  Rng rng(11, 0);
+  for (int trial = 0; trial < 12; ++trial) {
+    Points pts;
+    const double step = rng.Uniform(0.0008, 0.004);
+    const V origin(rng.Uniform(-50, 50), rng.Uniform(-50, 50), rng.Uniform(0, 3));
+    for (int i = 0; i < 40; ++i)
+      for (int j = 0; j < 40; ++j) {
+        if (rng.Uniform(0, 1) < 0.3) continue;  // holes
+        pts.push_back(origin + V(i * step, j * step, 0.002 * std::sin(0.3 * i)));
+      }
+    for (int i = 0; i < 40; ++i)
+      pts.push_back(origin +
+                    V(rng.Uniform(-0.05, 0.2), rng.Uniform(-0.05, 0.2), rng.Uniform(-0.05, 0.05)));
+    std::shuffle(pts.begin(), pts.end(), std::mt19937(static_cast<unsigned>(trial)));
+    const double eps = rng.Uniform(0.003, 0.02);
+    const size_t min_points = 3 + rng.Index(30);
+    ASSERT_EQ(DbscanLabels(pts, eps, min_points), ReferenceDbscan(pts, eps, min_points))
+        << "trial " << trial << " step " << step << " eps " << eps << " min_points " << min_points;
+  }
+}
+
+TEST(PointOps, DbscanLeavesNonFinitePointsAsNoise) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Points pts;
+  for (int i = 0; i < 20; ++i) pts.emplace_back(0.001 * i, 0, 0);
+  for (int i = 0; i < 20; ++i) pts.emplace_back(nan, 0, 0);  // a "cell" of 20 would be core
+  const std::vector<int> labels = DbscanLabels(pts, 0.01, 5);
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(labels[static_cast<size_t>(i)], 0) << i;
+  for (int i = 20; i < 40; ++i) EXPECT_EQ(labels[static_cast<size_t>(i)], -1) << i;
+}
+
 TEST(PointOps, DbscanFindsClustersAndNoiseInIndexOrder) {
   Points pts;
   // Cluster B (indices 0..4) along x at 10 m, cluster A (5..10) at the origin, one noise point.
@@ -117,6 +156,60 @@ TEST(PointOps, DbscanFindsClustersAndNoiseInIndexOrder) {
   EXPECT_EQ(DbscanLabels({V(0, 0, 0), V(0.01, 0, 0), V(0.02, 0, 0)}, 0.011, 3),
             (std::vector<int>{0, 0, 0}));
   EXPECT_TRUE(LargestCluster({V(0, 0, 0), V(1, 0, 0)}, 0.1, 2).empty());
+}
+
+// The thresholded similarity must decide as the exact value does and give it when it passes.
+TEST(PointOps, GeometricSimilarityAtLeastDecidesAsTheExactValue) {
+  Rng rng(17, 0);
+  for (int trial = 0; trial < 60; ++trial) {
+    Points u, v;
+    const V shift(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.2, 0.2), 0);
+    const int nu = 1 + static_cast<int>(rng.Index(400)), nv = 1 + static_cast<int>(rng.Index(400));
+    for (int i = 0; i < nu; ++i) u.push_back(V(rng.Uniform(0, 0.5), rng.Uniform(0, 0.3), 0));
+    for (int i = 0; i < nv; ++i)
+      v.push_back(shift + V(rng.Uniform(0, 0.3), rng.Uniform(0, 0.3), rng.Uniform(0, 0.01)));
+    const double r = rng.Uniform(0.005, 0.05);
+    const PointGrid gu(u, r), gv(v, r);
+    const Eigen::AlignedBox3d bu = Bounds(u), bv = Bounds(v);
+    const double exact = GeometricSimilarity(u, gu, v, gv, r);
+    const double exact_uv = Overlap(u, gv, r);
+    for (const double t : {0.0, 0.1, 0.25, 0.5, 0.6, exact, exact_uv, 0.9, 1.0, 1.1}) {
+      const std::optional<double> got = GeometricSimilarityAtLeast({u, gu, bu}, {v, gv, bv}, r, t);
+      ASSERT_EQ(got.has_value(), exact >= t) << "trial " << trial << " t " << t;
+      if (got) EXPECT_EQ(*got, exact) << "trial " << trial << " t " << t;
+      const std::optional<double> one = OverlapAtLeast(u, {v, gv, bv}, r, t);
+      ASSERT_EQ(one.has_value(), exact_uv >= t) << "trial " << trial << " t " << t;
+      if (one) EXPECT_EQ(*one, exact_uv);
+    }
+  }
+  const Points none;
+  const PointGrid g_none(none, 0.1);
+  const Points one_point = {V(0, 0, 0)};
+  const PointGrid g_one(one_point, 0.1);
+  const Eigen::AlignedBox3d b_one = Bounds(one_point), b_none = Bounds(none);
+  EXPECT_EQ(OverlapAtLeast(none, {one_point, g_one, b_one}, 0.1, 0.0), 0.0);
+  EXPECT_FALSE(OverlapAtLeast(one_point, {none, g_none, b_none}, 0.1, 0.5));
+}
+
+TEST(PointOps, CellIdsNumberKeysInFirstInsertionOrderAcrossGrowth) {
+  CellIds ids;
+  std::vector<uint64_t> keys;
+  Rng rng(23, 0);
+  for (int i = 0; i < 5000; ++i) keys.push_back(rng.Index(1u << 30) * 7919u);
+  std::vector<uint64_t> distinct;
+  for (const uint64_t k : keys) {
+    const uint32_t id = ids.Insert(k);
+    const auto it = std::find(distinct.begin(), distinct.end(), k);
+    if (it == distinct.end()) {
+      ASSERT_EQ(id, distinct.size());
+      distinct.push_back(k);
+    } else {
+      ASSERT_EQ(id, static_cast<uint32_t>(it - distinct.begin()));
+    }
+  }
+  EXPECT_EQ(ids.size(), distinct.size());
+  for (size_t i = 0; i < distinct.size(); ++i) EXPECT_EQ(ids.Find(distinct[i]), i);
+  EXPECT_EQ(ids.Find(3), CellIds::kNone);
 }
 
 TEST(PointOps, VoxelDownsampleAveragesPerVoxelInFirstOccurrenceOrder) {

@@ -4,8 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
-#include <unordered_map>
+#include <optional>
 
 namespace fungraph::graph {
 namespace {
@@ -21,15 +22,12 @@ uint64_t CellKey(int64_t x, int64_t y, int64_t z) {
   return (part(x) << 42) | (part(y) << 21) | part(z);
 }
 
-}  // namespace
-
-namespace {
-
-// CellKey never sets the top bit, so this key marks a free slot.
-constexpr uint64_t kEmptySlot = ~uint64_t{0};
-
-size_t SlotOf(uint64_t key, int shift) {  // Fibonacci hashing
-  return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> shift);
+// static_cast<Int>(std::floor(x)) without the libm call (baseline x86-64 has no SSE4.1 round):
+// truncate, then step down below negative non-integers. The limit value stays as it is.
+template <class Int>
+Int FloorTo(double x) {
+  const Int i = static_cast<Int>(x);
+  return i - static_cast<Int>(static_cast<double>(i) > x && i != std::numeric_limits<Int>::min());
 }
 
 }  // namespace
@@ -37,50 +35,39 @@ size_t SlotOf(uint64_t key, int shift) {  // Fibonacci hashing
 PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), cell_m_(cell_m) {
   if (points.empty()) return;
   origin_m_ = points.front();
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(points.size());
+  // Each point's cell, then a counting sort by cell: a cell's points stay ascending.
+  cells_ = CellIds(points.size() / 8);
+  std::vector<uint32_t> cell_of_point(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     const Eigen::Array3i c = CellOf(points[i]);
-    keyed[i] = {Key(c.x(), c.y(), c.z()), static_cast<uint32_t>(i)};
+    const uint32_t id = cells_.Insert(Key(c.x(), c.y(), c.z()));
+    if (id == ranges_.size()) ranges_.emplace_back();
+    ++ranges_[id].count;
+    cell_of_point[i] = id;
   }
-  std::sort(keyed.begin(), keyed.end());
-  size_t num_cells = 0;
-  for (size_t i = 0; i < keyed.size(); ++i)
-    num_cells += i == 0 || keyed[i].first != keyed[i - 1].first;
-  int bits = 4;
-  while ((size_t{1} << bits) < 2 * num_cells) ++bits;
-  slot_shift_ = 64 - bits;
-  slot_keys_.assign(size_t{1} << bits, kEmptySlot);
-  slot_ranges_.assign(size_t{1} << bits, Range{});
-  const size_t mask = (size_t{1} << bits) - 1;
-  order_.resize(keyed.size());
-  for (size_t i = 0; i < keyed.size();) {
-    size_t j = i;
-    while (j < keyed.size() && keyed[j].first == keyed[i].first) {
-      order_[j] = keyed[j].second;
-      ++j;
-    }
-    size_t slot = SlotOf(keyed[i].first, slot_shift_);
-    while (slot_keys_[slot] != kEmptySlot) slot = (slot + 1) & mask;
-    slot_keys_[slot] = keyed[i].first;
-    slot_ranges_[slot] = {static_cast<uint32_t>(i), static_cast<uint32_t>(j - i)};
-    i = j;
+  uint32_t begin = 0;
+  for (Range& r : ranges_) {
+    r.begin = begin;
+    begin += r.count;
+    r.count = 0;
+  }
+  order_.resize(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    Range& r = ranges_[cell_of_point[i]];
+    order_[r.begin + r.count++] = static_cast<uint32_t>(i);
   }
 }
 
 PointGrid::Range PointGrid::Find(uint64_t key) const {
-  const size_t mask = slot_keys_.size() - 1;
-  for (size_t slot = SlotOf(key, slot_shift_);; slot = (slot + 1) & mask) {
-    if (slot_keys_[slot] == key) return slot_ranges_[slot];
-    if (slot_keys_[slot] == kEmptySlot) return {};
-  }
+  const uint32_t id = cells_.Find(key);
+  return id == CellIds::kNone ? Range{} : ranges_[id];
 }
 
 uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) const { return CellKey(x, y, z); }
 
 Eigen::Array3i PointGrid::CellOf(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d q = (p - origin_m_) / cell_m_;
-  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-          static_cast<int>(std::floor(q.z()))};
+  return {FloorTo<int>(q.x()), FloorTo<int>(q.y()), FloorTo<int>(q.z())};
 }
 
 template <class Fn>
@@ -106,11 +93,17 @@ void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, Fn&& fn) {
 }
 
 bool PointGrid::Searcher::HasNeighbor(const Eigen::Vector3d& p, double radius_m) {
+  if (grid_.empty()) return false;
   const double r2 = radius_m * radius_m;
   const Points& points = *grid_.points_;
+  // The last query's neighbour is often this one's too: a segment's points come in image order.
+  if (last_hit_ < points.size() && (points[last_hit_] - p).squaredNorm() <= r2) return true;
   bool found = false;
   ForEachNear(p, [&](uint32_t i) {
-    if ((points[i] - p).squaredNorm() <= r2) found = true;
+    if ((points[i] - p).squaredNorm() <= r2) {
+      found = true;
+      last_hit_ = i;
+    }
     return !found;
   });
   return found;
@@ -183,113 +176,201 @@ double GeometricSimilarity(const Points& u, const PointGrid& u_grid, const Point
 
 namespace {
 
-constexpr int kNoise = -1;
-
-// Whether each point has at least `min_points` points (itself included) within eps.
-std::vector<uint8_t> CorePoints(const Points& points, PointGrid::Searcher& near, double eps_m,
-                                size_t min_points) {
-  std::vector<uint8_t> core(points.size(), 0);
-  for (size_t i = 0; i < points.size(); ++i)
-    core[i] = near.CountNeighbors(points[i], eps_m, min_points) >= min_points;
-  return core;
+// The fewest hits h of n with h / n >= min_overlap, as Overlap computes it (n + 1: none).
+size_t HitsNeeded(size_t n, double min_overlap) {
+  if (std::isnan(min_overlap)) return n + 1;
+  const double guess = std::floor(std::clamp(min_overlap, 0.0, 1.0) * static_cast<double>(n));
+  size_t h = guess >= 2 ? static_cast<size_t>(guess) - 2 : 0;
+  while (h <= n && static_cast<double>(h) / static_cast<double>(n) < min_overlap) ++h;
+  return h;
 }
 
-// The core points grouped by cells of side eps / sqrt(3), keyed like PointGrid's (relative to
-// the first point): any two points of a cell are within eps.
-struct CoreCells {
-  struct Cell {
-    uint32_t begin, end;  // into keyed
-    Eigen::Array3i ijk;
-  };
+}  // namespace
+
+std::optional<double> OverlapAtLeast(const Points& u, const IndexedPoints& v, double radius_m,
+                                     double min_overlap) {
+  if (u.empty() || v.grid.empty()) {
+    if (0.0 >= min_overlap) return 0.0;
+    return std::nullopt;
+  }
+  const size_t n = u.size(), needed = HitsNeeded(n, min_overlap);
+  if (needed > n) return std::nullopt;
+  // A point farther than the radius from the box on some axis has no neighbour in v; the
+  // micrometre keeps rounding of the grown box on the safe side.
+  const Eigen::Array3d lo = v.box_m.min().array() - (radius_m + 1e-6),
+                       hi = v.box_m.max().array() + (radius_m + 1e-6);
+  PointGrid::Searcher near(v.grid);
+  size_t hits = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Array3d p = u[i].array();
+    if ((p >= lo).all() && (p <= hi).all() && near.HasNeighbor(u[i], radius_m))
+      ++hits;
+    else if (hits + (n - i - 1) < needed)
+      return std::nullopt;
+  }
+  return static_cast<double>(hits) / static_cast<double>(n);
+}
+
+std::optional<double> GeometricSimilarityAtLeast(const IndexedPoints& u, const IndexedPoints& v,
+                                                 double radius_m, double min_similarity) {
+  const std::optional<double> uv = OverlapAtLeast(u.points, v, radius_m, min_similarity);
+  const std::optional<double> vu = OverlapAtLeast(v.points, u, radius_m, min_similarity);
+  if (uv && vu) return std::max(*uv, *vu);
+  return uv ? uv : vu;
+}
+
+namespace {
+
+constexpr int kNoise = -1;
+
+// The points grouped by cells of side eps / sqrt(3), keyed like PointGrid's (relative to the
+// first point): any two points of a cell are within eps.
+struct EpsCells {
   double side = 0;
-  std::vector<std::pair<uint64_t, uint32_t>> keyed;  // (cell key, point), sorted
-  std::vector<Cell> cells;
-  std::unordered_map<uint64_t, uint32_t> index;  // cell key -> position in cells
+  CellIds ids;
+  std::vector<uint32_t> cell_of_point;
+  std::vector<Eigen::Array3i> ijk;  // per cell
+  std::vector<uint32_t> count;      // per cell: its points
 };
 
-CoreCells GroupCoreCells(const Points& points, const std::vector<uint8_t>& core, double eps_m) {
-  CoreCells c;
+EpsCells GroupByEpsCells(const Points& points, double eps_m) {
+  EpsCells c;
   c.side = eps_m / std::sqrt(3.0) * (1 - 1e-9);  // cell diagonal strictly < eps
+  c.ids = CellIds(points.size() / 8);
+  c.cell_of_point.resize(points.size());
   const Eigen::Vector3d origin = points.front();
-  const auto cell_of = [&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d q = (p - origin) / c.side;
-    return Eigen::Array3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-                          static_cast<int>(std::floor(q.z())));
-  };
-  for (size_t i = 0; i < points.size(); ++i)
-    if (core[i]) {
-      const Eigen::Array3i ijk = cell_of(points[i]);
-      c.keyed.emplace_back(CellKey(ijk.x(), ijk.y(), ijk.z()), static_cast<uint32_t>(i));
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) {  // never a core point, in no cell
+      c.cell_of_point[i] = CellIds::kNone;
+      continue;
     }
-  std::sort(c.keyed.begin(), c.keyed.end());
-  for (size_t i = 0; i < c.keyed.size();) {
-    size_t j = i;
-    while (j < c.keyed.size() && c.keyed[j].first == c.keyed[i].first) ++j;
-    c.index[c.keyed[i].first] = static_cast<uint32_t>(c.cells.size());
-    c.cells.push_back(
-        {static_cast<uint32_t>(i), static_cast<uint32_t>(j), cell_of(points[c.keyed[i].second])});
-    i = j;
+    const Eigen::Vector3d q = (points[i] - origin) / c.side;
+    const Eigen::Array3i ijk(FloorTo<int>(q.x()), FloorTo<int>(q.y()), FloorTo<int>(q.z()));
+    const uint32_t id = c.ids.Insert(CellKey(ijk.x(), ijk.y(), ijk.z()));
+    if (id == c.ijk.size()) {
+      c.ijk.push_back(ijk);
+      c.count.push_back(0);
+    }
+    ++c.count[id];
+    c.cell_of_point[i] = id;
   }
   return c;
 }
 
-// Union-find roots of the cells: two cells (up to 2 apart per axis) join when some pair of their
-// core points is within eps.
-std::vector<uint32_t> JoinCells(const Points& points, const CoreCells& c, double eps_m) {
-  std::vector<uint32_t> parent(c.cells.size());
+// The grid for neighbour counts, built on first use: dense segments may never need it.
+class LazySearcher {
+ public:
+  LazySearcher(const Points& points, double cell_m) : points_(points), cell_m_(cell_m) {}
+  PointGrid::Searcher& operator()() {
+    if (!near_) {
+      grid_.emplace(points_, cell_m_);
+      near_.emplace(*grid_);
+    }
+    return *near_;
+  }
+
+ private:
+  const Points& points_;
+  double cell_m_;
+  std::optional<PointGrid> grid_;
+  std::optional<PointGrid::Searcher> near_;
+};
+
+// Whether each point has at least `min_points` points (itself included) within eps. A cell that
+// holds min_points points makes all of them core without a query.
+std::vector<uint8_t> CorePoints(const Points& points, const EpsCells& cells, LazySearcher& near,
+                                double eps_m, size_t min_points) {
+  std::vector<uint8_t> core(points.size(), 0);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const uint32_t cell = cells.cell_of_point[i];
+    core[i] = cell != CellIds::kNone &&
+              (cells.count[cell] >= min_points ||
+               near().CountNeighbors(points[i], eps_m, min_points) >= min_points);
+  }
+  return core;
+}
+
+// The core points of each cell, ascending: cell k's are members[begin[k] .. begin[k + 1]).
+struct CoreMembers {
+  std::vector<uint32_t> begin;
+  std::vector<uint32_t> members;
+  bool Any(uint32_t cell) const { return begin[cell + 1] > begin[cell]; }
+};
+
+CoreMembers GroupCorePoints(const EpsCells& cells, const std::vector<uint8_t>& core) {
+  CoreMembers m;
+  m.begin.assign(cells.ijk.size() + 1, 0);
+  for (size_t i = 0; i < core.size(); ++i)
+    if (core[i]) ++m.begin[cells.cell_of_point[i] + 1];
+  for (size_t k = 1; k < m.begin.size(); ++k) m.begin[k] += m.begin[k - 1];
+  m.members.resize(m.begin.back());
+  std::vector<uint32_t> next(m.begin.begin(), m.begin.end() - 1);
+  for (size_t i = 0; i < core.size(); ++i)
+    if (core[i]) m.members[next[cells.cell_of_point[i]]++] = static_cast<uint32_t>(i);
+  return m;
+}
+
+// The 62 offsets of the 5x5x5 block that come after (0, 0, 0) in (dx, dy, dz) order: each pair
+// of cells up to 2 apart per axis is met once. Cells 3 apart on an axis are more than eps apart
+// (2 sides = 1.15 eps).
+std::vector<Eigen::Array3i> ForwardOffsets() {
+  std::vector<Eigen::Array3i> out;
+  for (int dx = 0; dx <= 2; ++dx)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dz = -2; dz <= 2; ++dz)
+        if (dx > 0 || dy > 0 || (dy == 0 && dz > 0)) out.emplace_back(dx, dy, dz);
+  return out;
+}
+
+// Union-find roots of the cells: two cells holding core points join when some pair of their
+// core points is within eps. The components do not depend on the order of the unions.
+std::vector<uint32_t> JoinCells(const Points& points, const EpsCells& cells,
+                                const CoreMembers& core, double eps_m) {
+  static const std::vector<Eigen::Array3i> kOffsets = ForwardOffsets();
+  std::vector<uint32_t> parent(cells.ijk.size());
   std::iota(parent.begin(), parent.end(), 0u);
   const auto find = [&](uint32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
   const double eps2 = eps_m * eps_m;
-  for (uint32_t a = 0; a < c.cells.size(); ++a)
-    for (int dx = -2; dx <= 2; ++dx)
-      for (int dy = -2; dy <= 2; ++dy)
-        for (int dz = -2; dz <= 2; ++dz) {
-          const Eigen::Array3i o = c.cells[a].ijk + Eigen::Array3i(dx, dy, dz);
-          const auto it = c.index.find(CellKey(o.x(), o.y(), o.z()));
-          if (it == c.index.end() || it->second <= a) continue;  // each pair once
-          const uint32_t b = it->second;
-          if (find(a) == find(b)) continue;
-          const Eigen::Array3d gap =
-              (Eigen::Array3d(std::abs(dx), std::abs(dy), std::abs(dz)) - 1).max(0.0) * c.side;
-          if ((gap * gap).sum() > eps2) continue;
-          bool joined = false;
-          for (uint32_t i = c.cells[a].begin; i < c.cells[a].end && !joined; ++i)
-            for (uint32_t j = c.cells[b].begin; j < c.cells[b].end && !joined; ++j)
-              joined =
-                  (points[c.keyed[i].second] - points[c.keyed[j].second]).squaredNorm() <= eps2;
-          if (joined) parent[find(a)] = find(b);
-        }
+  for (uint32_t a = 0; a < cells.ijk.size(); ++a) {
+    if (!core.Any(a)) continue;
+    for (const Eigen::Array3i& d : kOffsets) {
+      const Eigen::Array3i o = cells.ijk[a] + d;
+      const uint32_t b = cells.ids.Find(CellKey(o.x(), o.y(), o.z()));
+      if (b == CellIds::kNone || !core.Any(b) || find(a) == find(b)) continue;
+      bool joined = false;
+      for (uint32_t i = core.begin[a]; i < core.begin[a + 1] && !joined; ++i)
+        for (uint32_t j = core.begin[b]; j < core.begin[b + 1] && !joined; ++j)
+          joined = (points[core.members[i]] - points[core.members[j]]).squaredNorm() <= eps2;
+      if (joined) parent[find(a)] = find(b);
+    }
+  }
   for (uint32_t x = 0; x < parent.size(); ++x) parent[x] = find(x);
   return parent;
 }
 
 // Core point labels: the components numbered by their lowest core point.
-void LabelCorePoints(const CoreCells& c, const std::vector<uint32_t>& root,
-                     std::vector<int>& labels) {
-  std::vector<uint32_t> lowest(c.cells.size(), UINT32_MAX);
-  for (const auto& [k, i] : c.keyed) {
-    const uint32_t r = root[c.index.at(k)];
-    lowest[r] = std::min(lowest[r], i);
+void LabelCorePoints(const EpsCells& cells, const std::vector<uint8_t>& core,
+                     const std::vector<uint32_t>& root, std::vector<int>& labels) {
+  std::vector<int> cluster_of_root(cells.ijk.size(), kNoise);
+  int next = 0;
+  for (size_t i = 0; i < core.size(); ++i) {
+    if (!core[i]) continue;
+    int& cluster = cluster_of_root[root[cells.cell_of_point[i]]];
+    if (cluster == kNoise) cluster = next++;
+    labels[i] = cluster;
   }
-  std::vector<std::pair<uint32_t, uint32_t>> roots;  // (lowest core point, root)
-  for (uint32_t x = 0; x < c.cells.size(); ++x)
-    if (root[x] == x) roots.emplace_back(lowest[x], x);
-  std::sort(roots.begin(), roots.end());
-  std::vector<int> cluster_of_root(c.cells.size(), kNoise);
-  for (size_t k = 0; k < roots.size(); ++k) cluster_of_root[roots[k].second] = static_cast<int>(k);
-  for (const auto& [k, i] : c.keyed) labels[i] = cluster_of_root[root[c.index.at(k)]];
 }
 
 // Border points: the lowest cluster among their core neighbours.
-void LabelBorderPoints(const Points& points, const std::vector<uint8_t>& core,
-                       PointGrid::Searcher& near, double eps_m, std::vector<int>& labels) {
+void LabelBorderPoints(const Points& points, const std::vector<uint8_t>& core, LazySearcher& near,
+                       double eps_m, std::vector<int>& labels) {
   std::vector<uint32_t> neighbors;
   for (size_t i = 0; i < points.size(); ++i) {
     if (core[i]) continue;
-    near.NeighborsUnordered(points[i], eps_m, neighbors);
+    near().NeighborsUnordered(points[i], eps_m, neighbors);
     int best = kNoise;
     for (uint32_t k : neighbors)
       if (core[k] && (best == kNoise || labels[k] < best)) best = labels[k];
@@ -300,21 +381,22 @@ void LabelBorderPoints(const Points& points, const std::vector<uint8_t>& core,
 }  // namespace
 
 // Exact DBSCAN by cells (Gunawan's grid algorithm): in cells of side eps / sqrt(3) any two points
-// are within eps, so the core points of one cell belong to one cluster, and clusters are the
-// connected components of cells holding core points, two cells joined when some pair of their core
-// points is within eps (cells up to 2 apart per axis). Each point's core test stops at min_points
-// neighbours, so dense element segments (a close-up handle: tens of thousands of points, thousands
-// within eps of each) cost about N * min_points instead of N * neighbours. Labels are those of the
-// textbook algorithm run in index order: clusters numbered by their lowest core point, a border
-// point in the lowest-numbered cluster with a core point within eps.
+// are within eps, so the core points of one cell belong to one cluster (and a cell holding
+// min_points points holds only core points), and clusters are the connected components of cells
+// holding core points, two cells joined when some pair of their core points is within eps (cells
+// up to 2 apart per axis). Each remaining point's core test stops at min_points neighbours, so
+// dense element segments (a close-up handle: tens of thousands of points, thousands within eps of
+// each) cost about N * min_points instead of N * neighbours. Labels are those of the textbook
+// algorithm run in index order: clusters numbered by their lowest core point, a border point in
+// the lowest-numbered cluster with a core point within eps.
 std::vector<int> DbscanLabels(const Points& points, double eps_m, size_t min_points) {
   std::vector<int> labels(points.size(), kNoise);
   if (points.empty()) return labels;
-  const PointGrid grid(points, eps_m);
-  PointGrid::Searcher near(grid);
-  const std::vector<uint8_t> core = CorePoints(points, near, eps_m, min_points);
-  const CoreCells cells = GroupCoreCells(points, core, eps_m);
-  LabelCorePoints(cells, JoinCells(points, cells, eps_m), labels);
+  LazySearcher near(points, eps_m);
+  const EpsCells cells = GroupByEpsCells(points, eps_m);
+  const std::vector<uint8_t> core = CorePoints(points, cells, near, eps_m, min_points);
+  const CoreMembers members = GroupCorePoints(cells, core);
+  LabelCorePoints(cells, core, JoinCells(points, cells, members, eps_m), labels);
   LabelBorderPoints(points, core, near, eps_m, labels);
   return labels;
 }
@@ -337,24 +419,19 @@ Points LargestCluster(const Points& points, double eps_m, size_t min_points) {
 Points VoxelDownsample(const Points& points, double voxel_m) {
   if (points.empty() || voxel_m <= 0) return points;
   const Eigen::Vector3d origin = points.front();
-  std::unordered_map<uint64_t, uint32_t> slot;
-  slot.reserve(points.size() / 2 + 1);
+  CellIds voxels(points.size() / 8);
   std::vector<Eigen::Vector3d> sums;
   std::vector<uint32_t> counts;
   for (const auto& p : points) {
     const Eigen::Vector3d q = (p - origin) / voxel_m;
-    auto part = [](double v) {
-      return static_cast<uint64_t>(std::clamp<int64_t>(
-          static_cast<int64_t>(std::floor(v)) + kCellBias, 0, (int64_t{1} << 21) - 1));
-    };
-    const uint64_t key = (part(q.x()) << 42) | (part(q.y()) << 21) | part(q.z());
-    const auto [it, inserted] = slot.try_emplace(key, static_cast<uint32_t>(sums.size()));
-    if (inserted) {
+    const uint32_t id = voxels.Insert(
+        CellKey(FloorTo<int64_t>(q.x()), FloorTo<int64_t>(q.y()), FloorTo<int64_t>(q.z())));
+    if (id == sums.size()) {
       sums.push_back(p);
       counts.push_back(1);
     } else {
-      sums[it->second] += p;
-      ++counts[it->second];
+      sums[id] += p;
+      ++counts[id];
     }
   }
   Points out(sums.size());

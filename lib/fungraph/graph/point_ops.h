@@ -8,8 +8,11 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <vector>
+
+#include "fungraph/graph/cell_ids.h"
 
 namespace fungraph::graph {
 
@@ -57,7 +60,8 @@ class PointGrid {
     const PointGrid& grid_;
     bool cached_ = false;
     Eigen::Array3i cell_ = Eigen::Array3i::Zero();
-    std::array<Range, 27> near_{};  // cell_ itself, then the 26 around it in (dx, dy, dz) order
+    std::array<Range, 27> near_{};    // cell_ itself, then the 26 around it in (dx, dy, dz) order
+    uint32_t last_hit_ = UINT32_MAX;  // HasNeighbor's last neighbour found, tried first
   };
 
  private:
@@ -70,11 +74,8 @@ class PointGrid {
   double cell_m_ = 1;
   Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
   std::vector<uint32_t> order_;  // point indices grouped by cell, ascending within a cell
-  // Occupied cells in an open-addressing table (linear probing, load <= 1/2): a lookup is a
-  // multiply, a shift and mostly one compare, against a node walk for std::unordered_map.
-  std::vector<uint64_t> slot_keys_;  // kEmptySlot where free
-  std::vector<Range> slot_ranges_;
-  int slot_shift_ = 64;
+  CellIds cells_;                // occupied cells, numbered in order of first occurrence
+  std::vector<Range> ranges_;    // per cell id: its points in order_
 };
 
 // Fraction of `u`'s points that lie within `radius_m` of some point of `v` (0 for an empty `u`).
@@ -84,6 +85,22 @@ double Overlap(const Points& u, const Points& v, double radius_m);
 // S(u, v) = max(overlap(u, v), overlap(v, u)) (paper eq. 1).
 double GeometricSimilarity(const Points& u, const PointGrid& u_grid, const Points& v,
                            const PointGrid& v_grid, double radius_m);
+
+// A point set with its grid and its bounds (Bounds(points) or a box holding them).
+struct IndexedPoints {
+  const Points& points;
+  const PointGrid& grid;
+  const Eigen::AlignedBox3d& box_m;
+};
+// Overlap(u, v) when it is at least `min_overlap`, else nullopt; the same decisions, found
+// sooner: u's points outside v's box grown by the radius are misses without a grid query, and
+// counting stops once the points left cannot bring the overlap to min_overlap.
+std::optional<double> OverlapAtLeast(const Points& u, const IndexedPoints& v, double radius_m,
+                                     double min_overlap);
+// GeometricSimilarity(u, v) when it is at least `min_similarity`, else nullopt: when one
+// direction cannot reach it, the other alone decides, and S is that one's value.
+std::optional<double> GeometricSimilarityAtLeast(const IndexedPoints& u, const IndexedPoints& v,
+                                                 double radius_m, double min_similarity);
 
 // DBSCAN labels (-1 = noise, clusters 0, 1, ... numbered by their lowest point index). A point is
 // a core point when at least `min_points` points (itself included) lie within `eps_m`.
