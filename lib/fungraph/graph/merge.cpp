@@ -134,10 +134,15 @@ void NodeBoxIndex::Query(const Eigen::AlignedBox3d& box, double margin_m,
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
 
-double ViewGeometricSimilarity(const MergeView& u, const MergeView& v, double radius_m) {
-  if (!u.points || !v.points || u.points->empty() || v.points->empty()) return 0.0;
-  if (!BoxesTouch(u.bbox_m, v.bbox_m, radius_m)) return 0.0;
-  return GeometricSimilarity(*u.points, u.grid.get(), *v.points, v.grid.get(), radius_m);
+std::optional<double> ViewGeometricSimilarityAtLeast(const MergeView& u, const MergeView& v,
+                                                     double radius_m, double min_similarity) {
+  if (!u.points || !v.points || u.points->empty() || v.points->empty() ||
+      !BoxesTouch(u.bbox_m, v.bbox_m, radius_m)) {
+    if (0.0 >= min_similarity) return 0.0;
+    return std::nullopt;
+  }
+  return GeometricSimilarityAtLeast({*u.points, u.grid.get(), u.bbox_m},
+                                    {*v.points, v.grid.get(), v.bbox_m}, radius_m, min_similarity);
 }
 
 ObjectMergeDecision DecideObjectMerge(const MergeView& segment,
@@ -150,11 +155,12 @@ ObjectMergeDecision DecideObjectMerge(const MergeView& segment,
     if (!BoxesTouch(segment.bbox_m, candidates[i].bbox_m, options.overlap_radius_m)) continue;
     const double sem = Semantic(segment, candidates[i]);
     if (sem < options.min_semantic_similarity) continue;
-    const double geo = ViewGeometricSimilarity(segment, candidates[i], options.overlap_radius_m);
-    if (geo < options.min_geometric_similarity) continue;
-    if (geo + sem > best_sum) {
-      best_sum = geo + sem;
-      best = {static_cast<int>(i), geo, sem};
+    const std::optional<double> geo = ViewGeometricSimilarityAtLeast(
+        segment, candidates[i], options.overlap_radius_m, options.min_geometric_similarity);
+    if (!geo) continue;
+    if (*geo + sem > best_sum) {
+      best_sum = *geo + sem;
+      best = {static_cast<int>(i), *geo, sem};
     }
   }
   return best;
@@ -165,8 +171,8 @@ std::vector<int> DecideElementMerge(const MergeView& segment,
                                     const ElementMergeOptions& options) {
   std::vector<int> out;
   for (size_t i = 0; i < candidates.size(); ++i)
-    if (ViewGeometricSimilarity(segment, candidates[i], options.overlap_radius_m) >=
-        options.min_overlap)
+    if (ViewGeometricSimilarityAtLeast(segment, candidates[i], options.overlap_radius_m,
+                                       options.min_overlap))
       out.push_back(static_cast<int>(i));
   return out;
 }
@@ -175,16 +181,17 @@ std::vector<std::vector<int>> DecideObjectBatchMerge(const std::vector<MergeView
                                                      const ObjectMergeOptions& options) {
   return Group(nodes.size(), [&](size_t i, size_t j) {
     return Semantic(nodes[i], nodes[j]) >= options.min_semantic_similarity &&
-           ViewGeometricSimilarity(nodes[i], nodes[j], options.overlap_radius_m) >=
-               options.min_geometric_similarity;
+           ViewGeometricSimilarityAtLeast(nodes[i], nodes[j], options.overlap_radius_m,
+                                          options.min_geometric_similarity);
   });
 }
 
 std::vector<std::vector<int>> DecideElementBatchMerge(const std::vector<MergeView>& nodes,
                                                       const ElementMergeOptions& options) {
   return Group(nodes.size(), [&](size_t i, size_t j) {
-    return ViewGeometricSimilarity(nodes[i], nodes[j], options.overlap_radius_m) >=
-           options.min_overlap;
+    return ViewGeometricSimilarityAtLeast(nodes[i], nodes[j], options.overlap_radius_m,
+                                          options.min_overlap)
+        .has_value();
   });
 }
 

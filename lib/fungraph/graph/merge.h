@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <functional>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <unordered_map>
@@ -83,8 +84,10 @@ struct ObjectMergeDecision {
   double semantic = 0;
 };
 
-// S(u, v) of two views (0 when their boxes, grown by the radius, do not touch).
-double ViewGeometricSimilarity(const MergeView& u, const MergeView& v, double radius_m);
+// S(u, v) of two views (0 when their boxes, grown by the radius, do not touch) when it is at
+// least `min_similarity`, else nullopt (GeometricSimilarityAtLeast).
+std::optional<double> ViewGeometricSimilarityAtLeast(const MergeView& u, const MergeView& v,
+                                                     double radius_m, double min_similarity);
 
 ObjectMergeDecision DecideObjectMerge(const MergeView& segment,
                                       const std::vector<MergeView>& candidates,
