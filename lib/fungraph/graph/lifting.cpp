@@ -34,27 +34,34 @@ cv::Rect BoxPixels(const Box2d& b, int w, int h) {
 }
 
 // Depth at the frame's size: work on the box only (a hires frame has 2.8 M pixels and ~30
-// detections). The region starts on the stride grid so the sampled pixels are those of a
-// full-frame pass.
+// detections), in one pass without a region mask. The pixels are those of a full-frame pass at
+// this stride (rows and columns on the stride grid), and the camera is the region's that starts
+// on that grid, so every point is the same double as DepthToWorldPoints gives.
 Points BoxPointsAtFrameSize(const cv::Mat& depth_m, const PinholeIntrinsics& intrinsics,
                             const Eigen::Isometry3d& world_from_cam, const cv::Rect& box,
                             const cv::Mat& source_mask, int stride, double max_depth_m) {
   const int rc0 = box.x - box.x % stride, rr0 = box.y - box.y % stride;
-  const cv::Rect region(rc0, rr0, box.x + box.width - rc0, box.y + box.height - rr0);
-  const cv::Rect box_in_region(box.x - rc0, box.y - rr0, box.width, box.height);
-  cv::Mat mask(region.size(), CV_8UC1, cv::Scalar(0));
-  if (source_mask.empty())
-    mask(box_in_region).setTo(255);
-  else
-    source_mask(box).copyTo(mask(box_in_region));
-  const cv::Mat depth_region = depth_m(region);
-  mask.setTo(0, depth_region > max_depth_m);
   PinholeIntrinsics region_intrinsics = intrinsics;
-  region_intrinsics.width = region.width;
-  region_intrinsics.height = region.height;
   region_intrinsics.cx -= rc0;
   region_intrinsics.cy -= rr0;
-  return DepthToWorldPoints(depth_region, region_intrinsics, world_from_cam, mask, stride);
+  const auto first_on_grid = [stride](int from, int grid_origin) {
+    return grid_origin + (from - grid_origin + stride - 1) / stride * stride;
+  };
+  const int c_begin = first_on_grid(box.x, rc0), r_begin = first_on_grid(box.y, rr0);
+  // In float, as the Mat comparison of the other path (and of the code before) rounds it.
+  const float max_depth = static_cast<float>(max_depth_m);
+  Points points;
+  for (int r = r_begin; r < box.y + box.height; r += stride) {
+    const float* depth_row = depth_m.ptr<float>(r);
+    const uint8_t* mask_row = source_mask.empty() ? nullptr : source_mask.ptr<uint8_t>(r);
+    for (int c = c_begin; c < box.x + box.width; c += stride) {
+      if (mask_row && mask_row[c] == 0) continue;
+      const float d = depth_row[c];
+      if (!(d > 0.f) || !std::isfinite(d) || d > max_depth) continue;
+      points.push_back(world_from_cam * BackProject(region_intrinsics, c - rc0, r - rr0, d));
+    }
+  }
+  return points;
 }
 
 // Depth at another resolution: bring the full-frame mask to it and scale the camera.
