@@ -37,6 +37,31 @@ TEST(DepthPng, MillimetresBecomeMetresAndInvalidMarkersZero) {
   EXPECT_FLOAT_EQ(ReadDepthPng(dir / "d.png", tum).at<float>(0, 2), 65535.f / 5000);
 }
 
+// Every uint16 value, in rows whose width is no multiple of the 8 samples converted at a time:
+// each float must be the scalar product v * scale, or 0 for the invalid markers.
+TEST(DepthPng, EveryValueConvertsAsTheScalarProduct) {
+  fungraph::testing::TempDir dir;
+  cv::Mat raw(4096, 17, CV_16UC1, cv::Scalar(0));  // 69632 samples >= 65536 values
+  for (int i = 0; i < raw.rows * raw.cols; ++i)
+    raw.at<uint16_t>(i / raw.cols, i % raw.cols) = static_cast<uint16_t>((i * 40503) & 0xFFFF);
+  ASSERT_TRUE(cv::imwrite((dir / "all.png").string(), raw));
+  for (const bool invalid_65535 : {true, false})
+    for (const double metres_per_unit : {0.001, 1.0 / 5000, 0.00025}) {
+      DepthReadOptions o;
+      o.metres_per_unit = metres_per_unit;
+      o.invalid_65535 = invalid_65535;
+      const cv::Mat d = ReadDepthPng(dir / "all.png", o);
+      const float scale = static_cast<float>(metres_per_unit);
+      for (int r = 0; r < raw.rows; ++r)
+        for (int c = 0; c < raw.cols; ++c) {
+          const uint16_t v = raw.at<uint16_t>(r, c);
+          const float want =
+              v == 0 || (invalid_65535 && v == 65535) ? 0.f : static_cast<float>(v) * scale;
+          ASSERT_EQ(d.at<float>(r, c), want) << v << " " << metres_per_unit;
+        }
+    }
+}
+
 TEST(DepthPng, WriteRoundsToMillimetresAndRoundTrips) {
   fungraph::testing::TempDir dir;
   cv::Mat d(1, 5, CV_32FC1);

@@ -8,6 +8,10 @@
 #include <optional>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "fungraph/core/error.h"
 #include "fungraph/io/files.h"
 #include "fungraph/io/png.h"
@@ -75,6 +79,34 @@ void WriteEncoded(const fs::path& path, const std::string& ext, const cv::Mat& i
 
 cv::Mat ReadImageUnchanged(const fs::path& path) { return ReadImage(path, cv::IMREAD_UNCHANGED); }
 
+namespace {
+
+// dst = src * scale, 0 where src is 0 or `invalid`; 8 samples at a time with SSE2 (the same
+// float products as the scalar loop: int to float is exact, then one IEEE multiply).
+void UnitsToMetresRow(const uint16_t* src, int n, float scale, uint16_t invalid, float* dst) {
+  int c = 0;
+#if defined(__SSE2__)
+  const __m128 scale4 = _mm_set1_ps(scale);
+  const __m128i zero = _mm_setzero_si128(), bad = _mm_set1_epi16(static_cast<short>(invalid));
+  for (; c + 8 <= n; c += 8) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + c));
+    const __m128i drop = _mm_or_si128(_mm_cmpeq_epi16(v, zero), _mm_cmpeq_epi16(v, bad));
+    const __m128 lo = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(v, zero)), scale4);
+    const __m128 hi = _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(v, zero)), scale4);
+    const __m128 drop_lo = _mm_castsi128_ps(_mm_unpacklo_epi16(drop, drop));
+    const __m128 drop_hi = _mm_castsi128_ps(_mm_unpackhi_epi16(drop, drop));
+    _mm_storeu_ps(dst + c, _mm_andnot_ps(drop_lo, lo));
+    _mm_storeu_ps(dst + c + 4, _mm_andnot_ps(drop_hi, hi));
+  }
+#endif
+  for (; c < n; ++c) {
+    const uint16_t v = src[c];
+    dst[c] = (v == 0 || v == invalid) ? 0.f : static_cast<float>(v) * scale;
+  }
+}
+
+}  // namespace
+
 cv::Mat ReadDepthPng(const fs::path& path, const DepthReadOptions& options) {
   const cv::Mat raw = ReadImageUnchanged(path);
   if (raw.depth() != CV_16U || raw.channels() != 1)
@@ -84,14 +116,9 @@ cv::Mat ReadDepthPng(const fs::path& path, const DepthReadOptions& options) {
                   "expected uint16 PNG in millimetres");
   cv::Mat depth_m(raw.rows, raw.cols, CV_32FC1);
   const float scale = static_cast<float>(options.metres_per_unit);
-  for (int r = 0; r < raw.rows; ++r) {
-    const uint16_t* src = raw.ptr<uint16_t>(r);
-    float* dst = depth_m.ptr<float>(r);
-    for (int c = 0; c < raw.cols; ++c) {
-      const uint16_t v = src[c];
-      dst[c] = (v == 0 || (options.invalid_65535 && v == 65535)) ? 0.f : v * scale;
-    }
-  }
+  const uint16_t invalid = options.invalid_65535 ? 65535 : 0;  // 0 is invalid anyway
+  for (int r = 0; r < raw.rows; ++r)
+    UnitsToMetresRow(raw.ptr<uint16_t>(r), raw.cols, scale, invalid, depth_m.ptr<float>(r));
   return depth_m;
 }
 
