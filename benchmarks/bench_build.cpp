@@ -10,6 +10,7 @@
 #include <benchmark/benchmark.h>
 #include <open3d/geometry/PointCloud.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
 #include <chrono>
@@ -68,21 +69,29 @@ const Data& GetData() {
   return *data;
 }
 
-// Everything after detection, frames in parallel chunks as BuildSceneGraph does.
+// Everything after detection, as BuildSceneGraph runs it: frames lifted in parallel, at most 8
+// in flight, and merged in frame order meanwhile.
 void BM_BuildAfterDetection(benchmark::State& state) {
   const Data& d = GetData();
   size_t nodes = 0;
   for (auto _ : state) {
     graph::SceneGraphBuilder builder(d.options);
-    const size_t chunk = 8;
-    for (size_t begin = 0; begin < d.frames.size(); begin += chunk) {
-      const size_t end = std::min(d.frames.size(), begin + chunk);
-      std::vector<graph::FrameSegments> segs(end - begin);
-      tbb::parallel_for(begin, end, [&](size_t i) {
-        segs[i - begin] = graph::ProcessFrame(d.frames[i], d.detections[i], d.options, d.segmenter);
-      });
-      for (const auto& s : segs) builder.AddFrame(s);
-    }
+    size_t next = 0;
+    tbb::parallel_pipeline(8, tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
+                                                             [&](tbb::flow_control& fc) -> size_t {
+                                                               if (next == d.frames.size())
+                                                                 fc.stop();
+                                                               return next++;
+                                                             }) &
+                                  tbb::make_filter<size_t, graph::FrameSegments>(
+                                      tbb::filter_mode::parallel,
+                                      [&](size_t i) {
+                                        return graph::ProcessFrame(d.frames[i], d.detections[i],
+                                                                   d.options, d.segmenter);
+                                      }) &
+                                  tbb::make_filter<graph::FrameSegments, void>(
+                                      tbb::filter_mode::serial_in_order,
+                                      [&](const graph::FrameSegments& s) { builder.AddFrame(s); }));
     const SceneGraph g = builder.Finish("bench");
     nodes = g.nodes().size();
     benchmark::DoNotOptimize(nodes);

@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -635,55 +636,65 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
 
   SceneGraphBuilder builder(options);
   Progress progress("frames", frame_idx.size());
-  const size_t chunk = std::max<size_t>(1, settings.chunk_frames);
   std::atomic<int64_t> load_ns{0}, detect_ns{0}, lift_ns{0};
   auto ns = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
   };
-  for (size_t begin = 0; begin < frame_idx.size(); begin += chunk) {
-    const size_t end = std::min(frame_idx.size(), begin + chunk);
-    std::vector<std::optional<FrameSegments>> results(end - begin);
-    std::vector<std::optional<SkippedFrame>> failed(end - begin);
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(begin, end, 1), [&](const tbb::blocked_range<size_t>& range) {
-          for (size_t k = range.begin(); k != range.end(); ++k) {
-            const size_t idx = frame_idx[k];
-            const auto t0 = Clock::now();
-            Frame frame;
-            try {
-              // Lifting reads depth only: colour is decoded when the detector looks at it.
-              frame = source.NeedsColor() ? sequence.Load(idx) : sequence.LoadWithoutColor(idx);
-            } catch (const Error& e) {
-              const FrameInfo& info = sequence.info(idx);
-              failed[k - begin] = SkippedFrame{info.frame_id, info.rgb_path,
-                                               std::string("unreadable: ") + e.what()};
-              progress.Advance();
-              continue;
-            }
-            const auto t1 = Clock::now();
-            const FrameDetections dets = source.Detect(frame, idx);
-            const auto t2 = Clock::now();
-            results[k - begin] = ProcessFrame(frame, dets, options, settings.segmenter,
-                                              static_cast<int>(k), settings.lift_memo);
-            const auto t3 = Clock::now();
-            load_ns += ns(t0, t1);
-            detect_ns += ns(t1, t2);
-            lift_ns += ns(t2, t3);
-            progress.Advance();
-          }
-        });
+  // One frame through load, detect and lift (any thread), or why it was skipped.
+  struct Processed {
+    std::optional<FrameSegments> segments;
+    std::optional<SkippedFrame> failed;
+  };
+  const auto process = [&](size_t k) {
+    Processed out;
+    const size_t idx = frame_idx[k];
+    const auto t0 = Clock::now();
+    Frame frame;
+    try {
+      // Lifting reads depth only: colour is decoded when the detector looks at it.
+      frame = source.NeedsColor() ? sequence.Load(idx) : sequence.LoadWithoutColor(idx);
+    } catch (const Error& e) {
+      const FrameInfo& info = sequence.info(idx);
+      out.failed =
+          SkippedFrame{info.frame_id, info.rgb_path, std::string("unreadable: ") + e.what()};
+      progress.Advance();
+      return out;
+    }
+    const auto t1 = Clock::now();
+    const FrameDetections dets = source.Detect(frame, idx);
+    const auto t2 = Clock::now();
+    out.segments = ProcessFrame(frame, dets, options, settings.segmenter, static_cast<int>(k),
+                                settings.lift_memo);
+    const auto t3 = Clock::now();
+    load_ns += ns(t0, t1);
+    detect_ns += ns(t1, t2);
+    lift_ns += ns(t2, t3);
+    progress.Advance();
+    return out;
+  };
+  // Merging is sequential and in frame order; it runs while later frames are lifted, at most
+  // chunk_frames frames in flight (memory).
+  const auto merge = [&](Processed p) {
     const auto t_merge = Clock::now();
-    for (size_t k = 0; k < results.size(); ++k) {
-      if (failed[k]) {
-        LogWarn("skipping frame " + failed[k]->frame_id + ": " + failed[k]->reason);
-        report.skipped.push_back(*failed[k]);
-        continue;
-      }
-      CountFrame(*results[k], report);
-      builder.AddFrame(*results[k]);
+    if (p.failed) {
+      LogWarn("skipping frame " + p.failed->frame_id + ": " + p.failed->reason);
+      report.skipped.push_back(*p.failed);
+    } else {
+      CountFrame(*p.segments, report);
+      builder.AddFrame(*p.segments);
     }
     report.seconds.merge += Seconds(t_merge, Clock::now());
-  }
+  };
+  size_t next = 0;
+  tbb::parallel_pipeline(
+      std::max<size_t>(1, settings.chunk_frames),
+      tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
+                                     [&](tbb::flow_control& fc) -> size_t {
+                                       if (next == frame_idx.size()) fc.stop();
+                                       return next++;
+                                     }) &
+          tbb::make_filter<size_t, Processed>(tbb::filter_mode::parallel, process) &
+          tbb::make_filter<Processed, void>(tbb::filter_mode::serial_in_order, merge));
   const auto t_finish = Clock::now();
   result.graph = builder.Finish(settings.scene_id, settings.namer, settings.relations);
   report.seconds.finish = Seconds(t_finish, Clock::now());

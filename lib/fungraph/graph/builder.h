@@ -119,7 +119,7 @@ struct BuildSettings {
   std::string scene_id;
   int frame_stride = 1;     // use every n-th frame
   size_t max_frames = 0;    // 0 = all
-  size_t chunk_frames = 8;  // frames processed in parallel before merging them in order
+  size_t chunk_frames = 8;  // frames in flight: lifted in parallel, merged in order meanwhile
   BoxSegmenter segmenter;   // masks for detections without one (empty: whole box)
   // Lift results shared by builds of the same detections, lifting options and segmenter (a
   // threshold sweep); null: lift every detection.
