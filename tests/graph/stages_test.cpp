@@ -5,6 +5,8 @@
 #include <fstream>
 #include <limits>
 
+#include "fungraph/core/camera.h"
+#include "fungraph/core/random.h"
 #include "fungraph/graph/association.h"
 #include "fungraph/graph/detection_filter.h"
 #include "fungraph/graph/lifting.h"
@@ -201,6 +203,78 @@ TEST(Lifting, HandlesEmptyMasksNanDepthOtherDepthSizeAndOutsideBoxes) {
   d.mask = cv::Mat();
   o.max_depth_m = 1.5;
   EXPECT_EQ(LiftDetection(d, f.depth, f.k, f.pose, o).outcome, LiftOutcome::kNoValidDepth);
+}
+
+// The reference: the region pass of the code before (a region on the stride grid, a mask with
+// the box's mask pixels, too-far depth masked out by a Mat comparison, DepthToWorldPoints with the
+// region's camera), then voxels for objects and the largest DBSCAN cluster.
+Points ReferenceLift(const Detection& d, const cv::Mat& depth, const PinholeIntrinsics& k,
+                     const Eigen::Isometry3d& pose, const LiftingOptions& o) {
+  const int c0 = std::max(0, static_cast<int>(std::ceil(d.box_px.x_min)));
+  const int r0 = std::max(0, static_cast<int>(std::ceil(d.box_px.y_min)));
+  const int c1 = std::min(k.width, static_cast<int>(std::ceil(d.box_px.x_max)));
+  const int r1 = std::min(k.height, static_cast<int>(std::ceil(d.box_px.y_max)));
+  const cv::Rect box(c0, r0, c1 - c0, r1 - r0);
+  const bool object = d.kind == DetectionKind::kObject;
+  const int stride = object ? o.object_pixel_stride : o.element_pixel_stride;
+  const int rc0 = box.x - box.x % stride, rr0 = box.y - box.y % stride;
+  const cv::Rect region(rc0, rr0, box.x + box.width - rc0, box.y + box.height - rr0);
+  cv::Mat mask(region.size(), CV_8UC1, cv::Scalar(0));
+  d.mask(box).copyTo(mask(cv::Rect(box.x - rc0, box.y - rr0, box.width, box.height)));
+  const cv::Mat depth_region = depth(region);
+  mask.setTo(0, depth_region > o.max_depth_m);
+  PinholeIntrinsics rk = k;
+  rk.width = region.width;
+  rk.height = region.height;
+  rk.cx -= rc0;
+  rk.cy -= rr0;
+  Points pts = DepthToWorldPoints(depth_region, rk, pose, mask, stride);
+  if (object && o.object_voxel_m > 0) pts = VoxelDownsample(pts, o.object_voxel_m);
+  return LargestCluster(pts, object ? o.object_dbscan_eps_m : o.element_dbscan_eps_m,
+                        static_cast<size_t>(o.dbscan_min_points));
+}
+
+// Random frames, boxes, masks and strides: every lifted point is the reference's, bit for bit.
+TEST(Lifting, GivesTheRegionPassPointsBitForBit) {
+  Rng rng(29, 0);
+  const PinholeIntrinsics k{160, 120, 151.3, 149.7, 80.37, 59.61};
+  for (int trial = 0; trial < 40; ++trial) {
+    cv::Mat depth(120, 160, CV_32FC1);
+    for (int r = 0; r < depth.rows; ++r)
+      for (int c = 0; c < depth.cols; ++c) {
+        const double u = rng.Uniform(0, 1);
+        depth.at<float>(r, c) = u < 0.05  ? std::numeric_limits<float>::quiet_NaN()
+                                : u < 0.1 ? 0.f
+                                : u < 0.15
+                                    ? 9.f
+                                    : static_cast<float>(1.5 + 0.002 * c + 0.01 * rng.Normal());
+      }
+    const Eigen::Isometry3d pose =
+        IsometryFromAxisAngle(V(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1)),
+                              V(rng.Uniform(-90, 90), rng.Uniform(-90, 90), rng.Uniform(0, 3)));
+    LiftingOptions o;
+    o.object_pixel_stride = 1 + static_cast<int>(rng.Index(3));
+    o.element_pixel_stride = 1 + static_cast<int>(rng.Index(2));
+    o.max_depth_m = rng.Uniform(1.6, 8.5);
+    o.min_points = 1;
+    o.object_voxel_m = trial % 4 == 0 ? 0.0 : rng.Uniform(0.003, 0.02);
+    const double x0 = rng.Uniform(-5, 120), y0 = rng.Uniform(-5, 90);
+    Detection d = Det(trial % 2 ? DetectionKind::kObject : DetectionKind::kElement, "x", 0.9,
+                      {x0, y0, x0 + rng.Uniform(3, 60), y0 + rng.Uniform(3, 50)});
+    d.mask = cv::Mat(120, 160, CV_8UC1);
+    for (int r = 0; r < 120; ++r)
+      for (int c = 0; c < 160; ++c) d.mask.at<uint8_t>(r, c) = rng.Uniform(0, 1) < 0.8 ? 255 : 0;
+    const LiftResult got = LiftDetection(d, depth, k, pose, o);
+    const Points want = ReferenceLift(d, depth, k, pose, o);
+    if (want.empty()) {
+      EXPECT_NE(got.outcome, LiftOutcome::kOk) << "trial " << trial;
+      continue;
+    }
+    ASSERT_EQ(got.outcome, LiftOutcome::kOk) << "trial " << trial;
+    ASSERT_EQ(got.segment.points_m.size(), want.size()) << "trial " << trial;
+    for (size_t i = 0; i < want.size(); ++i)
+      ASSERT_EQ(got.segment.points_m[i], want[i]) << "trial " << trial << " point " << i;
+  }
 }
 
 TEST(Lifting, UsesTheSegmenterForDetectionsWithoutMaskAndDropsSmallSegments) {

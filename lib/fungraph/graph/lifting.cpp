@@ -34,12 +34,15 @@ cv::Rect BoxPixels(const Box2d& b, int w, int h) {
 }
 
 // Depth at the frame's size: work on the box only (a hires frame has 2.8 M pixels and ~30
-// detections), in one pass without a region mask. The pixels are those of a full-frame pass at
-// this stride (rows and columns on the stride grid), and the camera is the region's that starts
-// on that grid, so every point is the same double as DepthToWorldPoints gives.
-Points BoxPointsAtFrameSize(const cv::Mat& depth_m, const PinholeIntrinsics& intrinsics,
-                            const Eigen::Isometry3d& world_from_cam, const cv::Rect& box,
-                            const cv::Mat& source_mask, int stride, double max_depth_m) {
+// detections), in one pass without a region mask; each point goes to `sink`. The pixels are those
+// of a full-frame pass at this stride (rows and columns on the stride grid), and the camera is the
+// region's that starts on that grid, so every point is the same double as DepthToWorldPoints
+// gives on that region.
+template <class Sink>
+void ForEachBoxPointAtFrameSize(const cv::Mat& depth_m, const PinholeIntrinsics& intrinsics,
+                                const Eigen::Isometry3d& world_from_cam, const cv::Rect& box,
+                                const cv::Mat& source_mask, int stride, double max_depth_m,
+                                Sink&& sink) {
   const int rc0 = box.x - box.x % stride, rr0 = box.y - box.y % stride;
   PinholeIntrinsics region_intrinsics = intrinsics;
   region_intrinsics.cx -= rc0;
@@ -50,7 +53,6 @@ Points BoxPointsAtFrameSize(const cv::Mat& depth_m, const PinholeIntrinsics& int
   const int c_begin = first_on_grid(box.x, rc0), r_begin = first_on_grid(box.y, rr0);
   // In float, as the Mat comparison of the other path (and of the code before) rounds it.
   const float max_depth = static_cast<float>(max_depth_m);
-  Points points;
   for (int r = r_begin; r < box.y + box.height; r += stride) {
     const float* depth_row = depth_m.ptr<float>(r);
     const uint8_t* mask_row = source_mask.empty() ? nullptr : source_mask.ptr<uint8_t>(r);
@@ -58,10 +60,9 @@ Points BoxPointsAtFrameSize(const cv::Mat& depth_m, const PinholeIntrinsics& int
       if (mask_row && mask_row[c] == 0) continue;
       const float d = depth_row[c];
       if (!(d > 0.f) || !std::isfinite(d) || d > max_depth) continue;
-      points.push_back(world_from_cam * BackProject(region_intrinsics, c - rc0, r - rr0, d));
+      sink(world_from_cam * BackProject(region_intrinsics, c - rc0, r - rr0, d));
     }
   }
-  return points;
 }
 
 // Depth at another resolution: bring the full-frame mask to it and scale the camera.
@@ -87,6 +88,28 @@ Points BoxPointsAtDepthSize(const cv::Mat& depth_m, const PinholeIntrinsics& int
   // Too-far readings are masked out here; DepthToWorldPoints skips non-finite and <= 0 depth.
   mask.setTo(0, depth_m > max_depth_m);
   return DepthToWorldPoints(depth_m, depth_intrinsics, world_from_cam, mask, stride);
+}
+
+// The box's points, voxelised when voxel_m > 0 (objects); at the frame's size the voxels take
+// the points as they are back-projected.
+Points BoxPoints(const cv::Mat& depth_m, const PinholeIntrinsics& intrinsics,
+                 const Eigen::Isometry3d& world_from_cam, const cv::Rect& box,
+                 const cv::Mat& source_mask, int stride, double max_depth_m, double voxel_m) {
+  if (depth_m.cols != intrinsics.width || depth_m.rows != intrinsics.height) {
+    Points points = BoxPointsAtDepthSize(depth_m, intrinsics, world_from_cam, box, source_mask,
+                                         stride, max_depth_m);
+    return voxel_m > 0 ? VoxelDownsample(points, voxel_m) : points;
+  }
+  if (voxel_m > 0) {
+    VoxelAccumulator voxels(voxel_m);
+    ForEachBoxPointAtFrameSize(depth_m, intrinsics, world_from_cam, box, source_mask, stride,
+                               max_depth_m, [&](const Eigen::Vector3d& p) { voxels.Add(p); });
+    return voxels.Means();
+  }
+  Points points;
+  ForEachBoxPointAtFrameSize(depth_m, intrinsics, world_from_cam, box, source_mask, stride,
+                             max_depth_m, [&](const Eigen::Vector3d& p) { points.push_back(p); });
+  return points;
 }
 
 }  // namespace
@@ -122,17 +145,13 @@ LiftResult LiftDetection(const Detection& detection, const cv::Mat& depth_m,
     result.outcome = LiftOutcome::kEmptyMask;
     return result;
   }
-  const auto box_points =
-      depth_m.cols == w && depth_m.rows == h ? BoxPointsAtFrameSize : BoxPointsAtDepthSize;
-  Points points = box_points(depth_m, intrinsics, world_from_cam, box_rect, source_mask, stride,
-                             options.max_depth_m);
+  // Objects are voxelised before DBSCAN: same result on the surface, far fewer points to cluster.
+  Points points = BoxPoints(depth_m, intrinsics, world_from_cam, box_rect, source_mask, stride,
+                            options.max_depth_m, is_object ? options.object_voxel_m : 0.0);
   if (points.empty()) {
     result.outcome = LiftOutcome::kNoValidDepth;
     return result;
   }
-  // Voxelise objects before DBSCAN: same result on the surface, far fewer points to cluster.
-  if (is_object && options.object_voxel_m > 0)
-    points = VoxelDownsample(points, options.object_voxel_m);
   const double eps = is_object ? options.object_dbscan_eps_m : options.element_dbscan_eps_m;
   Points all_points = std::move(points);  // objects keep them: Segment::contact_points_m
   points = LargestCluster(all_points, eps, static_cast<size_t>(options.dbscan_min_points));

@@ -416,27 +416,31 @@ Points LargestCluster(const Points& points, double eps_m, size_t min_points) {
   return out;
 }
 
+void VoxelAccumulator::Add(const Eigen::Vector3d& p) {
+  if (sums_.empty()) origin_m_ = p;  // voxels are counted from the first point
+  const Eigen::Vector3d q = (p - origin_m_) / voxel_m_;
+  const uint32_t id = voxels_.Insert(
+      CellKey(FloorTo<int64_t>(q.x()), FloorTo<int64_t>(q.y()), FloorTo<int64_t>(q.z())));
+  if (id == sums_.size()) {
+    sums_.push_back(p);
+    counts_.push_back(1);
+  } else {
+    sums_[id] += p;
+    ++counts_[id];
+  }
+}
+
+Points VoxelAccumulator::Means() const {
+  Points out(sums_.size());
+  for (size_t i = 0; i < sums_.size(); ++i) out[i] = sums_[i] / counts_[i];
+  return out;
+}
+
 Points VoxelDownsample(const Points& points, double voxel_m) {
   if (points.empty() || voxel_m <= 0) return points;
-  const Eigen::Vector3d origin = points.front();
-  CellIds voxels(points.size() / 8);
-  std::vector<Eigen::Vector3d> sums;
-  std::vector<uint32_t> counts;
-  for (const auto& p : points) {
-    const Eigen::Vector3d q = (p - origin) / voxel_m;
-    const uint32_t id = voxels.Insert(
-        CellKey(FloorTo<int64_t>(q.x()), FloorTo<int64_t>(q.y()), FloorTo<int64_t>(q.z())));
-    if (id == sums.size()) {
-      sums.push_back(p);
-      counts.push_back(1);
-    } else {
-      sums[id] += p;
-      ++counts[id];
-    }
-  }
-  Points out(sums.size());
-  for (size_t i = 0; i < sums.size(); ++i) out[i] = sums[i] / counts[i];
-  return out;
+  VoxelAccumulator voxels(voxel_m, points.size());
+  for (const auto& p : points) voxels.Add(p);
+  return voxels.Means();
 }
 
 void AppendNonRedundant(Points& base, const Points& extra, double radius_m) {

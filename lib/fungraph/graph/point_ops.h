@@ -111,6 +111,23 @@ Points LargestCluster(const Points& points, double eps_m, size_t min_points);
 
 // One point per occupied voxel (the mean of its points), voxels in order of first occurrence.
 Points VoxelDownsample(const Points& points, double voxel_m);
+// VoxelDownsample one point at a time, without holding the points: Means() after adding a
+// sequence is VoxelDownsample of it (voxels from the first point added), bit for bit.
+class VoxelAccumulator {
+ public:
+  explicit VoxelAccumulator(double voxel_m, size_t expected_points = 0)
+      : voxel_m_(voxel_m), voxels_(expected_points / 8) {}
+  void Add(const Eigen::Vector3d& p);
+  bool empty() const { return sums_.empty(); }
+  Points Means() const;
+
+ private:
+  double voxel_m_;
+  Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
+  CellIds voxels_;
+  std::vector<Eigen::Vector3d> sums_;
+  std::vector<uint32_t> counts_;
+};
 // Appends to `base` the points of `extra` farther than `radius_m` from every point already in
 // `base` (and from the ones appended before them): a union without redundant points.
 void AppendNonRedundant(Points& base, const Points& extra, double radius_m);
