@@ -288,7 +288,9 @@ TEST(Builder, BatchMergeAcrossParentsIsAnOption) {
       EXPECT_EQ(detections_by_parent, (std::map<std::string, int>{{"cabinet", 3}, {"wall", 1}}));
     EXPECT_EQ(b.counts().batch_element_merges, across ? 1u : 0u);
     // (Without it, the wall's knob node lies 29 cm in front of the wall: not local.)
-    if (across) EXPECT_TRUE(CheckHierarchy(g).empty());
+    if (across) {
+      EXPECT_TRUE(CheckHierarchy(g).empty());
+    }
   }
 }
 
@@ -714,7 +716,9 @@ TEST_F(SyntheticBuild, SharedLiftResultsGiveTheSameGraphs) {
     o.filter.min_element_confidence = theta;
     const size_t hits_before = memo.hits();
     const BuildResult with = Build(noisy, o, 0, &memo), without = Build(noisy, o);
-    if (theta != 0.3) EXPECT_GT(memo.hits(), hits_before);  // lifted once, at 0.3
+    if (theta != 0.3) {
+      EXPECT_GT(memo.hits(), hits_before);  // lifted once, at 0.3
+    }
     io::WriteSceneGraph(out.path() / "with", with.graph);
     io::WriteSceneGraph(out.path() / "without", without.graph);
     for (const char* f : {io::kGraphJsonName, io::kGraphPointsName})

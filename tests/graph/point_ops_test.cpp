@@ -176,10 +176,14 @@ TEST(PointOps, GeometricSimilarityAtLeastDecidesAsTheExactValue) {
     for (const double t : {0.0, 0.1, 0.25, 0.5, 0.6, exact, exact_uv, 0.9, 1.0, 1.1}) {
       const std::optional<double> got = GeometricSimilarityAtLeast({u, gu, bu}, {v, gv, bv}, r, t);
       ASSERT_EQ(got.has_value(), exact >= t) << "trial " << trial << " t " << t;
-      if (got) EXPECT_EQ(*got, exact) << "trial " << trial << " t " << t;
+      if (got) {
+        EXPECT_EQ(*got, exact) << "trial " << trial << " t " << t;
+      }
       const std::optional<double> one = OverlapAtLeast(u, {v, gv, bv}, r, t);
       ASSERT_EQ(one.has_value(), exact_uv >= t) << "trial " << trial << " t " << t;
-      if (one) EXPECT_EQ(*one, exact_uv);
+      if (one) {
+        EXPECT_EQ(*one, exact_uv);
+      }
     }
   }
   const Points none;

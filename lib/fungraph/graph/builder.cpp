@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <memory>
 
 #include "fungraph/core/error.h"
@@ -528,8 +529,11 @@ SceneGraph SceneGraphBuilder::EmitNodes(const std::string& scene_id) {
       Node& n = *nodes_[i];
       if (!n.alive || n.is_object != objects) continue;
       GraphNode g;
-      g.id =
-          n.is_object ? "O" + std::to_string(next_object++) : "F" + std::to_string(next_element++);
+      // Formatted, not "O" + to_string: GCC 12 warns falsely (-Wrestrict) on the inlined copy.
+      char id[16];
+      std::snprintf(id, sizeof id, "%c%d", n.is_object ? 'O' : 'F',
+                    n.is_object ? next_object++ : next_element++);
+      g.id = id;
       id_of[static_cast<int>(i)] = g.id;
       g.kind = n.is_object ? NodeKind::kObject : NodeKind::kElement;
       g.label = MajorityLabel(n.votes);
