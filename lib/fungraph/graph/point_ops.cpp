@@ -22,15 +22,28 @@ uint64_t CellKey(int64_t x, int64_t y, int64_t z) {
   return (part(x) << 42) | (part(y) << 21) | part(z);
 }
 
-// static_cast<Int>(std::floor(x)) without the libm call (baseline x86-64 has no SSE4.1 round):
-// truncate, then step down below negative non-integers. The limit value stays as it is.
-template <class Int>
-Int FloorTo(double x) {
-  const Int i = static_cast<Int>(x);
-  return i - static_cast<Int>(static_cast<double>(i) > x && i != std::numeric_limits<Int>::min());
+// The cell of coordinates in cell units.
+Eigen::Array3i FloorCell(const Eigen::Array3d& q) {
+  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+          static_cast<int>(std::floor(q.z()))};
 }
 
 }  // namespace
+
+inline PointGrid::Range PointGrid::Find(uint64_t key) const {
+  const uint32_t id = cells_.Find(key);
+  return id == CellIds::kNone ? Range{} : ranges_[id];
+}
+
+inline uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) const { return CellKey(x, y, z); }
+
+inline Eigen::Array3d PointGrid::InCells(const Eigen::Vector3d& p) const {
+  return ((p - origin_m_) / cell_m_).array();
+}
+
+inline Eigen::Array3i PointGrid::CellOf(const Eigen::Vector3d& p) const {
+  return FloorCell(InCells(p));
+}
 
 PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), cell_m_(cell_m) {
   if (points.empty()) return;
@@ -58,23 +71,13 @@ PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), ce
   }
 }
 
-PointGrid::Range PointGrid::Find(uint64_t key) const {
-  const uint32_t id = cells_.Find(key);
-  return id == CellIds::kNone ? Range{} : ranges_[id];
-}
-
-uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) const { return CellKey(x, y, z); }
-
-Eigen::Array3i PointGrid::CellOf(const Eigen::Vector3d& p) const {
-  const Eigen::Vector3d q = (p - origin_m_) / cell_m_;
-  return {FloorTo<int>(q.x()), FloorTo<int>(q.y()), FloorTo<int>(q.z())};
-}
-
 template <class Fn>
 void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, Fn&& fn) {
   if (grid_.empty() || !p.allFinite()) return;
-  const Eigen::Array3i c = grid_.CellOf(p);
-  if (!cached_ || (c != cell_).any()) {
+  // Still in the last query's cell (lo <= q < lo + 1 per axis): no floors, no lookups.
+  const Eigen::Array3d q = grid_.InCells(p);
+  if (!cached_ || !(q >= cell_lo_).all() || !(q < cell_lo_ + 1).all()) {
+    const Eigen::Array3i c = FloorCell(q);
     // The query's own cell first: in dense clouds it holds most neighbours, so any-neighbour and
     // count-up-to tests stop sooner (their answers do not depend on the visit order).
     near_[0] = grid_.Find(grid_.Key(c.x(), c.y(), c.z()));
@@ -84,7 +87,7 @@ void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, Fn&& fn) {
         for (int dz = -1; dz <= 1; ++dz)
           if (dx || dy || dz)
             near_[k++] = grid_.Find(grid_.Key(c.x() + dx, c.y() + dy, c.z() + dz));
-    cell_ = c;
+    cell_lo_ = c.cast<double>();
     cached_ = true;
   }
   for (const Range& r : near_)
@@ -245,7 +248,7 @@ EpsCells GroupByEpsCells(const Points& points, double eps_m) {
       continue;
     }
     const Eigen::Vector3d q = (points[i] - origin) / c.side;
-    const Eigen::Array3i ijk(FloorTo<int>(q.x()), FloorTo<int>(q.y()), FloorTo<int>(q.z()));
+    const Eigen::Array3i ijk = FloorCell(q.array());
     const uint32_t id = c.ids.Insert(CellKey(ijk.x(), ijk.y(), ijk.z()));
     if (id == c.ijk.size()) {
       c.ijk.push_back(ijk);
@@ -418,9 +421,17 @@ Points LargestCluster(const Points& points, double eps_m, size_t min_points) {
 
 void VoxelAccumulator::Add(const Eigen::Vector3d& p) {
   if (sums_.empty()) origin_m_ = p;  // voxels are counted from the first point
-  const Eigen::Vector3d q = (p - origin_m_) / voxel_m_;
-  const uint32_t id = voxels_.Insert(
-      CellKey(FloorTo<int64_t>(q.x()), FloorTo<int64_t>(q.y()), FloorTo<int64_t>(q.z())));
+  const Eigen::Array3d q = ((p - origin_m_) / voxel_m_).array();
+  // Points in image order mostly stay in the last point's voxel (lo <= q < lo + 1 per axis): no
+  // floors and no table lookup for them.
+  if (!(q >= last_lo_).all() || !(q < last_lo_ + 1).all()) {
+    const Eigen::Array<int64_t, 3, 1> v(static_cast<int64_t>(std::floor(q.x())),
+                                        static_cast<int64_t>(std::floor(q.y())),
+                                        static_cast<int64_t>(std::floor(q.z())));
+    last_lo_ = v.cast<double>();
+    last_id_ = voxels_.Insert(CellKey(v.x(), v.y(), v.z()));
+  }
+  const uint32_t id = last_id_;
   if (id == sums_.size()) {
     sums_.push_back(p);
     counts_.push_back(1);

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <unordered_map>
 #include <vector>
@@ -59,13 +60,14 @@ class PointGrid {
 
     const PointGrid& grid_;
     bool cached_ = false;
-    Eigen::Array3i cell_ = Eigen::Array3i::Zero();
-    std::array<Range, 27> near_{};    // cell_ itself, then the 26 around it in (dx, dy, dz) order
+    Eigen::Array3d cell_lo_ = Eigen::Array3d::Zero();  // the cached cell, as doubles
+    std::array<Range, 27> near_{};    // that cell, then the 26 around it in (dx, dy, dz) order
     uint32_t last_hit_ = UINT32_MAX;  // HasNeighbor's last neighbour found, tried first
   };
 
  private:
   uint64_t Key(int64_t x, int64_t y, int64_t z) const;
+  Eigen::Array3d InCells(const Eigen::Vector3d& p) const;  // (p - origin) / cell, per axis
   Eigen::Array3i CellOf(const Eigen::Vector3d& p) const;
   // The points of cell `key` (count 0 when the cell is empty).
   Range Find(uint64_t key) const;
@@ -125,6 +127,9 @@ class VoxelAccumulator {
   double voxel_m_;
   Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
   CellIds voxels_;
+  // The last point's voxel (lower corner in voxel units; NaN: none yet) and its id.
+  Eigen::Array3d last_lo_ = Eigen::Array3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  uint32_t last_id_ = 0;
   std::vector<Eigen::Vector3d> sums_;
   std::vector<uint32_t> counts_;
 };
