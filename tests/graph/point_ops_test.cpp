@@ -38,16 +38,28 @@ TEST(PointOps, GridNeighborsMatchBruteForceFarFromOrigin) {
   const double r = 0.03;
   const PointGrid grid(pts, r);
   std::vector<uint32_t> got;
-  for (int q = 0; q < 200; ++q) {
-    const V p(90.0 + rng.Uniform(-0.05, 0.55), -40.0 + rng.Uniform(-0.05, 0.55),
-              91.0 + rng.Uniform(-0.05, 0.55));
-    std::vector<uint32_t> want;
-    for (uint32_t i = 0; i < pts.size(); ++i)
-      if ((pts[i] - p).squaredNorm() <= r * r) want.push_back(i);
-    grid.Neighbors(p, r, got);
-    ASSERT_EQ(got, want) << "query " << q;
-    EXPECT_EQ(grid.HasNeighbor(p, r), !want.empty());
-    EXPECT_EQ(grid.CountNeighbors(p, r, 1000), want.size());
+  // Radii below the cell size too: queries then skip the neighbour cells out of reach.
+  for (const double radius : {r, 0.6 * r, 0.2 * r})
+    for (int q = 0; q < 200; ++q) {
+      const V p(90.0 + rng.Uniform(-0.05, 0.55), -40.0 + rng.Uniform(-0.05, 0.55),
+                91.0 + rng.Uniform(-0.05, 0.55));
+      std::vector<uint32_t> want;
+      for (uint32_t i = 0; i < pts.size(); ++i)
+        if ((pts[i] - p).squaredNorm() <= radius * radius) want.push_back(i);
+      grid.Neighbors(p, radius, got);
+      ASSERT_EQ(got, want) << "query " << q << " radius " << radius;
+      EXPECT_EQ(grid.HasNeighbor(p, radius), !want.empty());
+      EXPECT_EQ(grid.CountNeighbors(p, radius, 1000), want.size());
+    }
+  // A searcher walking a line through one cell and the next, at distances around its faces.
+  PointGrid::Searcher near(grid);
+  for (int q = 0; q < 2000; ++q) {
+    const V p(90.2 + 0.00005 * q, -39.8, 91.2);
+    for (const double radius : {r, 0.3 * r}) {
+      size_t want = 0;
+      for (const auto& x : pts) want += (x - p).squaredNorm() <= radius * radius;
+      ASSERT_EQ(near.CountNeighbors(p, radius, 100000), want) << q;
+    }
   }
 }
 

@@ -71,8 +71,25 @@ PointGrid::PointGrid(const Points& points, double cell_m) : points_(&points), ce
   }
 }
 
+namespace {
+
+// The offsets of the 27 cells in Searcher::near_ order: the cell itself, then (dx, dy, dz).
+std::array<Eigen::Array3i, 27> NearOffsets() {
+  std::array<Eigen::Array3i, 27> out;
+  out[0] = Eigen::Array3i::Zero();
+  size_t k = 1;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz)
+        if (dx || dy || dz) out[k++] = Eigen::Array3i(dx, dy, dz);
+  return out;
+}
+
+}  // namespace
+
 template <class Fn>
-void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, Fn&& fn) {
+void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, double radius_m, Fn&& fn) {
+  static const std::array<Eigen::Array3i, 27> kOffsets = NearOffsets();
   if (grid_.empty() || !p.allFinite()) return;
   // Still in the last query's cell (lo <= q < lo + 1 per axis): no floors, no lookups.
   const Eigen::Array3d q = grid_.InCells(p);
@@ -80,19 +97,31 @@ void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, Fn&& fn) {
     const Eigen::Array3i c = FloorCell(q);
     // The query's own cell first: in dense clouds it holds most neighbours, so any-neighbour and
     // count-up-to tests stop sooner (their answers do not depend on the visit order).
-    near_[0] = grid_.Find(grid_.Key(c.x(), c.y(), c.z()));
-    size_t k = 1;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz)
-          if (dx || dy || dz)
-            near_[k++] = grid_.Find(grid_.Key(c.x() + dx, c.y() + dy, c.z() + dz));
+    for (size_t k = 0; k < kOffsets.size(); ++k) {
+      const Eigen::Array3i o = c + kOffsets[k];
+      near_[k] = grid_.Find(grid_.Key(o.x(), o.y(), o.z()));
+    }
     cell_lo_ = c.cast<double>();
     cached_ = true;
   }
-  for (const Range& r : near_)
-    for (uint32_t k = r.begin; k < r.begin + r.count; ++k)
-      if (!fn(grid_.order_[k])) return;
+  // A neighbour cell farther than the radius cannot hold a neighbour: its gap to p (in cells) is
+  // the distance to the shared faces on the axes where it is offset. The reach is a micro-cell
+  // wider than the radius, far above the rounding of q.
+  const Eigen::Array3d f = q - cell_lo_;  // in [0, 1)
+  const Eigen::Array3d below = f * f, above = (1 - f) * (1 - f);
+  const double reach = radius_m / grid_.cell_m_ + 1e-6, reach2 = reach * reach;
+  for (size_t k = 0; k < near_.size(); ++k) {
+    const Range& r = near_[k];
+    if (r.count == 0) continue;
+    if (k > 0) {
+      const Eigen::Array3i& o = kOffsets[k];
+      double gap2 = 0;
+      for (int a = 0; a < 3; ++a) gap2 += o[a] < 0 ? below[a] : o[a] > 0 ? above[a] : 0.0;
+      if (gap2 > reach2) continue;
+    }
+    for (uint32_t i = r.begin; i < r.begin + r.count; ++i)
+      if (!fn(grid_.order_[i])) return;
+  }
 }
 
 bool PointGrid::Searcher::HasNeighbor(const Eigen::Vector3d& p, double radius_m) {
@@ -102,7 +131,7 @@ bool PointGrid::Searcher::HasNeighbor(const Eigen::Vector3d& p, double radius_m)
   // The last query's neighbour is often this one's too: a segment's points come in image order.
   if (last_hit_ < points.size() && (points[last_hit_] - p).squaredNorm() <= r2) return true;
   bool found = false;
-  ForEachNear(p, [&](uint32_t i) {
+  ForEachNear(p, radius_m, [&](uint32_t i) {
     if ((points[i] - p).squaredNorm() <= r2) {
       found = true;
       last_hit_ = i;
@@ -117,7 +146,7 @@ void PointGrid::Searcher::NeighborsUnordered(const Eigen::Vector3d& p, double ra
   out.clear();
   const double r2 = radius_m * radius_m;
   const Points& points = *grid_.points_;
-  ForEachNear(p, [&](uint32_t i) {
+  ForEachNear(p, radius_m, [&](uint32_t i) {
     if ((points[i] - p).squaredNorm() <= r2) out.push_back(i);
     return true;
   });
@@ -134,7 +163,7 @@ size_t PointGrid::Searcher::CountNeighbors(const Eigen::Vector3d& p, double radi
   const double r2 = radius_m * radius_m;
   const Points& points = *grid_.points_;
   size_t n = 0;
-  ForEachNear(p, [&](uint32_t i) {
+  ForEachNear(p, radius_m, [&](uint32_t i) {
     if ((points[i] - p).squaredNorm() <= r2) ++n;
     return n < stop_at;
   });

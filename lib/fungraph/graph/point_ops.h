@@ -55,8 +55,9 @@ class PointGrid {
     size_t CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at);
 
    private:
+    // fn(index) for the points of the cells within radius_m of p, until fn returns false.
     template <class Fn>
-    void ForEachNear(const Eigen::Vector3d& p, Fn&& fn);
+    void ForEachNear(const Eigen::Vector3d& p, double radius_m, Fn&& fn);
 
     const PointGrid& grid_;
     bool cached_ = false;
