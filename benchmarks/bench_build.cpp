@@ -10,7 +10,6 @@
 #include <benchmark/benchmark.h>
 #include <open3d/geometry/PointCloud.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +17,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "fungraph/core/in_order_pipeline.h"
 #include "fungraph/detect/oracle.h"
 #include "fungraph/graph/build_io.h"
 #include "fungraph/graph/builder.h"
@@ -76,22 +76,12 @@ void BM_BuildAfterDetection(benchmark::State& state) {
   size_t nodes = 0;
   for (auto _ : state) {
     graph::SceneGraphBuilder builder(d.options);
-    size_t next = 0;
-    tbb::parallel_pipeline(8, tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
-                                                             [&](tbb::flow_control& fc) -> size_t {
-                                                               if (next == d.frames.size())
-                                                                 fc.stop();
-                                                               return next++;
-                                                             }) &
-                                  tbb::make_filter<size_t, graph::FrameSegments>(
-                                      tbb::filter_mode::parallel,
-                                      [&](size_t i) {
-                                        return graph::ProcessFrame(d.frames[i], d.detections[i],
-                                                                   d.options, d.segmenter);
-                                      }) &
-                                  tbb::make_filter<graph::FrameSegments, void>(
-                                      tbb::filter_mode::serial_in_order,
-                                      [&](const graph::FrameSegments& s) { builder.AddFrame(s); }));
+    RunInOrderPipeline(
+        d.frames.size(), 8,
+        [&](size_t i) {
+          return graph::ProcessFrame(d.frames[i], d.detections[i], d.options, d.segmenter);
+        },
+        [&](const graph::FrameSegments& s) { builder.AddFrame(s); });
     const SceneGraph g = builder.Finish("bench");
     nodes = g.nodes().size();
     benchmark::DoNotOptimize(nodes);

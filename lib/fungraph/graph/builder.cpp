@@ -3,7 +3,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -13,6 +12,7 @@
 #include <memory>
 
 #include "fungraph/core/error.h"
+#include "fungraph/core/in_order_pipeline.h"
 #include "fungraph/core/logging.h"
 #include "fungraph/core/progress.h"
 #include "fungraph/graph/association.h"
@@ -617,14 +617,10 @@ void CountFrame(const FrameSegments& f, BuildReport& report) {
   ++report.frames_used;
 }
 
-}  // namespace
-
-BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::DetectionSource& source,
-                            const BuilderOptions& options, const BuildSettings& settings) {
-  const auto t_start = Clock::now();
-  const std::vector<size_t> frame_idx = SelectFrames(sequence, settings);
-  BuildResult result;
-  BuildReport& report = result.report;
+// The report's header: what is built from what, before any frame.
+BuildReport StartReport(const io::Sequence& sequence, const detect::DetectionSource& source,
+                        const BuildSettings& settings, size_t frames_selected) {
+  BuildReport report;
   report.scene_id = settings.scene_id;
   report.sequence = sequence.name();
   report.source = source.name();
@@ -633,78 +629,93 @@ BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::Detectio
   report.threads = static_cast<int>(std::min<size_t>(
       static_cast<size_t>(tbb::this_task_arena::max_concurrency()),
       tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
-  report.frames_selected = frame_idx.size();
+  report.frames_selected = frames_selected;
+  return report;
+}
+
+// CPU time of the per-frame stages, summed over the threads.
+struct StageNanoseconds {
+  std::atomic<int64_t> load{0}, detect{0}, lift{0};
+};
+
+// One frame through load, detect and lift, or why it was skipped.
+struct ProcessedFrame {
+  std::optional<FrameSegments> segments;
+  std::optional<SkippedFrame> failed;
+};
+
+ProcessedFrame LoadDetectLift(const io::Sequence& sequence, const detect::DetectionSource& source,
+                              const BuilderOptions& options, const BuildSettings& settings,
+                              size_t idx, int frame_order, StageNanoseconds& ns) {
+  const auto elapsed = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
+  };
+  ProcessedFrame out;
+  const auto t0 = Clock::now();
+  Frame frame;
+  try {
+    // Lifting reads depth only: colour is decoded when the detector looks at it.
+    frame = source.NeedsColor() ? sequence.Load(idx) : sequence.LoadWithoutColor(idx);
+  } catch (const Error& e) {
+    const FrameInfo& info = sequence.info(idx);
+    out.failed = SkippedFrame{info.frame_id, info.rgb_path, std::string("unreadable: ") + e.what()};
+    return out;
+  }
+  const auto t1 = Clock::now();
+  const FrameDetections dets = source.Detect(frame, idx);
+  const auto t2 = Clock::now();
+  out.segments =
+      ProcessFrame(frame, dets, options, settings.segmenter, frame_order, settings.lift_memo);
+  const auto t3 = Clock::now();
+  ns.load += elapsed(t0, t1);
+  ns.detect += elapsed(t1, t2);
+  ns.lift += elapsed(t2, t3);
+  return out;
+}
+
+}  // namespace
+
+BuildResult BuildSceneGraph(const io::Sequence& sequence, const detect::DetectionSource& source,
+                            const BuilderOptions& options, const BuildSettings& settings) {
+  const auto t_start = Clock::now();
+  const std::vector<size_t> frame_idx = SelectFrames(sequence, settings);
+  BuildResult result;
+  result.report = StartReport(sequence, source, settings, frame_idx.size());
+  BuildReport& report = result.report;
   std::vector<std::string> ids;
   for (size_t i : frame_idx) ids.push_back(sequence.info(i).frame_id);
   source.CheckFrames(ids);
 
   SceneGraphBuilder builder(options);
   Progress progress("frames", frame_idx.size());
-  std::atomic<int64_t> load_ns{0}, detect_ns{0}, lift_ns{0};
-  auto ns = [](Clock::time_point a, Clock::time_point b) {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
-  };
-  // One frame through load, detect and lift (any thread), or why it was skipped.
-  struct Processed {
-    std::optional<FrameSegments> segments;
-    std::optional<SkippedFrame> failed;
-  };
-  const auto process = [&](size_t k) {
-    Processed out;
-    const size_t idx = frame_idx[k];
-    const auto t0 = Clock::now();
-    Frame frame;
-    try {
-      // Lifting reads depth only: colour is decoded when the detector looks at it.
-      frame = source.NeedsColor() ? sequence.Load(idx) : sequence.LoadWithoutColor(idx);
-    } catch (const Error& e) {
-      const FrameInfo& info = sequence.info(idx);
-      out.failed =
-          SkippedFrame{info.frame_id, info.rgb_path, std::string("unreadable: ") + e.what()};
-      progress.Advance();
-      return out;
-    }
-    const auto t1 = Clock::now();
-    const FrameDetections dets = source.Detect(frame, idx);
-    const auto t2 = Clock::now();
-    out.segments = ProcessFrame(frame, dets, options, settings.segmenter, static_cast<int>(k),
-                                settings.lift_memo);
-    const auto t3 = Clock::now();
-    load_ns += ns(t0, t1);
-    detect_ns += ns(t1, t2);
-    lift_ns += ns(t2, t3);
-    progress.Advance();
-    return out;
-  };
-  // Merging is sequential and in frame order; it runs while later frames are lifted, at most
-  // chunk_frames frames in flight (memory).
-  const auto merge = [&](Processed p) {
-    const auto t_merge = Clock::now();
-    if (p.failed) {
-      LogWarn("skipping frame " + p.failed->frame_id + ": " + p.failed->reason);
-      report.skipped.push_back(*p.failed);
-    } else {
-      CountFrame(*p.segments, report);
-      builder.AddFrame(*p.segments);
-    }
-    report.seconds.merge += Seconds(t_merge, Clock::now());
-  };
-  size_t next = 0;
-  tbb::parallel_pipeline(
-      std::max<size_t>(1, settings.chunk_frames),
-      tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
-                                     [&](tbb::flow_control& fc) -> size_t {
-                                       if (next == frame_idx.size()) fc.stop();
-                                       return next++;
-                                     }) &
-          tbb::make_filter<size_t, Processed>(tbb::filter_mode::parallel, process) &
-          tbb::make_filter<Processed, void>(tbb::filter_mode::serial_in_order, merge));
+  StageNanoseconds ns;
+  // Merging takes the frames in order, while later ones are lifted; chunk_frames bounds the
+  // frames in flight (memory).
+  RunInOrderPipeline(
+      frame_idx.size(), settings.chunk_frames,
+      [&](size_t k) {
+        ProcessedFrame f = LoadDetectLift(sequence, source, options, settings, frame_idx[k],
+                                          static_cast<int>(k), ns);
+        progress.Advance();
+        return f;
+      },
+      [&](ProcessedFrame f) {
+        const auto t_merge = Clock::now();
+        if (f.failed) {
+          LogWarn("skipping frame " + f.failed->frame_id + ": " + f.failed->reason);
+          report.skipped.push_back(*f.failed);
+        } else {
+          CountFrame(*f.segments, report);
+          builder.AddFrame(*f.segments);
+        }
+        report.seconds.merge += Seconds(t_merge, Clock::now());
+      });
   const auto t_finish = Clock::now();
   result.graph = builder.Finish(settings.scene_id, settings.namer, settings.relations);
   report.seconds.finish = Seconds(t_finish, Clock::now());
-  report.seconds.load = static_cast<double>(load_ns.load()) * 1e-9;
-  report.seconds.detect = static_cast<double>(detect_ns.load()) * 1e-9;
-  report.seconds.filter_lift = static_cast<double>(lift_ns.load()) * 1e-9;
+  report.seconds.load = static_cast<double>(ns.load.load()) * 1e-9;
+  report.seconds.detect = static_cast<double>(ns.detect.load()) * 1e-9;
+  report.seconds.filter_lift = static_cast<double>(ns.lift.load()) * 1e-9;
   report.counts = builder.counts();
   report.wall_seconds = Seconds(t_start, Clock::now());
   return result;
