@@ -290,8 +290,9 @@ void SceneGraphBuilder::MergeNodeInto(Node& into, Node& from) {
 int SceneGraphBuilder::AddObjectSegment(const Segment& s, DetectionId id) {
   ++counts_.segments_objects;
   const double r = options_.object_merge.overlap_radius_m;
-  const PointGrid grid(s.points_m, r);
-  const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, s.label};
+  std::optional<PointGrid> grid;
+  const MergeView view{&s.points_m, LazyGridRef(s.points_m, r, grid), Bounds(s.points_m), s.feature,
+                       s.label};
   // Only nodes whose boxes may touch (the decision skips the others first anyway), in node order.
   std::vector<int>& index = near_nodes_;
   object_boxes_.Query(view.bbox_m, r, index);
@@ -326,8 +327,9 @@ std::vector<MergeView> SceneGraphBuilder::LiveViews(bool objects, double radius_
 void SceneGraphBuilder::AddElementSegment(const Segment& s, DetectionId id, int parent_node) {
   ++counts_.segments_elements;
   const double r = options_.element_merge.overlap_radius_m;
-  const PointGrid grid(s.points_m, r);
-  const MergeView view{&s.points_m, &grid, Bounds(s.points_m), s.feature, VoteKey(s)};
+  std::optional<PointGrid> grid;
+  const MergeView view{&s.points_m, LazyGridRef(s.points_m, r, grid), Bounds(s.points_m), s.feature,
+                       VoteKey(s)};
   std::vector<MergeView> candidates;
   std::vector<int> index;
   element_boxes_.Query(view.bbox_m, r, near_nodes_);

@@ -37,6 +37,15 @@ class GridRef {
   std::function<const PointGrid&()> build_;
 };
 
+// A grid of `points` built into `storage` on first use (both must outlive the reference): a
+// segment whose candidates all fail the box and semantic tests never builds one.
+inline GridRef LazyGridRef(const Points& points, double cell_m, std::optional<PointGrid>& storage) {
+  return GridRef([&points, cell_m, &storage]() -> const PointGrid& {
+    if (!storage) storage.emplace(points, cell_m);
+    return *storage;
+  });
+}
+
 // What a merge test needs to know about a segment or a node. `grid` indexes `points` with a
 // cell of at least the overlap radius.
 struct MergeView {

@@ -500,13 +500,14 @@ void AppendNonRedundant(Points& base, const PointGrid& base_grid, const Points& 
     base.insert(base.end(), extra.begin(), extra.end());
     return;
   }
-  const PointGrid extra_grid(extra, radius_m);
-  PointGrid::Searcher near_base(base_grid), near_extra(extra_grid);
+  // Most points have a base neighbour: the grid of `extra` is built only when one has none.
+  PointGrid::Searcher near_base(base_grid);
+  LazySearcher near_extra(extra, radius_m);
   std::vector<uint8_t> accepted(extra.size(), 0);
   std::vector<uint32_t> near;
   for (size_t i = 0; i < extra.size(); ++i) {
     if (near_base.HasNeighbor(extra[i], radius_m)) continue;
-    near_extra.Neighbors(extra[i], radius_m, near);
+    near_extra().Neighbors(extra[i], radius_m, near);
     bool redundant = false;
     for (uint32_t j : near) {
       if (j >= i) break;  // ascending: only earlier points can have been accepted
