@@ -12,9 +12,7 @@ namespace fungraph::graph {
 
 class CellIds {
  public:
-  static constexpr uint32_t kNone = UINT32_MAX;
-  // A key must not be ~0 (the free-slot mark); cell keys use 63 bits.
-  static constexpr uint64_t kFreeSlot = ~uint64_t{0};
+  static constexpr uint32_t kNone = UINT32_MAX;  // a key must not be ~0; cell keys use 63 bits
 
   explicit CellIds(size_t expected_keys = 0) {
     int bits = 4;
@@ -44,6 +42,8 @@ class CellIds {
   }
 
  private:
+  static constexpr uint64_t kFreeSlot = ~uint64_t{0};
+
   size_t SlotOf(uint64_t key) const {  // Fibonacci hashing
     return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
   }

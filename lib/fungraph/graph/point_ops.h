@@ -121,7 +121,6 @@ class VoxelAccumulator {
   explicit VoxelAccumulator(double voxel_m, size_t expected_points = 0)
       : voxel_m_(voxel_m), voxels_(expected_points / 8) {}
   void Add(const Eigen::Vector3d& p);
-  bool empty() const { return sums_.empty(); }
   Points Means() const;
 
  private:
