@@ -29,6 +29,19 @@ namespace {
 using Path = std::filesystem::path;
 using Strings = std::vector<std::string>;
 
+// A detection source without a paired object detector (fields set by name: GCC 12 warns on an
+// aggregate initializer that leaves the paired fields out).
+detect::SourceSpec SpecOf(const std::string& detector, const Path& detections, const Path& model,
+                          const Path& weights, const Path& classes) {
+  detect::SourceSpec spec;
+  spec.detector = detector;
+  spec.detections_path = detections;
+  spec.model_path = model;
+  spec.weights_path = weights;
+  spec.classes_path = classes;
+  return spec;
+}
+
 // "seg"-style task numbers of the Python API -> the GT encodings of the scorer.
 eval::GtEncoding EncodingOfTask(int task) {
   if (task == 1) return eval::GtEncoding::kTask1;
@@ -520,7 +533,7 @@ void BindDetections(py::module_& m) {
       [](const std::string& detector, const Path& scene, std::optional<std::string> video,
          const Path& detections, const Path& model, const Path& weights, const Path& classes,
          py::handle config, const Strings& overrides) {
-        detect::SourceSpec spec{detector, detections, model, weights, classes};
+        const detect::SourceSpec spec = SpecOf(detector, detections, model, weights, classes);
         detect::SourceContext context;
         context.visit_dir = scene;
         if (!scene.empty()) {
@@ -628,7 +641,7 @@ void BindBuilder(py::module_& m) {
           throw Error(ErrorKind::kUsage, {}, "stream must be hires or lowres", stream);
         graph::BuildInput in =
             graph::OpenBuildInput({scene, video, *frame_stream, rgbd_folder, scene_id});
-        const detect::SourceSpec spec{detector, detections, model, weights, classes};
+        const detect::SourceSpec spec = SpecOf(detector, detections, model, weights, classes);
         const auto source = detect::MakeDetectionSource(spec, in.context, cfg);
         auto settings = SettingsOf(cfg, in.scene_id, frame_stride, max_frames, 8);
         nlohmann::json inputs = in.description;

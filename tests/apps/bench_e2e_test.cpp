@@ -107,7 +107,8 @@ TEST(Bench, RunTablesEqualTheToolsRunByHand) {
                       (scenes / id / (std::string(id) + "_descriptions.json")).string() +
                       " --out " + (dir / id / "answers.json").string() + config),
               0);
-    // One folder of answers files for export (query writes <stem>.config_used.json beside its output).
+    // One folder of answers files for export (query writes <stem>.config_used.json beside its
+    // output).
     fs::copy_file(dir / id / "answers.json", answers / (std::string(id) + ".json"));
   }
   ASSERT_EQ(
@@ -165,7 +166,9 @@ TEST(Bench, AKilledRunResumesToTheSameBytes) {
   if (killed) waitpid(pid, nullptr, 0);
   ASSERT_EQ(RunTool(Bench("run", suite, out)), 0);
   const json report = ReadJson(out / "report.json");
-  if (killed) EXPECT_GT(report["stages"]["synth"]["hits"].get<int>(), 0);  // resumed
+  if (killed) {
+    EXPECT_GT(report["stages"]["synth"]["hits"].get<int>(), 0);  // resumed
+  }
   for (const char* f : {"tables/table2_affordance_ap.csv", "tables/table4_task_grounding.csv",
                         "tables/table2_affordance_ap.tex", "metrics.json"})
     EXPECT_EQ(testing::ReadText(out / f), testing::ReadText(dir / "clean" / f)) << f;
@@ -184,8 +187,8 @@ TEST(Bench, ShardsGatherToTheTablesOfOneRun) {
   EXPECT_NE(testing::ReadText(dir / "early.log").find("900001.json"), std::string::npos);
   ASSERT_EQ(RunTool(Bench("run", suite, out) + " --shard 0/2"), 0);
   ASSERT_EQ(RunTool(Bench("tables", suite, out)), 0);
-  for (const char* f : {"tables/table2_affordance_ap.csv", "tables/table4_task_grounding.tex",
-                        "metrics.json"})
+  for (const char* f :
+       {"tables/table2_affordance_ap.csv", "tables/table4_task_grounding.tex", "metrics.json"})
     EXPECT_EQ(testing::ReadText(out / f), testing::ReadText(dir / "whole" / f)) << f;
 }
 

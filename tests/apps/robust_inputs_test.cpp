@@ -98,9 +98,10 @@ class RobustInputs : public ::testing::Test {
     for (const auto& m : mentions)
       EXPECT_NE(output.find(m), std::string::npos) << "output does not mention '" << m << "':\n"
                                                    << output;
-    if (fs::exists(out()))
+    if (fs::exists(out())) {
       for (const auto& e : fs::recursive_directory_iterator(out()))
         EXPECT_FALSE(e.is_regular_file()) << "partial output left: " << e.path();
+    }
   }
 
   // The builder skips unreadable frames and lists them in build_report.json (exit 0): expects

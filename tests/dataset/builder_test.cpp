@@ -288,10 +288,11 @@ TEST_F(SyntheticScenes, CocoAndYoloRoundTrip) {
     // Raw JSON keys as pycocotools reads them.
     const auto raw = io::ReadJsonFile(out / "annotations" / ("instances_" + split + ".json"));
     for (const char* key : {"images", "annotations", "categories"}) EXPECT_TRUE(raw.contains(key));
-    if (!raw["annotations"].empty())
+    if (!raw["annotations"].empty()) {
       for (const char* key :
            {"id", "image_id", "category_id", "bbox", "area", "iscrowd", "segmentation"})
         EXPECT_TRUE(raw["annotations"][0].contains(key)) << key;
+    }
     // YOLO labels: one file per image, boxes equal to the COCO ones.
     std::map<int64_t, std::vector<const io::CocoAnnotation*>> by_image;
     for (const auto& a : coco.annotations) by_image[a.image_id].push_back(&a);

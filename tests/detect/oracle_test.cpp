@@ -37,7 +37,7 @@ struct HandScene {
     Annotation element;
     element.annot_id = "e1";
     element.label = Affordance::kHookPull;
-    OracleGroundTruth::ScanObject cabinet{"cabinet", {}, 0};
+    OracleGroundTruth::ScanObject cabinet{"cabinet", {}, 0, {}};
     for (int j = -15; j <= 15; ++j)
       for (int i = -20; i <= 20; ++i) {
         const uint32_t idx = static_cast<uint32_t>(gt.scan_points_world.size());
@@ -364,7 +364,9 @@ TEST(OracleNoise, ScoresFeaturesAndFalsePositives) {
       EXPECT_GE(d.box_px.x_min, -0.5);
       EXPECT_LE(d.box_px.x_max, 63.5);
       EXPECT_FALSE(d.box_px.empty());
-      if (fp) EXPECT_GT(cv::countNonZero(d.mask), 0);
+      if (fp) {
+        EXPECT_GT(cv::countNonZero(d.mask), 0);
+      }
       cos_sum += CosineSimilarity(d.feature, LabelEmbedding(d.label, 64));
       ++cos_n;
     }

@@ -41,7 +41,9 @@ void ExpectIdentical(const FrameDetections& a, const FrameDetections& b) {
     ASSERT_EQ(x.feature.size(), y.feature.size());
     EXPECT_EQ(0, std::memcmp(x.feature.data(), y.feature.data(), x.feature.size() * sizeof(float)));
     ASSERT_EQ(x.mask.empty(), y.mask.empty());
-    if (!x.mask.empty()) EXPECT_EQ(cv::countNonZero((x.mask != 0) != (y.mask != 0)), 0);
+    if (!x.mask.empty()) {
+      EXPECT_EQ(cv::countNonZero((x.mask != 0) != (y.mask != 0)), 0);
+    }
   }
 }
 

@@ -219,8 +219,9 @@ void RunCases(GtEncoding enc, int num_cases, uint64_t seed0, ClassSet classes = 
   if (noncanonical) {  // every leniency kind was exercised
     for (const auto& kind : LeniencyKinds())
       if (kind != "confidence_python_float" &&
-          (enc == GtEncoding::kTask1 || kind != "class_id_out_of_range"))
+          (enc == GtEncoding::kTask1 || kind != "class_id_out_of_range")) {
         EXPECT_GT(leniencies[kind], 0u) << kind;
+      }
   } else {
     EXPECT_TRUE(leniencies.empty());
   }

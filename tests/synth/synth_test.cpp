@@ -184,7 +184,9 @@ TEST_F(TinyScene, ScanSitsFarFromTheOriginAndCropMaskMarksOutsidePoints) {
   for (size_t i = 0; i < scan.size(); ++i)
     if (keep[i]) room.extend(room_from_laser * scan.positions[i]);
   for (size_t i = 0; i < scan.size(); ++i) {
-    if (!keep[i]) EXPECT_FALSE(room.contains(room_from_laser * scan.positions[i])) << i;
+    if (!keep[i]) {
+      EXPECT_FALSE(room.contains(room_from_laser * scan.positions[i])) << i;
+    }
   }
 }
 
@@ -405,8 +407,8 @@ TEST(SynthOptionsTest, BadOptionsGiveClearErrors) {
 synth::SynthOptions FromConfig(const nlohmann::json& group, const std::vector<std::string>& sets,
                                nlohmann::json* used = nullptr) {
   // {} in the calls below is JSON null: no keys in the file.
-  Config config = Config::FromJson(
-      {{"synth", group.is_null() ? nlohmann::json::object() : group}}, "test.json");
+  Config config = Config::FromJson({{"synth", group.is_null() ? nlohmann::json::object() : group}},
+                                   "test.json");
   config.AddOverrides(sets);
   const synth::SynthOptions o = synth::SynthOptions::FromConfig(config);
   config.CheckOverridesConsumed();

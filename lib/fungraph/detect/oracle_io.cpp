@@ -53,7 +53,8 @@ OracleGroundTruth LoadOracleGroundTruth(const fs::path& visit_dir, const std::st
               io::SyntheticGroundTruthPath(visit_dir),
               "object " + o.object_id + " indexes a vertex beyond the scan", std::to_string(idx),
               "the scan has " + std::to_string(gt.scan_points_world.size()) + " vertices");
-      gt.scan_objects.push_back({o.label, std::move(o.scan_indices), static_cast<uint16_t>(1 + i)});
+      gt.scan_objects.push_back(
+          {o.label, std::move(o.scan_indices), static_cast<uint16_t>(1 + i), {}});
     }
     std::map<std::string, size_t> annotation_idx, object_idx;
     for (size_t i = 0; i < gt.annotations.annotations.size(); ++i)
