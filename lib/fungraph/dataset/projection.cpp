@@ -1,6 +1,7 @@
 #include "fungraph/dataset/projection.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -79,13 +80,20 @@ struct FrameProjector {
     invalid_visible = o.invalid_depth_is_visible;
   }
 
-  float DepthAt(int col, int row) const {
-    if (same_size) return depth->ptr<float>(row)[col];
+  const float* DepthPixel(int col, int row) const {
+    if (same_size) return depth->ptr<float>(row) + col;
     // Pixel centres at integers in both images: continuous edge -0.5 maps to -0.5.
     const int dc = std::clamp(PixelIndex((col + 0.5) * sx - 0.5), 0, depth->cols - 1);
     const int dr = std::clamp(PixelIndex((row + 0.5) * sy - 0.5), 0, depth->rows - 1);
-    return depth->ptr<float>(dr)[dc];
+    return depth->ptr<float>(dr) + dc;
   }
+};
+
+// A point that projects inside the image, waiting for its depth test.
+struct InImagePoint {
+  const float* depth_pixel;
+  double z_m;
+  int col, row;
 };
 
 }  // namespace
@@ -99,31 +107,50 @@ PointSetProjection ProjectPointSet(const std::vector<Eigen::Vector3d>& scan_poin
   int min_col = std::numeric_limits<int>::max(), min_row = std::numeric_limits<int>::max();
   int max_col = std::numeric_limits<int>::min(), max_row = std::numeric_limits<int>::min();
   const size_t n_scan = scan_points_world.size();
-  for (const uint32_t idx : indices) {
-    if (idx >= n_scan) {
-      ++out.num_out_of_range;
-      continue;
+  // Two passes per chunk: project and prefetch each point's depth pixel, then test the depths.
+  // The depth reads of a hires frame miss the cache (neighbouring scan points land on different
+  // cache lines); issued together they overlap instead of stalling the loop one by one.
+  constexpr size_t kChunk = 64, kPointsAhead = 16;
+  std::array<InImagePoint, kChunk> in_image;
+  for (size_t begin = 0; begin < indices.size(); begin += kChunk) {
+    const size_t end = std::min(indices.size(), begin + kChunk);
+    size_t n_in_image = 0;
+    for (size_t i = begin; i < end; ++i) {
+      const uint32_t idx = indices[i];
+      // The scan points of a set are scattered over the scan, so their reads miss too.
+      if (i + kPointsAhead < indices.size() && indices[i + kPointsAhead] < n_scan)
+        __builtin_prefetch(&scan_points_world[indices[i + kPointsAhead]]);
+      if (idx >= n_scan) {
+        ++out.num_out_of_range;
+        continue;
+      }
+      ++out.num_points;
+      const Eigen::Vector3d p = f.rotation * scan_points_world[idx] + f.translation;
+      if (!(p.z() > f.min_z)) continue;
+      ++out.num_in_front;
+      const double u = f.k.fx * p.x() / p.z() + f.k.cx;
+      const double v = f.k.fy * p.y() / p.z() + f.k.cy;
+      // Range check in double before the integer conversion (far-off-image points overflow int).
+      if (!(u >= -0.5 && u < f.k.width - 0.5 && v >= -0.5 && v < f.k.height - 0.5)) continue;
+      const int col = PixelIndex(u), row = PixelIndex(v);
+      if (!InsideImage(f.k, col, row)) continue;
+      const float* depth_pixel = f.DepthPixel(col, row);
+      __builtin_prefetch(depth_pixel);
+      in_image[n_in_image++] = {depth_pixel, p.z(), col, row};
     }
-    ++out.num_points;
-    const Eigen::Vector3d p = f.rotation * scan_points_world[idx] + f.translation;
-    if (!(p.z() > f.min_z)) continue;
-    ++out.num_in_front;
-    const double u = f.k.fx * p.x() / p.z() + f.k.cx;
-    const double v = f.k.fy * p.y() / p.z() + f.k.cy;
-    // Range check in double before the integer conversion (far-off-image points overflow int).
-    if (!(u >= -0.5 && u < f.k.width - 0.5 && v >= -0.5 && v < f.k.height - 0.5)) continue;
-    const int col = PixelIndex(u), row = PixelIndex(v);
-    if (!InsideImage(f.k, col, row)) continue;
-    ++out.num_in_image;
-    const float d = f.DepthAt(col, row);
-    const bool valid = d > 0.f && std::isfinite(d);
-    if (valid ? std::abs(p.z() - static_cast<double>(d)) > f.tol : !f.invalid_visible) continue;
-    ++out.num_visible;
-    min_col = std::min(min_col, col);
-    max_col = std::max(max_col, col);
-    min_row = std::min(min_row, row);
-    max_row = std::max(max_row, row);
-    if (want_pixels) out.visible_pixels.emplace_back(col, row);
+    out.num_in_image += n_in_image;
+    for (size_t i = 0; i < n_in_image; ++i) {
+      const auto [depth_pixel, z_m, col, row] = in_image[i];
+      const float d = *depth_pixel;
+      const bool valid = d > 0.f && std::isfinite(d);
+      if (valid ? std::abs(z_m - static_cast<double>(d)) > f.tol : !f.invalid_visible) continue;
+      ++out.num_visible;
+      min_col = std::min(min_col, col);
+      max_col = std::max(max_col, col);
+      min_row = std::min(min_row, row);
+      max_row = std::max(max_row, row);
+      if (want_pixels) out.visible_pixels.emplace_back(col, row);
+    }
   }
   out.visible_fraction =
       out.num_points ? static_cast<double>(out.num_visible) / static_cast<double>(out.num_points)
