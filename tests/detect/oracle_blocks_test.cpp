@@ -6,9 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <array>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+
+#include "fungraph/core/camera.h"
 
 namespace fungraph::detect {
 namespace {
@@ -42,10 +46,12 @@ struct RandomScene {
   }
 };
 
-FrameInfo CameraAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+// 96 x 72 by default; another width checks the depth tiles of a partial last column.
+FrameInfo CameraAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int width = 96,
+                   int height = 72) {
   FrameInfo info;
   info.frame_id = "1.000";
-  info.intrinsics = {96, 72, 80, 80, 47.5, 35.5};
+  info.intrinsics = {width, height, 80, 80, (width - 1) / 2.0, (height - 1) / 2.0};
   const Eigen::Vector3d z = (target - eye).normalized();
   const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
   const Eigen::Vector3d y = z.cross(x);
@@ -57,7 +63,8 @@ FrameInfo CameraAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
   return info;
 }
 
-// Nearest point per pixel of every k-th point, offset by up to 0.15 m; some holes.
+// Nearest point per pixel of every k-th point, offset by up to 0.15 m; some holes, and some
+// pixels a decoder should never give but a depth image may hold (NaN, infinity, negative).
 cv::Mat RenderDepth(const RandomScene& scene, const FrameInfo& info, std::mt19937& rng) {
   cv::Mat depth(info.intrinsics.height, info.intrinsics.width, CV_32FC1, cv::Scalar(0.0f));
   const Eigen::Isometry3d cam_from_world = info.world_from_cam.inverse();
@@ -72,8 +79,11 @@ cv::Mat RenderDepth(const RandomScene& scene, const FrameInfo& info, std::mt1993
     const float z = static_cast<float>(p.z() + offset(rng));
     if (d == 0 || z < d) d = z;
   }
+  const int w = info.intrinsics.width, h = info.intrinsics.height;
+  const std::array<float, 4> bad = {0.f, std::numeric_limits<float>::quiet_NaN(),
+                                    std::numeric_limits<float>::infinity(), -1.f};
   for (int k = 0; k < 40; ++k)
-    depth.at<float>(static_cast<int>(rng() % 72), static_cast<int>(rng() % 96)) = 0;
+    depth.at<float>(static_cast<int>(rng() % h), static_cast<int>(rng() % w)) = bad[k % 4];
   return depth;
 }
 
@@ -91,7 +101,7 @@ TEST(PointSetBlocks, ProjectsLikeTheWholeSetFromEveryPose) {
       const Eigen::Vector3d eye =
           centre + (pose % 3 + 0.5) * Eigen::Vector3d(u(rng), u(rng), 0.3 * u(rng));
       const Eigen::Vector3d target = centre + 2 * Eigen::Vector3d(u(rng), u(rng), u(rng));
-      const FrameInfo info = CameraAt(eye, target);
+      const FrameInfo info = pose % 4 == 3 ? CameraAt(eye, target, 101, 75) : CameraAt(eye, target);
       const cv::Mat depth = RenderDepth(scene, info, rng);
       dataset::ProjectionOptions o;
       o.depth_tolerance_m = pose % 2 ? 0.1 : 0.02;
@@ -140,16 +150,25 @@ TEST(PointSetBlocks, SkipsBlocksOutOfViewAndHiddenOnes) {
   EXPECT_FALSE(FrameCull(info, depth, accept).Skip(box(0)));
 }
 
-TEST(InstanceIndex, MasksEqualTheUnionOfComparisons) {
-  std::mt19937 rng(5);
-  cv::Mat ids(60, 80, CV_16UC1, cv::Scalar(0));
+// Rectangles of ids 1..6 (and two large ids) at random places, up to max_side pixels a side.
+cv::Mat RandomInstanceImage(int width, int height, int max_side, std::mt19937& rng) {
+  cv::Mat ids(height, width, CV_16UC1, cv::Scalar(0));
+  const std::array<uint16_t, 8> values = {1, 2, 3, 4, 5, 6, 40000, 65535};
   for (int k = 0; k < 30; ++k) {
-    const int x = static_cast<int>(rng() % 70), y = static_cast<int>(rng() % 50);
-    ids(cv::Rect(x, y, 1 + static_cast<int>(rng() % 10), 1 + static_cast<int>(rng() % 10)))
-        .setTo(1 + rng() % 6);
+    const int rw = 1 + static_cast<int>(rng() % static_cast<uint32_t>(max_side));
+    const int rh = 1 + static_cast<int>(rng() % static_cast<uint32_t>(max_side));
+    const int x = static_cast<int>(rng() % static_cast<uint32_t>(width - rw + 1));
+    const int y = static_cast<int>(rng() % static_cast<uint32_t>(height - rh + 1));
+    ids(cv::Rect(x, y, rw, rh)).setTo(values[rng() % values.size()]);
   }
+  ids(cv::Rect(width - 3, 0, 3, height)).setTo(5);  // runs that end at the row's end
+  return ids;
+}
+
+void ExpectMasksEqualComparisons(const cv::Mat& ids) {
   const InstanceIndex index(ids);
-  const std::vector<std::vector<uint16_t>> queries = {{1}, {2, 3}, {0, 4}, {6, 6, 1}, {9}, {0}};
+  const std::vector<std::vector<uint16_t>> queries = {{1}, {2, 3},     {0, 4},  {6, 6, 1},   {9},
+                                                      {0}, {40000, 1}, {65535}, {5, 2, 3, 4}};
   for (const auto& q : queries) {
     cv::Mat expected = cv::Mat::zeros(ids.size(), CV_8UC1);
     for (uint16_t id : q)
@@ -164,9 +183,38 @@ TEST(InstanceIndex, MasksEqualTheUnionOfComparisons) {
     EXPECT_EQ(cv::countNonZero(mask != expected), 0);
     EXPECT_EQ(index.Bounds(q), cv::boundingRect(expected));
   }
-  for (uint16_t id = 0; id < 8; ++id)
+  for (const uint16_t id : {0, 1, 2, 3, 4, 5, 6, 7, 40000, 65535})
     EXPECT_EQ(index.Count(id), id == 0 ? 0u : static_cast<size_t>(cv::countNonZero(ids == id)));
   EXPECT_EQ(InstanceIndex(cv::Mat()).Count(1), 0u);
+}
+
+TEST(FrameCull, EveryDepthPixelOfATileCounts) {
+  // A wall at 1 m with one pixel at 3 m, where a point 3 m away projects: that point is visible,
+  // whichever pixel of its tile it is (101 columns: the last tile is partial); with the pixel
+  // invalid it may not be called hidden either; with the wall there, it is.
+  const FrameInfo info = CameraAt({0, 0, 0}, {0, 1, 0}, 101, 75);
+  const dataset::ProjectionOptions o;
+  for (int r : {0, 17, 74})
+    for (int c = 0; c < 101; ++c) {
+      const Eigen::Vector3d p = info.world_from_cam * BackProject(info.intrinsics, c, r, 3.0);
+      const Eigen::AlignedBox3d box(p, p);
+      cv::Mat depth(75, 101, CV_32FC1, cv::Scalar(1.0f));
+      depth.at<float>(r, c) = 3.0f;
+      ASSERT_FALSE(FrameCull(info, depth, o).Skip(box)) << "pixel " << c << "," << r;
+      ASSERT_EQ(dataset::ProjectPointSet({p}, std::vector<uint32_t>{0}, info, depth, o).num_visible,
+                1u);
+      depth.at<float>(r, c) = std::numeric_limits<float>::quiet_NaN();
+      ASSERT_FALSE(FrameCull(info, depth, o).Skip(box)) << "pixel " << c << "," << r;
+      depth.at<float>(r, c) = 1.0f;
+      ASSERT_TRUE(FrameCull(info, depth, o).Skip(box)) << "pixel " << c << "," << r;
+    }
+}
+
+TEST(InstanceIndex, MasksEqualTheUnionOfComparisons) {
+  std::mt19937 rng(5);
+  // Small rectangles, and wide ones in an odd width (rows of 16 pixels at a time and the rest).
+  for (const auto& [w, h, side] : {std::array{80, 60, 10}, std::array{83, 61, 40}})
+    ExpectMasksEqualComparisons(RandomInstanceImage(w, h, side, rng));
 }
 
 }  // namespace

@@ -2,8 +2,14 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace fungraph::detect {
 namespace {
@@ -15,6 +21,44 @@ struct CellPoint {
     return cell != o.cell ? cell < o.cell : index < o.index;
   }
 };
+
+// The end of the run of row[start]'s value that starts at `start`; 8 pixels at a time with SSE2
+// (instance images are piecewise constant, with runs of hundreds of pixels).
+int EndOfRun(const uint16_t* row, int start, int n) {
+  const uint16_t id = row[start];
+  int c = start + 1;
+#if defined(__SSE2__)
+  const __m128i v = _mm_set1_epi16(static_cast<short>(id));
+  for (; c + 8 <= n; c += 8) {
+    const int same = _mm_movemask_epi8(
+        _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + c)), v));
+    if (same != 0xFFFF) return c + std::countr_one(static_cast<unsigned>(same)) / 2;
+  }
+#endif
+  while (c < n && row[c] == id) ++c;
+  return c;
+}
+
+// out[c] = 255 where in[c] is one of `ids`, else 0; 16 pixels at a time with SSE2.
+void MaskRowOfIds(const uint16_t* in, int n, std::span<const uint16_t> ids, uint8_t* out) {
+  int c = 0;
+#if defined(__SSE2__)
+  for (; c + 16 <= n; c += 16) {
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + c));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + c + 8));
+    __m128i hit_a = _mm_setzero_si128(), hit_b = _mm_setzero_si128();
+    for (const uint16_t id : ids) {
+      const __m128i v = _mm_set1_epi16(static_cast<short>(id));
+      hit_a = _mm_or_si128(hit_a, _mm_cmpeq_epi16(a, v));
+      hit_b = _mm_or_si128(hit_b, _mm_cmpeq_epi16(b, v));
+    }
+    // 0xFFFF -> 0xFF and 0 -> 0 under signed saturation.
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), _mm_packs_epi16(hit_a, hit_b));
+  }
+#endif
+  for (; c < n; ++c)
+    out[c] = std::find(ids.begin(), ids.end(), in[c]) != ids.end() ? uint8_t{255} : uint8_t{0};
+}
 
 }  // namespace
 
@@ -47,22 +91,49 @@ FrameCull::FrameCull(const FrameInfo& info, const cv::Mat& depth_m,
   tiles_.assign(
       static_cast<size_t>(tiles_x_) * tiles_y_,
       {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(), false});
-  for (int r = 0; r < k_.height; ++r) {
-    const float* row = depth_m.ptr<float>(r);
-    Tile* tile = &tiles_[static_cast<size_t>(r / kTilePx) * tiles_x_];
-    for (int c0 = 0; c0 < k_.width; c0 += kTilePx, ++tile) {
-      float lo = tile->min_depth_m, hi = tile->max_depth_m;
-      bool invalid = false;
-      for (int c = c0; c < std::min(k_.width, c0 + kTilePx); ++c) {
-        const float d = row[c];
-        const bool valid = d > 0.f && std::isfinite(d);
-        invalid |= !valid;
-        lo = valid ? std::min(lo, d) : lo;
-        hi = valid ? std::max(hi, d) : hi;
-      }
-      tile->min_depth_m = lo, tile->max_depth_m = hi;
-      tile->any_invalid |= invalid;
+  for (int r = 0; r < k_.height; ++r)
+    AddRowToTiles(depth_m.ptr<float>(r), k_.width,
+                  &tiles_[static_cast<size_t>(r / kTilePx) * tiles_x_]);
+}
+
+// One depth row into its row of tiles; a full tile's 16 pixels at a time with SSE2 (min and max
+// of the same valid values, so the same summary as the scalar loop).
+void FrameCull::AddRowToTiles(const float* row, int width, Tile* tiles) {
+  int c0 = 0;
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps(), inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128 minus_inf = _mm_set1_ps(-std::numeric_limits<float>::infinity());
+  for (; c0 + kTilePx <= width; c0 += kTilePx, ++tiles) {
+    __m128 lo = inf, hi = minus_inf;
+    int valid_bits = 0xF;
+    for (int k = 0; k < kTilePx; k += 4) {
+      const __m128 d = _mm_loadu_ps(row + c0 + k);
+      const __m128 valid = _mm_and_ps(_mm_cmpgt_ps(d, zero), _mm_cmplt_ps(d, inf));
+      valid_bits &= _mm_movemask_ps(valid);
+      lo = _mm_min_ps(lo, _mm_or_ps(_mm_and_ps(valid, d), _mm_andnot_ps(valid, inf)));
+      hi = _mm_max_ps(hi, _mm_or_ps(_mm_and_ps(valid, d), _mm_andnot_ps(valid, minus_inf)));
     }
+    lo = _mm_min_ps(lo, _mm_shuffle_ps(lo, lo, _MM_SHUFFLE(1, 0, 3, 2)));
+    lo = _mm_min_ps(lo, _mm_shuffle_ps(lo, lo, _MM_SHUFFLE(2, 3, 0, 1)));
+    hi = _mm_max_ps(hi, _mm_shuffle_ps(hi, hi, _MM_SHUFFLE(1, 0, 3, 2)));
+    hi = _mm_max_ps(hi, _mm_shuffle_ps(hi, hi, _MM_SHUFFLE(2, 3, 0, 1)));
+    tiles->min_depth_m = std::min(tiles->min_depth_m, _mm_cvtss_f32(lo));
+    tiles->max_depth_m = std::max(tiles->max_depth_m, _mm_cvtss_f32(hi));
+    tiles->any_invalid |= valid_bits != 0xF;
+  }
+#endif
+  for (; c0 < width; c0 += kTilePx, ++tiles) {
+    float lo = tiles->min_depth_m, hi = tiles->max_depth_m;
+    bool invalid = false;
+    for (int c = c0; c < std::min(width, c0 + kTilePx); ++c) {
+      const float d = row[c];
+      const bool valid = d > 0.f && std::isfinite(d);
+      invalid |= !valid;
+      lo = valid ? std::min(lo, d) : lo;
+      hi = valid ? std::max(hi, d) : hi;
+    }
+    tiles->min_depth_m = lo, tiles->max_depth_m = hi;
+    tiles->any_invalid |= invalid;
   }
 }
 
@@ -151,6 +222,8 @@ PointSetBlocks::PointSetBlocks(const std::vector<Eigen::Vector3d>& scan_points_w
         b.box_world.extend(scan_points_world[cells[i].index]);
       }
       b.end = static_cast<uint32_t>(indices_.size());
+      s.num_points += b.end - b.begin;
+      s.box_world.extend(b.box_world);
       blocks_.push_back(b);
     }
     s.end_block = static_cast<uint32_t>(blocks_.size());
@@ -167,10 +240,11 @@ dataset::PointSetProjection PointSetBlocks::Project(
   const Set& s = sets_.at(set_idx);
   dataset::PointSetProjection out;
   out.num_out_of_range = s.num_out_of_range;
+  out.num_points = s.num_points;
+  if (cull.Skip(s.box_world)) return out;  // nothing visible: no box, fraction 0
   size_t blocks_with_pixels = 0;
   for (uint32_t b = s.first_block; b < s.end_block; ++b) {
     const Block& block = blocks_[b];
-    out.num_points += block.end - block.begin;
     if (cull.Skip(block.box_world)) continue;
     dataset::PointSetProjection p = dataset::ProjectPointSet(
         scan_points_world,
@@ -213,7 +287,7 @@ InstanceIndex::InstanceIndex(const cv::Mat& instance_ids) : ids_(instance_ids) {
     for (int c = 0; c < ids_.cols;) {
       const uint16_t id = row[c];
       const int start = c;
-      while (c < ids_.cols && row[c] == id) ++c;
+      c = EndOfRun(row, c, ids_.cols);
       if (id == 0) continue;
       if (stats_.size() <= id) stats_.resize(size_t{id} + 1);
       Stats& s = stats_[id];
@@ -250,16 +324,23 @@ cv::Rect InstanceIndex::Bounds(std::span<const uint16_t> ids) const {
 }
 
 cv::Mat InstanceIndex::Mask(std::span<const uint16_t> ids) const {
-  if (Bounds(ids).area() == 0) return {};
-  cv::Mat mask = cv::Mat::zeros(ids_.rows, ids_.cols, CV_8UC1);
-  for (const uint16_t id : ids) {
-    const Stats* s = Find(id);
-    if (!s) continue;
-    for (int r = s->y0; r <= s->y1; ++r) {
-      const uint16_t* in = ids_.ptr<uint16_t>(r);
-      uint8_t* out = mask.ptr<uint8_t>(r);
-      for (int c = s->x0; c <= s->x1; ++c) out[c] |= in[c] == id ? 255 : 0;
-    }
+  const cv::Rect bounds = Bounds(ids);
+  if (bounds.area() == 0) return {};
+  std::vector<uint16_t> present;  // the ids with pixels (0 never has any)
+  for (const uint16_t id : ids)
+    if (Find(id)) present.push_back(id);
+  // Every byte written once: zeros outside `bounds`, the id test inside.
+  cv::Mat mask(ids_.rows, ids_.cols, CV_8UC1);  // continuous: rows outside are one block each
+  const auto cols = static_cast<size_t>(ids_.cols);
+  std::memset(mask.data, 0, cols * static_cast<size_t>(bounds.y));
+  std::memset(mask.ptr<uint8_t>(bounds.y + bounds.height - 1) + cols, 0,
+              cols * static_cast<size_t>(ids_.rows - bounds.y - bounds.height));
+  const int x0 = bounds.x, x1 = bounds.x + bounds.width;
+  for (int r = bounds.y; r < bounds.y + bounds.height; ++r) {
+    uint8_t* out = mask.ptr<uint8_t>(r);
+    std::fill(out, out + x0, uint8_t{0});
+    std::fill(out + x1, out + ids_.cols, uint8_t{0});
+    MaskRowOfIds(ids_.ptr<uint16_t>(r) + x0, x1 - x0, present, out + x0);
   }
   return mask;
 }

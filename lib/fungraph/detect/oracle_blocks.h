@@ -38,6 +38,7 @@ class FrameCull {
     bool any_invalid;
   };
   bool Hidden(const std::array<Eigen::Vector3d, 8>& corners_cam, double margin) const;
+  static void AddRowToTiles(const float* row, int width, Tile* tiles);
 
   Eigen::Matrix3d rotation_;
   Eigen::Vector3d translation_;
@@ -77,7 +78,10 @@ class PointSetBlocks {
   };
   struct Set {
     uint32_t first_block = 0, end_block = 0;
-    size_t num_out_of_range = 0;
+    size_t num_points = 0, num_out_of_range = 0;
+    // Holds its blocks' boxes: when FrameCull skips it, it would skip each of them (their
+    // corners' depths and projections lie inside its own), so one test stands for all.
+    Eigen::AlignedBox3d box_world;
   };
   std::vector<uint32_t> indices_;  // in-range indices, block after block
   std::vector<Block> blocks_;
