@@ -211,7 +211,8 @@ void AddScanObjects(const OracleGroundTruth& gt, const PointSetBlocks& blocks,
     GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
     if (has_instance_mask) {
       g.mask = instances.Mask(ids);
-      g.box_px = RectBox(instances.Bounds(ids));
+      g.mask_bounds = instances.Bounds(ids);
+      g.box_px = RectBox(g.mask_bounds);
     } else {
       g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
     }
@@ -282,7 +283,8 @@ void AddElements(const OracleGroundTruth& gt, const PointSetBlocks& blocks, cons
     if (has_instance_mask) {
       const std::array<uint16_t, 1> one{id};
       g.mask = instances.Mask(one);
-      g.box_px = RectBox(instances.Bounds(one));
+      g.mask_bounds = instances.Bounds(one);
+      g.box_px = RectBox(g.mask_bounds);
     } else {
       g.mask = DensifiedMask(p.visible_pixels, info, depth_m, options.point_spacing_m);
     }
@@ -322,10 +324,13 @@ namespace {
 
 // `mask` with every pixel outside `roi` cleared, as a new width x height image would hold it:
 // cleared in place when `mask` owns its buffer alone and is that image (the oracle's own truth),
-// else copied into a new one.
-cv::Mat MaskInsideBox(cv::Mat mask, const cv::Rect& roi, int width, int height) {
+// else copied into a new one. Nothing to clear when `bounds` (of the nonzero pixels, or empty
+// when not known) lies inside `roi`.
+cv::Mat MaskInsideBox(cv::Mat mask, const cv::Rect& roi, const cv::Rect& bounds, int width,
+                      int height) {
   const bool sole_full_frame = mask.u != nullptr && mask.u->refcount == 1 && mask.isContinuous() &&
                                mask.type() == CV_8UC1 && mask.cols == width && mask.rows == height;
+  if (sole_full_frame && !bounds.empty() && (bounds & roi) == bounds) return mask;
   if (!sole_full_frame) {
     cv::Mat out = cv::Mat::zeros(height, width, CV_8UC1);
     mask(roi).copyTo(out(roi));
@@ -380,20 +385,25 @@ std::optional<Detection> NoisyTrueDetection(GroundTruthInstance& g, Rng& rng,
         o.mask_dilate_px + static_cast<int>(std::lround(morph * o.mask_morph_sigma_px));
     // Without a radius the truth's mask is taken as it is; a morphology writes a new one.
     cv::Mat morphed;
-    if (radius > 0)
+    cv::Rect bounds;  // of the nonzero pixels of `morphed`, when known (then some exist)
+    if (radius > 0) {
       cv::dilate(g.mask, morphed, Disk(radius));
-    else if (radius < 0)
+    } else if (radius < 0) {
       cv::erode(g.mask, morphed, Disk(-radius));
-    else
+    } else {
       morphed = std::move(g.mask);
+      bounds = g.mask_bounds;
+    }
     g.mask.release();  // one full-frame mask per instance at a time bounds a frame's memory
     // A box-prompted segmenter answers inside its box.
     const auto [c0, c1] = PixelRange(d.box_px.x_min, d.box_px.x_max, width);
     const auto [r0, r1] = PixelRange(d.box_px.y_min, d.box_px.y_max, height);
     if (c1 <= c0 || r1 <= r0) return std::nullopt;  // nothing left: the detector missed it
     const cv::Rect roi(c0, r0, c1 - c0, r1 - r0);
-    d.mask = MaskInsideBox(std::move(morphed), roi, width, height);
-    if (cv::countNonZero(d.mask(roi)) == 0) return std::nullopt;
+    d.mask = MaskInsideBox(std::move(morphed), roi, bounds, width, height);
+    const bool all_inside = !bounds.empty() && (bounds & roi) == bounds;
+    if (!all_inside && cv::countNonZero(d.mask(bounds.empty() ? roi : (roi & bounds))) == 0)
+      return std::nullopt;
   }
   d.feature = NoisyFeature(g.label, o, rng);  // what a CLIP crop sees: the true class
   return d;

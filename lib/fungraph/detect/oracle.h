@@ -74,6 +74,9 @@ struct GroundTruthInstance {
   std::optional<Affordance> affordance;
   Box2d box_px;
   cv::Mat mask;  // CV_8UC1 image size, non-empty
+  // The bounding rectangle of the nonzero pixels of `mask` (empty: not known), so the noise
+  // model clears and counts only where it must.
+  cv::Rect mask_bounds;
 };
 
 // Everything the oracle needs about a scene, read once (detect/oracle_io.cpp).
