@@ -91,17 +91,14 @@ template <class Fn>
 void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, double radius_m, Fn&& fn) {
   static const std::array<Eigen::Array3i, 27> kOffsets = NearOffsets();
   if (grid_.empty() || !p.allFinite()) return;
-  // Still in the last query's cell (lo <= q < lo + 1 per axis): no floors, no lookups.
+  // Still in the last query's cell (lo <= q < lo + 1 per axis): no floors, and the cells looked
+  // up for it are known. A cell is looked up when a query first needs it: one that stops in its
+  // own cell (most any-neighbour tests in a dense cloud) makes one lookup, not 27.
   const Eigen::Array3d q = grid_.InCells(p);
   if (!cached_ || !(q >= cell_lo_).all() || !(q < cell_lo_ + 1).all()) {
-    const Eigen::Array3i c = FloorCell(q);
-    // The query's own cell first: in dense clouds it holds most neighbours, so any-neighbour and
-    // count-up-to tests stop sooner (their answers do not depend on the visit order).
-    for (size_t k = 0; k < kOffsets.size(); ++k) {
-      const Eigen::Array3i o = c + kOffsets[k];
-      near_[k] = grid_.Find(grid_.Key(o.x(), o.y(), o.z()));
-    }
-    cell_lo_ = c.cast<double>();
+    cell_ = FloorCell(q);
+    cell_lo_ = cell_.cast<double>();
+    looked_up_ = 0;
     cached_ = true;
   }
   // A neighbour cell farther than the radius cannot hold a neighbour: its gap to p (in cells) is
@@ -110,15 +107,22 @@ void PointGrid::Searcher::ForEachNear(const Eigen::Vector3d& p, double radius_m,
   const Eigen::Array3d f = q - cell_lo_;  // in [0, 1)
   const Eigen::Array3d below = f * f, above = (1 - f) * (1 - f);
   const double reach = radius_m / grid_.cell_m_ + 1e-6, reach2 = reach * reach;
+  // The query's own cell first: in dense clouds it holds most neighbours, so any-neighbour and
+  // count-up-to tests stop sooner (their answers do not depend on the visit order).
   for (size_t k = 0; k < near_.size(); ++k) {
-    const Range& r = near_[k];
-    if (r.count == 0) continue;
+    const Eigen::Array3i& o = kOffsets[k];
     if (k > 0) {
-      const Eigen::Array3i& o = kOffsets[k];
       double gap2 = 0;
       for (int a = 0; a < 3; ++a) gap2 += o[a] < 0 ? below[a] : o[a] > 0 ? above[a] : 0.0;
       if (gap2 > reach2) continue;
     }
+    const uint32_t bit = uint32_t{1} << k;
+    if (!(looked_up_ & bit)) {
+      const Eigen::Array3i c = cell_ + o;
+      near_[k] = grid_.Find(grid_.Key(c.x(), c.y(), c.z()));
+      looked_up_ |= bit;
+    }
+    const Range& r = near_[k];
     for (uint32_t i = r.begin; i < r.begin + r.count; ++i)
       if (!fn(grid_.order_[i])) return;
   }

@@ -43,9 +43,9 @@ class PointGrid {
   // Number of indexed points within `radius_m`, stopping early once `stop_at` is reached.
   size_t CountNeighbors(const Eigen::Vector3d& p, double radius_m, size_t stop_at) const;
 
-  // The same queries for one thread, keeping the 27 cells around the last query's cell: the
-  // points of one segment come in image order, so consecutive queries mostly stay in a cell and
-  // skip the 27 hash lookups. Results and visit order are the grid's own.
+  // The same queries for one thread, keeping the cells around the last query's cell that it
+  // looked up: the points of one segment come in image order, so consecutive queries mostly
+  // stay in a cell and skip the hash lookups. Results and visit order are the grid's own.
   class Searcher {
    public:
     explicit Searcher(const PointGrid& grid) : grid_(grid) {}
@@ -61,8 +61,10 @@ class PointGrid {
 
     const PointGrid& grid_;
     bool cached_ = false;
-    Eigen::Array3d cell_lo_ = Eigen::Array3d::Zero();  // the cached cell, as doubles
+    Eigen::Array3i cell_ = Eigen::Array3i::Zero();     // the cached cell
+    Eigen::Array3d cell_lo_ = Eigen::Array3d::Zero();  // the same, as doubles
     std::array<Range, 27> near_{};    // that cell, then the 26 around it in (dx, dy, dz) order
+    uint32_t looked_up_ = 0;          // bit k: near_[k] holds cell k's range
     uint32_t last_hit_ = UINT32_MAX;  // HasNeighbor's last neighbour found, tried first
   };
 
