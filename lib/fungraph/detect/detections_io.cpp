@@ -11,6 +11,7 @@
 #include "fungraph/core/error.h"
 #include "fungraph/core/json_fields.h"
 #include "fungraph/core/json_parse.h"
+#include "fungraph/core/recycled_image.h"
 #include "fungraph/io/coco.h"
 #include "fungraph/io/files.h"
 
@@ -119,7 +120,7 @@ cv::Mat MaskFromJson(const json& d, int width, int height, const std::string& wh
     Bad(where, "mask is empty (covers no pixel)", m.at("counts"),
         "omit \"mask\" for a box-only detection");
   if (!decode) return {};
-  cv::Mat mask = cv::Mat::zeros(height, width, CV_8UC1);
+  cv::Mat mask = RecycledZeroImage(height, width, CV_8UC1);  // no page faults per mask
   io::PaintCocoRle(runs, width, height, 255, mask.data);
   return mask;
 }
