@@ -120,7 +120,7 @@ inline std::vector<GroundTruthInstance> GroundTruthInFrame(
       if (p.num_visible == 0 || p.box_px.area() < min_area_px2 ||
           p.visible_fraction < options.object_min_visible_fraction)
         continue;
-      GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
+      GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}, {}};
       g.mask = InstanceMask(instance_ids, obj.instance_id);
       for (uint16_t part : obj.part_instance_ids) {
         const cv::Mat part_mask = InstanceMask(instance_ids, part);
@@ -166,8 +166,12 @@ inline std::vector<GroundTruthInstance> GroundTruthInFrame(
           if (obj.box.Contains(pw, margin_m)) mask.ptr<uint8_t>(r)[c] = 255;
         }
       if (cv::countNonZero(mask) < std::max(1.0, options.object_min_mask_px)) continue;
-      GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt,
-                            all_in_front ? region : MaskBox(mask), mask};
+      GroundTruthInstance g{DetectionKind::kObject,
+                            obj.label,
+                            std::nullopt,
+                            all_in_front ? region : MaskBox(mask),
+                            mask,
+                            {}};
       out.push_back(std::move(g));
     }
   }
@@ -178,7 +182,7 @@ inline std::vector<GroundTruthInstance> GroundTruthInFrame(
     for (const auto& p : projected) {
       if (!p.kept || !p.has_label || p.label == Affordance::kExclude) continue;
       GroundTruthInstance g{
-          DetectionKind::kElement, std::string(AffordanceName(p.label)), p.label, p.box_px, {}};
+          DetectionKind::kElement, std::string(AffordanceName(p.label)), p.label, p.box_px, {}, {}};
       const uint16_t id = p.annotation_idx < gt.element_instance_ids.size()
                               ? gt.element_instance_ids[p.annotation_idx]
                               : 0;

@@ -208,7 +208,7 @@ void AddScanObjects(const OracleGroundTruth& gt, const PointSetBlocks& blocks,
     if (p.num_visible == 0 || p.box_px.area() < min_area_px2 ||
         p.visible_fraction < options.object_min_visible_fraction)
       continue;
-    GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}};
+    GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt, p.box_px, {}, {}};
     if (has_instance_mask) {
       g.mask = instances.Mask(ids);
       g.mask_bounds = instances.Bounds(ids);
@@ -255,8 +255,12 @@ void AddBoxObjects(const OracleGroundTruth& gt, const FrameInfo& info, const cv:
         if (obj.box.Contains(pw, margin_m)) mask.ptr<uint8_t>(r)[c] = 255;
       }
     if (cv::countNonZero(mask) < std::max(1.0, options.object_min_mask_px)) continue;
-    GroundTruthInstance g{DetectionKind::kObject, obj.label, std::nullopt,
-                          all_in_front ? region : MaskBox(mask), mask};
+    GroundTruthInstance g{DetectionKind::kObject,
+                          obj.label,
+                          std::nullopt,
+                          all_in_front ? region : MaskBox(mask),
+                          mask,
+                          {}};
     out.push_back(std::move(g));
   }
 }
@@ -279,7 +283,7 @@ void AddElements(const OracleGroundTruth& gt, const PointSetBlocks& blocks, cons
       continue;
     const Affordance label = *a.label;
     GroundTruthInstance g{
-        DetectionKind::kElement, std::string(AffordanceName(label)), label, p.box_px, {}};
+        DetectionKind::kElement, std::string(AffordanceName(label)), label, p.box_px, {}, {}};
     if (has_instance_mask) {
       const std::array<uint16_t, 1> one{id};
       g.mask = instances.Mask(one);
@@ -322,6 +326,11 @@ std::vector<GroundTruthInstance> GroundTruthInFrame(const OracleGroundTruth& gt,
 
 namespace {
 
+// Whether `bounds` is known (not empty) and lies inside `roi`.
+bool KnownInside(const cv::Rect& bounds, const cv::Rect& roi) {
+  return !bounds.empty() && (bounds & roi) == bounds;
+}
+
 // `mask` with every pixel outside `roi` cleared, as a new width x height image would hold it:
 // cleared in place when `mask` owns its buffer alone and is that image (the oracle's own truth),
 // else copied into a new one. Nothing to clear when `bounds` (of the nonzero pixels, or empty
@@ -330,7 +339,7 @@ cv::Mat MaskInsideBox(cv::Mat mask, const cv::Rect& roi, const cv::Rect& bounds,
                       int height) {
   const bool sole_full_frame = mask.u != nullptr && mask.u->refcount == 1 && mask.isContinuous() &&
                                mask.type() == CV_8UC1 && mask.cols == width && mask.rows == height;
-  if (sole_full_frame && !bounds.empty() && (bounds & roi) == bounds) return mask;
+  if (sole_full_frame && KnownInside(bounds, roi)) return mask;
   if (!sole_full_frame) {
     cv::Mat out = cv::Mat::zeros(height, width, CV_8UC1);
     mask(roi).copyTo(out(roi));
@@ -401,8 +410,8 @@ std::optional<Detection> NoisyTrueDetection(GroundTruthInstance& g, Rng& rng,
     if (c1 <= c0 || r1 <= r0) return std::nullopt;  // nothing left: the detector missed it
     const cv::Rect roi(c0, r0, c1 - c0, r1 - r0);
     d.mask = MaskInsideBox(std::move(morphed), roi, bounds, width, height);
-    const bool all_inside = !bounds.empty() && (bounds & roi) == bounds;
-    if (!all_inside && cv::countNonZero(d.mask(bounds.empty() ? roi : (roi & bounds))) == 0)
+    if (!KnownInside(bounds, roi) &&
+        cv::countNonZero(d.mask(bounds.empty() ? roi : (roi & bounds))) == 0)
       return std::nullopt;
   }
   d.feature = NoisyFeature(g.label, o, rng);  // what a CLIP crop sees: the true class
