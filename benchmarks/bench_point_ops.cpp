@@ -1,7 +1,7 @@
 // The builder's point-set stages against their Open3D equivalents, in the same run, one thread:
-// voxel downsampling, DBSCAN and radius outlier removal on clouds shaped like lifted segments
-// (depth pixels back-projected row by row from a slanted, bumpy surface ~90 m from the origin, as
-// a laser scan's frame puts them).
+// voxel downsampling, DBSCAN, radius and statistical outlier removal on clouds shaped like lifted
+// segments (depth pixels back-projected row by row from a slanted, bumpy surface ~90 m from the
+// origin, as a laser scan's frame puts them).
 //
 //   build/bin/bench_point_ops --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
@@ -10,9 +10,11 @@
 //   000
 //            points; voxelised at 1 cm, then DBSCAN at 5 cm, min 10 (the lifting of an object);
 //   element: a 12 x 8 cm patch at 0.6 mm spacing (every pixel of a close-up handle), ~27 000
-//            points, plus 2 % stray points; DBSCAN at 2 cm, min 10, and radius outliers (1 cm, 5).
+//            points, plus 2 % stray points; DBSCAN at 2 cm, min 10, radius outliers (1 cm, 5) and
+//            statistical outliers (k 20, ratio 2, the builder's defaults).
 // Before timing, the program checks that both sides agree where they must: the same number of
-// DBSCAN clusters and noise points, the same points kept by the radius filter (exit 1 otherwise).
+// DBSCAN clusters and noise points, the same points kept by both outlier filters (exit 1
+// otherwise).
 // Voxel counts differ a little by design: Open3D's voxels start at the cloud's minimum corner,
 // fungraph's at its first point.
 
@@ -26,6 +28,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <tuple>
 #include <vector>
 
 #include "fungraph/core/random.h"
@@ -40,6 +43,8 @@ constexpr double kObjectEpsM = 0.05, kElementEpsM = 0.02;
 constexpr size_t kMinPoints = 10;
 constexpr double kOutlierRadiusM = 0.01;
 constexpr size_t kOutlierNeighbours = 5;
+constexpr size_t kStatisticalNeighbours = 20;
+constexpr double kStatisticalStdRatio = 2.0;
 
 // Row-major samples of a slanted surface with small bumps, `step_m` apart.
 Points Patch(double width_m, double height_m, double step_m, double stray_fraction, uint64_t seed) {
@@ -126,6 +131,20 @@ void BM_RadiusOutliers_Open3d(benchmark::State& state) {
         cloud.RemoveRadiusOutliers(static_cast<size_t>(kOutlierNeighbours + 1), kOutlierRadiusM));
 }
 
+void BM_StatisticalOutliers(benchmark::State& state) {
+  const auto one = OneThread();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(fungraph::graph::RemoveStatisticalOutliers(
+        ElementCloud(), kStatisticalNeighbours, kStatisticalStdRatio));
+}
+
+void BM_StatisticalOutliers_Open3d(benchmark::State& state) {
+  const open3d::geometry::PointCloud cloud(ElementCloud());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        cloud.RemoveStatisticalOutliers(kStatisticalNeighbours, kStatisticalStdRatio));
+}
+
 BENCHMARK(BM_VoxelDownsample)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VoxelDownsample_Open3d)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DbscanObject)->Unit(benchmark::kMillisecond);
@@ -134,6 +153,8 @@ BENCHMARK(BM_DbscanElement)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DbscanElement_Open3d)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RadiusOutliers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RadiusOutliers_Open3d)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StatisticalOutliers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StatisticalOutliers_Open3d)->Unit(benchmark::kMillisecond);
 
 // Clusters and noise points of a labelling (-1 = noise).
 std::pair<int, size_t> ClustersAndNoise(const std::vector<int>& labels) {
@@ -159,18 +180,26 @@ bool Agree() {
   };
   check_dbscan("object", ObjectVoxels(), kObjectEpsM);
   check_dbscan("element", ElementCloud(), kElementEpsM);
-  const Points kept =
-      fungraph::graph::RemoveRadiusOutliers(ElementCloud(), kOutlierRadiusM, kOutlierNeighbours);
-  const auto [o3d_cloud, o3d_kept] =
-      open3d::geometry::PointCloud(ElementCloud())
-          .RemoveRadiusOutliers(kOutlierNeighbours + 1, kOutlierRadiusM);
-  std::vector<size_t> o3d_sorted(o3d_kept.begin(), o3d_kept.end());
-  std::sort(o3d_sorted.begin(), o3d_sorted.end());
-  Points theirs;
-  for (size_t i : o3d_sorted) theirs.push_back(ElementCloud()[i]);
-  std::printf("  radius outliers: %zu of %zu kept; Open3D %zu\n", kept.size(),
-              ElementCloud().size(), theirs.size());
-  ok = ok && kept == theirs;
+  const auto check_filter = [&](const char* name, const Points& kept,
+                                const std::vector<size_t>& o3d_kept) {
+    std::vector<size_t> o3d_sorted(o3d_kept.begin(), o3d_kept.end());
+    std::sort(o3d_sorted.begin(), o3d_sorted.end());
+    Points theirs;
+    for (size_t i : o3d_sorted) theirs.push_back(ElementCloud()[i]);
+    std::printf("  %s outliers: %zu of %zu kept; Open3D %zu\n", name, kept.size(),
+                ElementCloud().size(), theirs.size());
+    ok = ok && kept == theirs;
+  };
+  const open3d::geometry::PointCloud element(ElementCloud());
+  check_filter(
+      "radius",
+      fungraph::graph::RemoveRadiusOutliers(ElementCloud(), kOutlierRadiusM, kOutlierNeighbours),
+      std::get<1>(element.RemoveRadiusOutliers(kOutlierNeighbours + 1, kOutlierRadiusM)));
+  check_filter(
+      "statistical",
+      fungraph::graph::RemoveStatisticalOutliers(ElementCloud(), kStatisticalNeighbours,
+                                                 kStatisticalStdRatio),
+      std::get<1>(element.RemoveStatisticalOutliers(kStatisticalNeighbours, kStatisticalStdRatio)));
   const size_t o3d_voxels =
       open3d::geometry::PointCloud(ObjectCloud()).VoxelDownSample(kVoxelM)->points_.size();
   std::printf("  voxels (%zu points): %zu; Open3D %zu (other grid origin)\n", ObjectCloud().size(),

@@ -32,6 +32,10 @@ foreach(module ${test_modules})
     target_link_libraries(${target} PRIVATE fungraph::synth)
   endif()
   target_link_libraries(${target} PRIVATE fungraph_test_support GTest::gtest_main fungraph_warnings)
+  # The graph's point filters are checked against Open3D's own (the reference they reproduce).
+  if(module STREQUAL "graph")
+    target_link_libraries(${target} PRIVATE Open3D::Open3D)
+  endif()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
 endforeach()
 

@@ -3,7 +3,8 @@
 #   bench, view on top.
 # llm: the chat-completions client of grounding, naming and relations (libcurl, https).
 # Scoring (query, eval) needs no detector, builder or Open3D, so a change there rebuilds only them.
-# Open3D is private to graph, the room that uses its point-cloud algorithms (slow headers).
+# No room links Open3D: graph's point filters are its own, tested and benchmarked against
+# Open3D's (tests/graph, benchmarks/bench_point_ops.cpp), which also keeps its OpenMP threads out.
 fungraph_module(core DEPS Eigen3::Eigen TBB::tbb opencv_core nlohmann_json::nlohmann_json Threads::Threads)
 # libdeflate: io/png.cpp inflates whole PNG streams in one call (faster than zlib's inflate).
 find_package(PkgConfig REQUIRED)
@@ -13,7 +14,7 @@ fungraph_module(synth DEPS fungraph::io)
 fungraph_module(dataset DEPS fungraph::io)
 fungraph_module(detect DEPS fungraph::dataset opencv_dnn)
 fungraph_module(llm DEPS fungraph::io PRIVATE_DEPS CURL::libcurl OpenSSL::Crypto)
-fungraph_module(graph DEPS fungraph::detect fungraph::llm PRIVATE_DEPS Open3D::Open3D)
+fungraph_module(graph DEPS fungraph::detect fungraph::llm)
 fungraph_module(query DEPS fungraph::llm)
 fungraph_module(eval DEPS fungraph::query)
 fungraph_module(bench DEPS fungraph::eval fungraph::graph fungraph::synth)

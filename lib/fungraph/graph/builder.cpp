@@ -498,24 +498,35 @@ void SceneGraphBuilder::FilterRareNodes() {
 }
 
 // Radius then statistical outlier removal on element nodes; an element left without points goes.
+// A node's filters read only its own points, so the nodes are filtered in parallel, then counted
+// and touched in node order.
 void SceneGraphBuilder::RemoveElementOutliers() {
   const NodeFilterOptions& nf = options_.node_filter;
-  for (auto& n : nodes_) {
-    if (!n->alive || n->is_object) continue;
-    counts_.element_points_before_outlier_removal += n->points.size();
-    if (nf.radius_outlier_min_neighbors > 0)
-      n->points = RemoveRadiusOutliers(n->points, nf.radius_outlier_radius_m,
-                                       static_cast<size_t>(nf.radius_outlier_min_neighbors));
+  std::vector<Node*> elements;
+  for (auto& n : nodes_)
+    if (n->alive && !n->is_object) elements.push_back(n.get());
+  std::vector<Points> kept(elements.size());
+  tbb::parallel_for(size_t{0}, elements.size(), [&](size_t i) {
+    const Points& points = elements[i]->points;
+    Points out = nf.radius_outlier_min_neighbors > 0
+                     ? RemoveRadiusOutliers(points, nf.radius_outlier_radius_m,
+                                            static_cast<size_t>(nf.radius_outlier_min_neighbors))
+                     : points;
     if (nf.statistical_outlier_neighbors > 0)
-      n->points = RemoveStatisticalOutliers(n->points,
-                                            static_cast<size_t>(nf.statistical_outlier_neighbors),
-                                            nf.statistical_outlier_std_ratio);
-    counts_.element_points_after_outlier_removal += n->points.size();
-    if (n->points.empty()) {
-      n->alive = false;
+      out = RemoveStatisticalOutliers(out, static_cast<size_t>(nf.statistical_outlier_neighbors),
+                                      nf.statistical_outlier_std_ratio);
+    kept[i] = std::move(out);
+  });
+  for (size_t i = 0; i < elements.size(); ++i) {
+    Node& n = *elements[i];
+    counts_.element_points_before_outlier_removal += n.points.size();
+    n.points = std::move(kept[i]);
+    counts_.element_points_after_outlier_removal += n.points.size();
+    if (n.points.empty()) {
+      n.alive = false;
       ++counts_.elements_emptied_by_outlier_removal;
     }
-    n->Touch();
+    n.Touch();
   }
 }
 

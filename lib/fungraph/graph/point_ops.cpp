@@ -1,12 +1,12 @@
 #include "fungraph/graph/point_ops.h"
 
-#include <open3d/geometry/PointCloud.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <optional>
+
+#include "fungraph/graph/kd_tree.h"
 
 namespace fungraph::graph {
 namespace {
@@ -537,13 +537,23 @@ Points RemoveRadiusOutliers(const Points& points, double radius_m, size_t min_ne
 
 Points RemoveStatisticalOutliers(const Points& points, size_t k, double std_ratio) {
   if (points.size() <= k) return points;
-  open3d::geometry::PointCloud cloud(points);
-  const auto [filtered, kept] = cloud.RemoveStatisticalOutliers(k, std_ratio);
+  // Open3D 0.16's filter, step for step: a point's mean distance sums the square roots of its k
+  // nearest squared distances (itself included) in ascending order; the cloud's mean and
+  // standard deviation (n - 1) skip the points whose mean is 0 but count them in n, and those
+  // points are dropped with the ones at or above the threshold.
+  const std::vector<double> mean_distance_m = KdTree(points).MeanNearestDistances(k);
+  const auto n = static_cast<double>(points.size());
+  double cloud_mean_m = 0;
+  for (double d : mean_distance_m)
+    if (d > 0) cloud_mean_m += d;
+  cloud_mean_m /= n;
+  double squares_m2 = 0;
+  for (double d : mean_distance_m)
+    if (d > 0) squares_m2 += (d - cloud_mean_m) * (d - cloud_mean_m);
+  const double threshold_m = cloud_mean_m + std_ratio * std::sqrt(squares_m2 / (n - 1));
   Points out;
-  out.reserve(kept.size());
-  std::vector<size_t> order(kept.begin(), kept.end());
-  std::sort(order.begin(), order.end());
-  for (size_t idx : order) out.push_back(points[idx]);
+  for (size_t i = 0; i < points.size(); ++i)
+    if (mean_distance_m[i] > 0 && mean_distance_m[i] < threshold_m) out.push_back(points[i]);
   return out;
 }
 
