@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <optional>
 #include <random>
 
@@ -235,6 +237,46 @@ TEST(PointOps, VoxelDownsampleAveragesPerVoxelInFirstOccurrenceOrder) {
   ASSERT_EQ(out.size(), 2u);
   EXPECT_TRUE(out[0].isApprox(V(0.02, 0.02, 0.02)));
   EXPECT_TRUE(out[1].isApprox(V(0.16, 0.02, 0.03)));
+}
+
+// Against a plain map (std::floor, sums in input order), for counts around the accumulator's
+// batch of 32, with points behind the first one (negative voxel coordinates), points exactly on
+// voxel faces and runs that stay in one voxel, as image rows do.
+TEST(PointOps, VoxelAccumulatorEqualsPlainVoxelMeans) {
+  Rng rng(9);
+  for (size_t n : {size_t{1}, size_t{31}, size_t{32}, size_t{33}, size_t{65}, size_t{1000}}) {
+    Points pts = {V(0.5, 0.5, 0.5)};
+    while (pts.size() < n) {
+      const int kind = static_cast<int>(rng.Index(3));
+      if (kind == 0) pts.push_back(pts.back() + V(1e-4, 0, 0));  // same voxel, mostly
+      if (kind == 1) pts.emplace_back(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+      if (kind == 2) pts.emplace_back(0.5 - 0.1 * rng.Int(0, 12), 0.5, 0.5 + 0.1 * rng.Int(-3, 3));
+    }
+    const double voxel = 0.1;
+    std::map<std::array<int64_t, 3>, size_t> id_of;
+    Points sums;
+    std::vector<int> counts;
+    for (const V& p : pts) {
+      const V q = (p - pts.front()) / voxel;
+      const std::array<int64_t, 3> key = {static_cast<int64_t>(std::floor(q.x())),
+                                          static_cast<int64_t>(std::floor(q.y())),
+                                          static_cast<int64_t>(std::floor(q.z()))};
+      const auto [it, added] = id_of.emplace(key, sums.size());
+      if (added) {
+        sums.push_back(p);
+        counts.push_back(1);
+      } else {
+        sums[it->second] += p;
+        ++counts[it->second];
+      }
+    }
+    Points want;
+    for (size_t i = 0; i < sums.size(); ++i) want.push_back(sums[i] / counts[i]);
+    VoxelAccumulator voxels(voxel);
+    for (const V& p : pts) voxels.Add(p);
+    EXPECT_EQ(voxels.Means(), want) << n << " points";
+    EXPECT_EQ(VoxelDownsample(pts, voxel), want) << n << " points";
+  }
 }
 
 TEST(PointOps, AppendNonRedundantSkipsPointsNearKeptOnes) {

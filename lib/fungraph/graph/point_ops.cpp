@@ -22,6 +22,12 @@ uint64_t CellKey(int64_t x, int64_t y, int64_t z) {
   return (part(x) << 42) | (part(y) << 21) | part(z);
 }
 
+// floor(x) as an integer, without libm's call: truncation, one lower when it rounded up.
+inline int64_t FloorInt(double x) {
+  const auto t = static_cast<int64_t>(x);
+  return t - (static_cast<double>(t) > x);
+}
+
 // The cell of coordinates in cell units.
 Eigen::Array3i FloorCell(const Eigen::Array3d& q) {
   return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
@@ -452,29 +458,34 @@ Points LargestCluster(const Points& points, double eps_m, size_t min_points) {
   return out;
 }
 
-void VoxelAccumulator::Add(const Eigen::Vector3d& p) {
-  if (sums_.empty()) origin_m_ = p;  // voxels are counted from the first point
-  const Eigen::Array3d q = ((p - origin_m_) / voxel_m_).array();
-  // Points in image order mostly stay in the last point's voxel (lo <= q < lo + 1 per axis): no
-  // floors and no table lookup for them.
-  if (!(q >= last_lo_).all() || !(q < last_lo_ + 1).all()) {
-    const Eigen::Array<int64_t, 3, 1> v(static_cast<int64_t>(std::floor(q.x())),
-                                        static_cast<int64_t>(std::floor(q.y())),
-                                        static_cast<int64_t>(std::floor(q.z())));
-    last_lo_ = v.cast<double>();
-    last_id_ = voxels_.Insert(CellKey(v.x(), v.y(), v.z()));
+void VoxelAccumulator::AddPending() {
+  if (num_pending_ == 0) return;
+  if (sums_.empty()) origin_m_ = pending_[0];  // voxels are counted from the first point
+  std::array<Eigen::Array3d, kBatch> q;
+  for (size_t i = 0; i < num_pending_; ++i) q[i] = ((pending_[i] - origin_m_) / voxel_m_).array();
+  for (size_t i = 0; i < num_pending_; ++i) {
+    // Points in image order mostly stay in the last point's voxel (lo <= q < lo + 1 per axis):
+    // no floors and no table lookup for them.
+    if (!(q[i] >= last_lo_).all() || !(q[i] < last_lo_ + 1).all()) {
+      const Eigen::Array<int64_t, 3, 1> v(FloorInt(q[i].x()), FloorInt(q[i].y()),
+                                          FloorInt(q[i].z()));
+      last_lo_ = v.cast<double>();
+      last_id_ = voxels_.Insert(CellKey(v.x(), v.y(), v.z()));
+    }
+    const Eigen::Vector3d& p = pending_[i];
+    if (last_id_ == sums_.size()) {
+      sums_.push_back(p);
+      counts_.push_back(1);
+    } else {
+      sums_[last_id_] += p;
+      ++counts_[last_id_];
+    }
   }
-  const uint32_t id = last_id_;
-  if (id == sums_.size()) {
-    sums_.push_back(p);
-    counts_.push_back(1);
-  } else {
-    sums_[id] += p;
-    ++counts_[id];
-  }
+  num_pending_ = 0;
 }
 
-Points VoxelAccumulator::Means() const {
+Points VoxelAccumulator::Means() {
+  AddPending();
   Points out(sums_.size());
   for (size_t i = 0; i < sums_.size(); ++i) out[i] = sums_[i] / counts_[i];
   return out;

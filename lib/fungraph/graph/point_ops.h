@@ -122,10 +122,20 @@ class VoxelAccumulator {
  public:
   explicit VoxelAccumulator(double voxel_m, size_t expected_points = 0)
       : voxel_m_(voxel_m), voxels_(expected_points / 8) {}
-  void Add(const Eigen::Vector3d& p);
-  Points Means() const;
+  // Points wait in a small batch: their voxel coordinates are divided out together, so the
+  // divisions overlap instead of each waiting for the one before.
+  void Add(const Eigen::Vector3d& p) {
+    pending_[num_pending_++] = p;
+    if (num_pending_ == kBatch) AddPending();
+  }
+  Points Means();
 
  private:
+  static constexpr size_t kBatch = 32;
+  void AddPending();
+
+  std::array<Eigen::Vector3d, kBatch> pending_;
+  size_t num_pending_ = 0;
   double voxel_m_;
   Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
   CellIds voxels_;
