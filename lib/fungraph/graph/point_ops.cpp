@@ -30,8 +30,8 @@ inline int64_t FloorInt(double x) {
 
 // The cell of coordinates in cell units.
 Eigen::Array3i FloorCell(const Eigen::Array3d& q) {
-  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-          static_cast<int>(std::floor(q.z()))};
+  return {static_cast<int>(FloorInt(q.x())), static_cast<int>(FloorInt(q.y())),
+          static_cast<int>(FloorInt(q.z()))};
 }
 
 }  // namespace
