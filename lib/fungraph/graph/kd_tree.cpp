@@ -1,5 +1,8 @@
 #include "fungraph/graph/kd_tree.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -80,22 +83,32 @@ void KdTree::NearestSquaredDistances(const Eigen::Vector3d& query_m, size_t k,
 std::vector<double> KdTree::MeanNearestDistances(size_t k) const {
   std::vector<double> mean_m(entries_.size(), 0.0);
   if (k == 0) return mean_m;
-  std::vector<double> best_m2;
-  best_m2.reserve(k + 1);
-  for (uint32_t leaf = 0; leaf < nodes_.size(); ++leaf) {
-    const Node& node = nodes_[leaf];
-    if (node.axis >= 0) continue;
-    for (uint32_t q = node.begin; q < node.end; ++q) {
-      const Eigen::Vector3d& query_m = entries_[q].p_m;
-      best_m2.clear();
-      OfferLeaf(node, query_m, k, best_m2);
-      Search(0, leaf, query_m, k, best_m2);
-      double sum_m = 0;
-      for (double d2 : best_m2) sum_m += std::sqrt(d2);
-      mean_m[entries_[q].input_index] = sum_m / static_cast<double>(best_m2.size());
-    }
-  }
+  std::vector<uint32_t> leaves;
+  for (uint32_t id = 0; id < nodes_.size(); ++id)
+    if (nodes_[id].axis < 0) leaves.push_back(id);
+  // Each point's mean depends on nothing else, so leaves go to threads in any order.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 16),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      std::vector<double> best_m2;
+                      best_m2.reserve(k + 1);
+                      for (size_t l = range.begin(); l < range.end(); ++l)
+                        MeanNearestDistancesOfLeaf(leaves[l], k, best_m2, mean_m);
+                    });
   return mean_m;
+}
+
+void KdTree::MeanNearestDistancesOfLeaf(uint32_t leaf, size_t k, std::vector<double>& best_m2,
+                                        std::vector<double>& mean_m) const {
+  const Node& node = nodes_[leaf];
+  for (uint32_t q = node.begin; q < node.end; ++q) {
+    const Eigen::Vector3d& query_m = entries_[q].p_m;
+    best_m2.clear();
+    OfferLeaf(node, query_m, k, best_m2);
+    Search(0, leaf, query_m, k, best_m2);
+    double sum_m = 0;
+    for (double d2 : best_m2) sum_m += std::sqrt(d2);
+    mean_m[entries_[q].input_index] = sum_m / static_cast<double>(best_m2.size());
+  }
 }
 
 void KdTree::OfferLeaf(const Node& leaf, const Eigen::Vector3d& query_m, size_t k,

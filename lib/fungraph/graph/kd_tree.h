@@ -22,7 +22,7 @@ class KdTree {
                                std::vector<double>& out_m2) const;
   // For every indexed point, in input order: the mean of the square roots of its
   // NearestSquaredDistances (itself included), summed in ascending order as Open3D does. The
-  // queries go leaf by leaf, each starting from its own leaf's points.
+  // queries go leaf by leaf (leaves in parallel), each starting from its own leaf's points.
   std::vector<double> MeanNearestDistances(size_t k) const;
 
  private:
@@ -38,6 +38,9 @@ class KdTree {
     uint32_t left = 0, right = 0;
   };
   uint32_t Build(uint32_t begin, uint32_t end);
+  // MeanNearestDistances for the points of one leaf.
+  void MeanNearestDistancesOfLeaf(uint32_t leaf, size_t k, std::vector<double>& best_m2,
+                                  std::vector<double>& mean_m) const;
   void OfferLeaf(const Node& leaf, const Eigen::Vector3d& query_m, size_t k,
                  std::vector<double>& best_m2) const;
   // Offers the points of the node's subtree, but for leaf `skip`, to `best_m2` (the k smallest so
