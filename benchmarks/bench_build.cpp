@@ -6,13 +6,15 @@
 //
 //   bench_build --benchmark_counters_tabular=true
 // Environment: FUNGRAPH_BENCH_FRAMES (default 40), FUNGRAPH_BENCH_SIZE (default 1920x1440),
-// FUNGRAPH_BENCH_PRESET (default tiny).
+// FUNGRAPH_BENCH_PRESET (default tiny). BM_LiftFrames_ArithmeticFloor times only the arithmetic
+// that lifting's exact points need, a floor under BM_LiftFrames_Fungraph.
 #include <benchmark/benchmark.h>
 #include <open3d/geometry/PointCloud.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -181,9 +183,67 @@ void BM_LiftFrames_Open3dBaseline(benchmark::State& state) {
       static_cast<double>(d.frames.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// A floor under lifting: only the arithmetic that the exact points and voxels need, for the
+// same pixels (each kept detection's mask inside its box, at its kind's stride, valid depth):
+// back-projection (two divisions), the world transform and, for objects, the voxel
+// coordinates (three divisions and floors). No voxel table, no sums, no DBSCAN. Compare
+// BM_LiftFrames_Fungraph's time with this one's, same run.
+void BM_LiftFrames_ArithmeticFloor(benchmark::State& state) {
+  const Data& d = GetData();
+  const graph::LiftingOptions& lo = d.options.lifting;
+  int64_t checksum = 0, points = 0;
+  for (auto _ : state) {
+    for (size_t i = 0; i < d.frames.size(); ++i) {
+      const Frame& f = d.frames[i];
+      const PinholeIntrinsics& k = f.info.intrinsics;
+      const auto filtered =
+          graph::FilterDetections(d.detections[i].detections, k.width, k.height, d.options.filter);
+      for (const Detection& det : filtered.kept) {
+        if (det.mask.empty()) continue;
+        const bool obj = det.kind == DetectionKind::kObject;
+        const int stride = obj ? lo.object_pixel_stride : lo.element_pixel_stride;
+        const int c0 = std::max(0, static_cast<int>(std::ceil(det.box_px.x_min)));
+        const int r0 = std::max(0, static_cast<int>(std::ceil(det.box_px.y_min)));
+        const int c1 = std::min(k.width, static_cast<int>(std::ceil(det.box_px.x_max)));
+        const int r1 = std::min(k.height, static_cast<int>(std::ceil(det.box_px.y_max)));
+        const Eigen::Vector3d origin_m = f.info.world_from_cam.translation();
+        for (int r = r0 - r0 % stride; r < r1; r += stride) {
+          if (r < r0) continue;
+          const float* depth_row = f.depth_m.ptr<float>(r);
+          const uint8_t* mask_row = det.mask.ptr<uint8_t>(r);
+          for (int c = c0 - c0 % stride; c < c1; c += stride) {
+            if (c < c0 || mask_row[c] == 0) continue;
+            const float depth = depth_row[c];
+            if (!(depth > 0.f) || !std::isfinite(depth) || depth > lo.max_depth_m) continue;
+            const Eigen::Vector3d p = f.info.world_from_cam * BackProject(k, c, r, depth);
+            ++points;
+            if (!obj) {
+              checksum += static_cast<int64_t>(p.x() * 1e3);
+              continue;
+            }
+            const Eigen::Array3d q = ((p - origin_m) / lo.object_voxel_m).array();
+            checksum += static_cast<int64_t>(std::floor(q.x())) ^
+                        static_cast<int64_t>(std::floor(q.y())) ^
+                        static_cast<int64_t>(std::floor(q.z()));
+          }
+        }
+      }
+    }
+  }
+  benchmark::DoNotOptimize(checksum);
+  state.counters["points_per_frame"] =
+      static_cast<double>(points) / static_cast<double>(d.frames.size() * state.iterations());
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(d.frames.size()) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
 BENCHMARK(BM_BuildAfterDetection)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(BM_MergePerFrame)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_LiftFrames_Fungraph)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_LiftFrames_ArithmeticFloor)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
 BENCHMARK(BM_LiftFrames_Open3dBaseline)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
