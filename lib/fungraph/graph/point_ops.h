@@ -154,8 +154,9 @@ void AppendNonRedundant(Points& base, const PointGrid& base_grid, const Points& 
 
 // Keeps the points with at least `min_neighbors` other points within `radius_m`.
 Points RemoveRadiusOutliers(const Points& points, double radius_m, size_t min_neighbors);
-// Keeps the points whose mean distance to their `k` nearest neighbours is at most
-// mean + std_ratio * stddev over the cloud (Open3D's statistical filter).
+// Keeps the points whose mean distance to their `k` nearest neighbours (themselves included) is
+// above 0 and below mean + std_ratio * stddev over the cloud: Open3D 0.16's statistical filter,
+// the same points kept. Clouds of at most k points are kept whole.
 Points RemoveStatisticalOutliers(const Points& points, size_t k, double std_ratio);
 
 // Axis-aligned bounds and mean of a point set (empty box / zero for no points).
