@@ -23,7 +23,7 @@ inline double Gap(double q, double lo, double hi) {
 }
 
 // Keeps the k smallest values of `best` (ascending) with `d2` offered: insertion from the back,
-// as nanoflann's result set does (most offers are rejected by the first compare).
+// as nanoflann's result set does; once `best` is full most offers stop at the first compare.
 [[gnu::always_inline]] inline void Offer(double d2, size_t k, std::vector<double>& best) {
   size_t i = best.size();
   if (i == k) {
@@ -113,15 +113,14 @@ void KdTree::MeanNearestDistancesOfLeaf(uint32_t leaf, size_t k, std::vector<dou
 
 void KdTree::OfferLeaf(const Node& leaf, const Eigen::Vector3d& query_m, size_t k,
                        std::vector<double>& best_m2) const {
-  // The distances first, in a loop without branches; then only those below the worst kept.
+  // The distances first, in a loop without branches; then the offers.
   double d2[kLeafPoints];
   const uint32_t n = leaf.end - leaf.begin;
   const Entry* e = entries_.data() + leaf.begin;
   for (uint32_t i = 0; i < n; ++i)
     d2[i] = SquaredDistance(query_m.x() - e[i].p_m.x(), query_m.y() - e[i].p_m.y(),
                             query_m.z() - e[i].p_m.z());
-  for (uint32_t i = 0; i < n; ++i)
-    if (best_m2.size() < k || d2[i] < best_m2.back()) Offer(d2[i], k, best_m2);
+  for (uint32_t i = 0; i < n; ++i) Offer(d2[i], k, best_m2);
 }
 
 void KdTree::Search(uint32_t node_id, uint32_t skip, const Eigen::Vector3d& query_m, size_t k,

@@ -41,6 +41,7 @@ class KdTree {
   // MeanNearestDistances for the points of one leaf.
   void MeanNearestDistancesOfLeaf(uint32_t leaf, size_t k, std::vector<double>& best_m2,
                                   std::vector<double>& mean_m) const;
+  // Offers the leaf's points to `best_m2`.
   void OfferLeaf(const Node& leaf, const Eigen::Vector3d& query_m, size_t k,
                  std::vector<double>& best_m2) const;
   // Offers the points of the node's subtree, but for leaf `skip`, to `best_m2` (the k smallest so
